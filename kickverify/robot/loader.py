@@ -1,0 +1,313 @@
+"""Read a robot TOML (and the URDF/MJCF it points to) into a RobotModel.
+
+Every problem in a user's files raises RobotFileError with one line naming the file, the problem
+and the fix. The TOML format is specified in the repository README ("Robot files").
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from kickverify.errors import RobotFileError
+from kickverify.robot.model import Actuator, KickLeg, RobotModel
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+BUILTIN = {"op2x": Path(__file__).resolve().parent / "op2x" / "op2x.toml"}
+
+
+def builtin_names() -> list[str]:
+    return sorted(BUILTIN)
+
+
+def load_robot(name_or_path: str | os.PathLike = "op2x") -> RobotModel:
+    """Load a built-in robot by name (``op2x``) or a user robot from its TOML file."""
+    key = str(name_or_path)
+    path = BUILTIN.get(key, Path(key))
+    if not path.exists():
+        hint = f"built-in robots: {', '.join(builtin_names())}"
+        raise RobotFileError(f"robot file {key} not found ({hint}, or give the path of a robot TOML file)")
+    if path.is_dir():
+        raise RobotFileError(f"robot file {path} is a directory: give the path of a robot TOML file")
+    try:
+        spec = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise RobotFileError(f"{path}: malformed TOML ({exc}); fix the syntax") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RobotFileError(f"{path}: cannot read ({exc})") from None
+    return _build(path, spec)
+
+
+# ---------------------------------------------------------------------------------------------
+def _need(table: dict, key: str, path: Path, where: str):
+    if key not in table:
+        raise RobotFileError(f"{path}: [{where}] has no '{key}'; add it (see README, Robot files)")
+    return table[key]
+
+
+def _number(value, path: Path, what: str, positive: bool = False, nonnegative: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise RobotFileError(f"{path}: {what} = {value!r} is not a number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise RobotFileError(f"{path}: {what} = {value} is not finite; give a finite number")
+    if positive and value <= 0:
+        raise RobotFileError(f"{path}: {what} = {value:g} must be positive")
+    if nonnegative and value < 0:
+        raise RobotFileError(f"{path}: {what} = {value:g} must not be negative")
+    return value
+
+
+def _check_description(desc: Path, toml_path: Path) -> str:
+    """Parse the XML ourselves first: clear errors for malformed files and non-positive masses."""
+    if not desc.exists():
+        raise RobotFileError(f"{toml_path}: description {desc} not found; fix [robot] description")
+    kind = desc.suffix.lower()
+    if kind not in (".xml", ".mjcf", ".urdf"):
+        raise RobotFileError(f"{toml_path}: description {desc.name} is neither .urdf nor .xml (MJCF)")
+    try:
+        root = ET.parse(desc).getroot()
+    except ET.ParseError as exc:
+        raise RobotFileError(f"{desc}: malformed XML ({exc}); fix the file") from None
+    if root.tag == "robot":
+        for link in root.iter("link"):
+            mass = link.find("inertial/mass")
+            if mass is not None and float(mass.get("value", "0")) <= 0:
+                raise RobotFileError(f"{desc}: link {link.get('name')} has mass {mass.get('value')}; masses must be positive")
+        return "urdf"
+    if root.tag == "mujoco":
+        for tag in ("inertial", "geom"):
+            for el in root.iter(tag):
+                if el.get("mass") is not None and float(el.get("mass")) <= 0 and tag == "inertial":
+                    raise RobotFileError(f"{desc}: an <inertial> has mass {el.get('mass')}; masses must be positive")
+        return "mjcf"
+    raise RobotFileError(f"{desc}: root element <{root.tag}> is neither <robot> (URDF) nor <mujoco> (MJCF)")
+
+
+def _load_engines(desc: Path, kind: str, floating: bool):
+    import mujoco
+    import pinocchio as pin
+
+    try:
+        if kind == "mjcf":
+            pm = pin.buildModelFromMJCF(str(desc))
+            if not floating and pm.joints[1].shortname() == "JointModelFreeFlyer":
+                raise RobotFileError(f"{desc}: has a free joint but the TOML says base = 'fixed'")
+            mm = mujoco.MjModel.from_xml_path(str(desc))
+        else:
+            pm = pin.buildModelFromUrdf(str(desc), pin.JointModelFreeFlyer()) if floating else pin.buildModelFromUrdf(str(desc))
+            mm = _mujoco_from_urdf(desc, floating)
+    except RobotFileError:
+        raise
+    except Exception as exc:  # both parsers raise plain exceptions with long messages
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise RobotFileError(f"{desc}: cannot be loaded ({first})") from None
+    return pm, mm
+
+
+def _mujoco_from_urdf(desc: Path, floating: bool):
+    """MuJoCo model from a URDF: MuJoCo's own URDF reader, visual meshes dropped, a floor and
+    (for a floating base) a free joint added with MjSpec."""
+    import mujoco
+
+    spec = mujoco.MjSpec.from_file(str(desc))
+    spec.compiler.discardvisual = True
+    root = spec.worldbody.first_body()
+    if floating and root is not None:
+        root.add_freejoint(name="root")
+    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05])
+    return spec.compile()
+
+
+def _build(path: Path, spec: dict) -> RobotModel:
+    robot = spec.get("robot")
+    if not isinstance(robot, dict):
+        raise RobotFileError(f"{path}: no [robot] table; add [robot] with name and description")
+    name = str(robot.get("name", path.stem))
+    desc = (path.parent / str(_need(robot, "description", path, "robot"))).resolve()
+    base = robot.get("base", "floating")
+    if base not in ("floating", "fixed"):
+        raise RobotFileError(f"{path}: [robot] base = {base!r}; use 'floating' or 'fixed'")
+    floating = base == "floating"
+    kind = _check_description(desc, path)
+    pm, mm = _load_engines(desc, kind, floating)
+
+    import mujoco
+
+    # tree joints: every 1-DoF joint of the Pinocchio model after the root
+    first = 2 if floating else 1
+    if floating and (pm.njoints < 2 or pm.joints[1].nq != 7):
+        raise RobotFileError(f"{desc}: base = 'floating' but the model has no free root joint")
+    tree = []
+    for jid in range(first, pm.njoints):
+        jm = pm.joints[jid]
+        if jm.nq != 1 or jm.nv != 1:
+            raise RobotFileError(f"{desc}: joint {pm.names[jid]} has {jm.nv} DoF; only 1-DoF joints are supported")
+        tree.append(pm.names[jid])
+    for j in tree:
+        if mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_JOINT, j) < 0:
+            raise RobotFileError(f"{desc}: joint {j} exists for Pinocchio but not for MuJoCo")
+
+    couplings = spec.get("couplings", {})
+    for j in couplings:
+        if j not in tree:
+            raise RobotFileError(f"{path}: [couplings] names unknown joint {j}; joints are: {', '.join(tree[:8])}...")
+    names: list[str] = []
+    for j in tree:
+        terms = couplings.get(j)
+        if terms is None:
+            if j not in names:
+                names.append(j)
+            continue
+        if not isinstance(terms, dict) or not terms:
+            raise RobotFileError(f"{path}: coupling of {j} must be a table {{ joint = coefficient }}")
+        for k in terms:
+            if k in couplings:
+                raise RobotFileError(f"{path}: coupling of {j} refers to {k}, which is itself coupled")
+            if k not in names:
+                names.append(k)
+    C = np.zeros((len(tree), len(names)))
+    for r, j in enumerate(tree):
+        if j in couplings:
+            for k, c in couplings[j].items():
+                C[r, names.index(k)] = _number(c, path, f"coupling {j}.{k}")
+        else:
+            C[r, names.index(j)] = 1.0
+
+    # limits
+    joints = spec.get("joints", {})
+    lower = np.full(len(names), -np.inf)
+    upper = np.full(len(names), np.inf)
+    vel = np.full(len(names), np.inf)
+    for i, n in enumerate(names):
+        if n in tree and n not in joints:
+            jid = pm.getJointId(n)
+            iq = pm.joints[jid].idx_q
+            lo, hi = pm.lowerPositionLimit[iq], pm.upperPositionLimit[iq]
+            if np.isfinite(lo) and np.isfinite(hi) and hi > lo and not (lo <= -1e10):
+                lower[i], upper[i] = lo, hi
+            v = pm.velocityLimit[pm.joints[jid].idx_v]
+            if np.isfinite(v) and v > 0:
+                vel[i] = v
+    for n, t in joints.items():
+        if n not in names:
+            raise RobotFileError(f"{path}: [joints.{n}] is not a joint of {desc.name}; check the name")
+        if not isinstance(t, dict):
+            raise RobotFileError(f"{path}: [joints.{n}] must be a table with lower, upper, velocity")
+        i = names.index(n)
+        if "lower" in t:
+            lower[i] = _number(t["lower"], path, f"joints.{n}.lower")
+        if "upper" in t:
+            upper[i] = _number(t["upper"], path, f"joints.{n}.upper")
+        if "velocity" in t:
+            vel[i] = _number(t["velocity"], path, f"joints.{n}.velocity", positive=True)
+        if lower[i] >= upper[i]:
+            raise RobotFileError(f"{path}: joints.{n}: lower {lower[i]:g} is not below upper {upper[i]:g}")
+
+    # actuators
+    actuators = []
+    for k, a in enumerate(spec.get("actuators", [])):
+        where = f"actuators[{k}]"
+        an = str(a.get("name", f"actuator{k}"))
+        joint = str(_need(a, "joint", path, where))
+        if joint not in tree:
+            raise RobotFileError(f"{path}: actuator {an} drives unknown joint {joint}; use a joint of {desc.name}")
+        row = tuple(float(x) for x in C[tree.index(joint)])
+        actuators.append(Actuator(
+            name=an, joint=joint,
+            motors=int(_number(a.get("motors", 1), path, f"{where}.motors", positive=True)),
+            stall_torque_per_motor=_number(_need(a, "stall_torque", path, where), path, f"{an}.stall_torque", positive=True),
+            no_load_speed=_number(_need(a, "no_load_speed", path, where), path, f"{an}.no_load_speed", positive=True),
+            rotor_inertia_per_motor=_number(a.get("rotor_inertia", 0.0), path, f"{an}.rotor_inertia", nonnegative=True),
+            kp=_number(a.get("kp", 0.0), path, f"{an}.kp", nonnegative=True),
+            kd=_number(a.get("kd", 0.0), path, f"{an}.kd", nonnegative=True),
+            transmission=row,
+        ))
+    if len({a.joint for a in actuators}) != len(actuators):
+        raise RobotFileError(f"{path}: two actuators drive the same joint; give each joint one actuator group")
+    # reflected rotor inertia goes into both engines from this one place
+    for a in actuators:
+        pm.armature[pm.joints[pm.getJointId(a.joint)].idx_v] = a.armature
+        mm.dof_armature[mm.jnt_dofadr[mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_JOINT, a.joint)]] = a.armature
+
+    # the kicking leg
+    kick = spec.get("kick")
+    if not isinstance(kick, dict):
+        raise RobotFileError(f"{path}: no [kick] table; name the kicking leg's joints and frames")
+    leg = [str(j) for j in _need(kick, "leg", path, "kick")]
+    for j in leg:
+        if j not in names:
+            raise RobotFileError(f"{path}: [kick] leg names unknown joint {j}; check the name")
+    hip = str(_need(kick, "hip_pitch", path, "kick"))
+    knee = kick.get("knee")
+    for role, j in (("hip_pitch", hip), ("knee", knee)):
+        if j is not None and j not in leg:
+            raise RobotFileError(f"{path}: [kick] {role} = {j} is not one of the leg's joints")
+    frames = {}
+    for role in ("foot", "sole", "contact", "support"):
+        f = str(_need(kick, role, path, "kick"))
+        if not pm.existFrame(f):
+            raise RobotFileError(f"{path}: [kick] {role} = {f} is not a frame (body or site) of {desc.name}")
+        frames[role] = f
+    _check_chain(path, pm, tree, C, names, leg, frames)
+    sign = _number(kick.get("hip_forward_sign", 1.0), path, "kick.hip_forward_sign")
+    if sign not in (-1.0, 1.0):
+        raise RobotFileError(f"{path}: kick.hip_forward_sign must be 1 or -1")
+    kick_leg = KickLeg(joints=tuple(leg), hip_pitch=hip, knee=None if knee is None else str(knee), hip_forward_sign=sign,
+                       foot=frames["foot"], sole=frames["sole"], contact=frames["contact"], support=frames["support"])
+
+    stance = np.zeros(len(names))
+    for n, v in spec.get("stance", {}).items():
+        if n not in names:
+            raise RobotFileError(f"{path}: [stance] names unknown joint {n}")
+        stance[names.index(n)] = _number(v, path, f"stance.{n}")
+    for i, n in enumerate(names):
+        if not lower[i] <= stance[i] <= upper[i]:
+            raise RobotFileError(f"{path}: stance {n} = {stance[i]:g} is outside its limits [{lower[i]:g}, {upper[i]:g}]")
+
+    base_body = pm.frames[pm.getFrameId(pm.names[1])].name if floating else "universe"
+    return RobotModel(name=name, source=path, description=desc, floating=floating, pin_model=pm, mj_model=mm,
+                      joint_names=names, tree_joints=tree, coupling=C, lower=lower, upper=upper,
+                      velocity_limit=vel, actuators=actuators, kick=kick_leg, stance=stance, base_body=base_body)
+
+
+def _check_chain(path, pm, tree, C, names, leg, frames):
+    """The kicking leg must be one chain: every tree joint moved by a leg coordinate lies on the
+    path from the base to the foot (or on a branch carrying only parallel-mechanism mass that
+    follows a joint on that path), the leg's hip comes before its ankle, and the contact and sole
+    frames ride on the foot."""
+    foot_joint = pm.frames[pm.getFrameId(frames["foot"])].parentJoint
+    ancestors = []
+    j = foot_joint
+    while j > 0:
+        ancestors.append(pm.names[j])
+        j = pm.parents[j]
+    ancestors.reverse()
+    on_path_order = []
+    for q in leg:
+        col = names.index(q)
+        moved = [tree[r] for r in range(len(tree)) if C[r, col] != 0]
+        path_joints = [m for m in moved if m in ancestors]
+        if not path_joints:
+            raise RobotFileError(
+                f"{path}: kicking leg is not a chain: joint {q} does not move the foot {frames['foot']}; "
+                "list only joints between the trunk and the kicking foot")
+        on_path_order.append(min(ancestors.index(m) for m in path_joints))
+    if on_path_order != sorted(on_path_order):
+        raise RobotFileError(f"{path}: kicking leg is not a chain in order: list [kick] leg from hip to ankle")
+    for role in ("contact", "sole"):
+        fj = pm.frames[pm.getFrameId(frames[role])].parentJoint
+        if fj != foot_joint:
+            raise RobotFileError(f"{path}: [kick] {role} frame {frames[role]} is not on the foot {frames['foot']}")
+    support_joint = pm.frames[pm.getFrameId(frames["support"])].parentJoint
+    if support_joint == foot_joint:
+        raise RobotFileError(f"{path}: [kick] support frame {frames['support']} is on the kicking foot; use the other foot")

@@ -1,0 +1,300 @@
+"""RobotModel: one robot, both engines, from one description.
+
+A robot is a description (MJCF or URDF) read by both Pinocchio and MuJoCo, plus a TOML file that
+names what kickverify needs and the description cannot say: the independent coordinates and how
+coupled tree joints follow them, joint limits, the actuator groups with their torque-speed
+envelope and reflected rotor inertia, the kicking leg and its frames, the stance pose.
+
+Coordinates. ``q_tree`` are the 1-DoF tree joints of the description (Pinocchio order); ``q``
+(``joint_names``) are the independent coordinates. Couplings are linear and constant:
+``q_tree = coupling @ q``. For a robot without coupled joints ``coupling`` is the identity. All
+dynamics in independent coordinates follow by projection: ``M = Cᵀ M_tree C``, ``b = Cᵀ b_tree``.
+
+Actuators act on one tree joint each (as a MuJoCo motor does); their speed in independent
+coordinates is ``actuation @ dq`` and the joint torques they produce are ``actuation.T @ tau_act``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+MOVING_REFERENCE = "LOCAL_WORLD_ALIGNED"
+
+
+@dataclass(frozen=True)
+class Actuator:
+    """A group of identical motors geared onto one tree joint.
+
+    Torque-speed envelope (DC motor with back-EMF, current limited at stall): at joint speed ω
+    the torque lies in [-τ_s·min(1, 1 + ω/ω_0), τ_s·min(1, 1 − ω/ω_0)], τ_s = motors × stall
+    torque, ω_0 the no-load speed. Motoring torque falls linearly from τ_s at rest to 0 at ω_0.
+    """
+
+    name: str
+    joint: str
+    motors: int
+    stall_torque_per_motor: float
+    no_load_speed: float
+    rotor_inertia_per_motor: float
+    kp: float
+    kd: float
+    transmission: tuple[float, ...] = ()  # row of `actuation`, over RobotModel.joint_names
+
+    @property
+    def stall_torque(self) -> float:
+        return self.motors * self.stall_torque_per_motor
+
+    @property
+    def armature(self) -> float:
+        """Reflected rotor inertia of the whole group (kg m²)."""
+        return self.motors * self.rotor_inertia_per_motor
+
+    def torque_bounds(self, speed):
+        """(lower, upper) torque the group can produce at joint speed ``speed`` (arrays ok)."""
+        speed = np.asarray(speed, float)
+        ratio = speed / self.no_load_speed
+        upper = self.stall_torque * np.minimum(1.0, 1.0 - ratio)
+        lower = -self.stall_torque * np.minimum(1.0, 1.0 + ratio)
+        return lower, upper
+
+    def envelope_usage(self, torque, speed):
+        """|τ| over what the envelope allows in the direction of τ (> 1 means infeasible)."""
+        torque = np.asarray(torque, float)
+        lower, upper = self.torque_bounds(speed)
+        allowed = np.where(torque >= 0, upper, -lower)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            usage = np.where(allowed > 0, np.abs(torque) / np.where(allowed > 0, allowed, 1.0),
+                             np.where(np.abs(torque) > 0, np.inf, 0.0))
+        return usage
+
+
+@dataclass(frozen=True)
+class KickLeg:
+    """The kicking leg: its independent joints from hip to ankle and the frames the kick uses."""
+
+    joints: tuple[str, ...]
+    hip_pitch: str
+    knee: str | None
+    hip_forward_sign: float
+    foot: str
+    sole: str
+    contact: str
+    support: str
+
+
+@dataclass
+class RobotModel:
+    name: str
+    source: Path
+    description: Path
+    floating: bool
+    pin_model: object
+    mj_model: object
+    joint_names: list[str]
+    tree_joints: list[str]
+    coupling: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity_limit: np.ndarray
+    actuators: list[Actuator]
+    kick: KickLeg
+    stance: np.ndarray
+    base_body: str
+    notes: list[str] = field(default_factory=list)
+
+    # ------------------------------------------------------------------ index maps
+    def __post_init__(self):
+        import mujoco
+        import pinocchio as pin
+
+        pm, mm = self.pin_model, self.mj_model
+        self._pin = pin
+        self._mujoco = mujoco
+        self.pin_q_index = np.array([pm.joints[pm.getJointId(j)].idx_q for j in self.tree_joints])
+        self.pin_v_index = np.array([pm.joints[pm.getJointId(j)].idx_v for j in self.tree_joints])
+        self.mj_qpos_index = np.array(
+            [mm.jnt_qposadr[mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in self.tree_joints])
+        self.mj_dof_index = np.array(
+            [mm.jnt_dofadr[mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in self.tree_joints])
+        self.actuation = np.array([a.transmission for a in self.actuators]).reshape(len(self.actuators), self.nq)
+        self._pin_data = pm.createData()
+
+    @property
+    def nq(self) -> int:
+        """Number of independent joint coordinates (without the floating base)."""
+        return len(self.joint_names)
+
+    @property
+    def dof(self) -> int:
+        return self.nq + (6 if self.floating else 0)
+
+    def index(self, joint: str) -> int:
+        return self.joint_names.index(joint)
+
+    def actuator(self, name: str) -> Actuator:
+        return next(a for a in self.actuators if a.name == name)
+
+    # ------------------------------------------------------------------ configurations
+    def pin_configuration(self, q, base_pos=(0.0, 0.0, 0.0), base_quat_xyzw=(0.0, 0.0, 0.0, 1.0)):
+        """Pinocchio configuration for independent coordinates ``q`` and the base pose."""
+        out = self._pin.neutral(self.pin_model)
+        if self.floating:
+            out[:3] = base_pos
+            out[3:7] = base_quat_xyzw
+        out[self.pin_q_index] = self.coupling @ np.asarray(q, float)
+        return out
+
+    def pin_velocity(self, dq, base_twist_local=(0.0,) * 6):
+        out = np.zeros(self.pin_model.nv)
+        if self.floating:
+            out[:6] = base_twist_local
+        out[self.pin_v_index] = self.coupling @ np.asarray(dq, float)
+        return out
+
+    def mj_qpos(self, q, base_pos=(0.0, 0.0, 0.0), base_quat_wxyz=(1.0, 0.0, 0.0, 0.0)):
+        out = np.array(self.mj_model.qpos0, float)
+        if self.floating:
+            out[:3] = base_pos
+            out[3:7] = base_quat_wxyz
+        out[self.mj_qpos_index] = self.coupling @ np.asarray(q, float)
+        return out
+
+    def mj_qvel(self, dq, base_lin_world=(0.0,) * 3, base_ang_local=(0.0,) * 3):
+        out = np.zeros(self.mj_model.nv)
+        if self.floating:
+            out[:3] = base_lin_world
+            out[3:6] = base_ang_local
+        out[self.mj_dof_index] = self.coupling @ np.asarray(dq, float)
+        return out
+
+    def pin_projection(self) -> np.ndarray:
+        """P with v_pin = P [base twist (local); dq] (velocities of independent coordinates)."""
+        nb = 6 if self.floating else 0
+        out = np.zeros((self.pin_model.nv, nb + self.nq))
+        out[:nb, :nb] = np.eye(nb)
+        out[self.pin_v_index, nb:] = self.coupling
+        return out
+
+    def mj_projection(self, base_rotation=np.eye(3)) -> np.ndarray:
+        """P with v_mj = P [base twist (local linear, local angular); dq]. MuJoCo's free joint
+        takes the linear velocity in the world frame, hence the rotation."""
+        nb = 6 if self.floating else 0
+        out = np.zeros((self.mj_model.nv, nb + self.nq))
+        if self.floating:
+            out[:3, :3] = base_rotation
+            out[3:6, 3:6] = np.eye(3)
+        out[self.mj_dof_index, nb:] = self.coupling
+        return out
+
+    def clip(self, q):
+        return np.clip(q, self.lower, self.upper)
+
+    # ------------------------------------------------------------------ derived figures
+    def total_mass(self) -> float:
+        return float(sum(inertia.mass for inertia in self.pin_model.inertias))
+
+    def stance_base_position(self) -> np.ndarray:
+        """Base position that puts the lower sole of the stance pose on the floor (z = 0)."""
+        pin = self._pin
+        q = self.pin_configuration(self.stance)
+        pin.framesForwardKinematics(self.pin_model, self._pin_data, q)
+        soles = [self._pin_data.oMf[self.pin_model.getFrameId(f)].translation for f in (self.kick.sole, self.kick.support)]
+        base = np.zeros(3)
+        base[2] = -min(s[2] for s in soles)
+        return base
+
+    def stance_configuration(self) -> np.ndarray:
+        return self.pin_configuration(self.stance, self.stance_base_position() if self.floating else (0, 0, 0))
+
+    def mass_matrix(self, q, dq=None, base=None) -> np.ndarray:
+        """Joint-space mass matrix in independent coordinates with the base fixed (links and
+        reflected rotor inertia)."""
+        pin = self._pin
+        qp = self.pin_configuration(q) if base is None else base
+        M = pin.crba(self.pin_model, self._pin_data, qp)
+        M = np.triu(M) + np.triu(M, 1).T
+        C = np.zeros((self.pin_model.nv, self.nq))
+        C[self.pin_v_index] = self.coupling
+        return C.T @ M @ C
+
+    def leg_inertia_about_hip(self, q=None, include_rotor=False) -> float:
+        """Inertia of the kicking leg about the hip pitch axis for a rotation of the hip pitch
+        coordinate alone (the other joints held), trunk fixed: e_hipᵀ M e_hip."""
+        q = self.stance if q is None else q
+        armature = np.array(self.pin_model.armature)
+        if not include_rotor:
+            self.pin_model.armature[:] = 0.0
+        try:
+            M = self.mass_matrix(q)
+        finally:
+            self.pin_model.armature[:] = armature
+        i = self.index(self.kick.hip_pitch)
+        return float(M[i, i])
+
+    def frame_position(self, frame: str, q_pin) -> np.ndarray:
+        pin = self._pin
+        pin.framesForwardKinematics(self.pin_model, self._pin_data, q_pin)
+        return np.array(self._pin_data.oMf[self.pin_model.getFrameId(frame)].translation)
+
+    def centre_of_mass(self, q_pin) -> np.ndarray:
+        return np.array(self._pin.centerOfMass(self.pin_model, self._pin_data, q_pin))
+
+    def height(self) -> float:
+        """Top of the highest collision geometry with straight legs, soles on the floor."""
+        mujoco = self._mujoco
+        m = self.mj_model
+        d = mujoco.MjData(m)
+        d.qpos[:] = self.mj_qpos(np.zeros(self.nq))
+        mujoco.mj_kinematics(m, d)
+        sole_z = min(d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, s)][2]
+                     for s in (self.kick.sole, self.kick.support)) if self._has_sites() else None
+        top = max(d.geom_xpos[g][2] + m.geom_rbound[g] for g in range(m.ngeom) if m.geom_bodyid[g] > 0)
+        if sole_z is None:
+            sole_z = min(d.geom_xpos[g][2] - m.geom_rbound[g] for g in range(m.ngeom) if m.geom_bodyid[g] > 0)
+        return float(top - sole_z)
+
+    def _has_sites(self) -> bool:
+        mujoco = self._mujoco
+        return all(mujoco.mj_name2id(self.mj_model, mujoco.mjtObj.mjOBJ_SITE, s) >= 0
+                   for s in (self.kick.sole, self.kick.support))
+
+    def joint_torque_limits(self) -> np.ndarray:
+        """Largest torque each independent joint can get at rest with the other joints' torques
+        free: Σ over actuators of |transmission| × stall torque (virtual work)."""
+        out = np.zeros(self.nq)
+        for a in self.actuators:
+            out += np.abs(np.array(a.transmission)) * a.stall_torque
+        return out
+
+    def summary(self) -> dict:
+        """Everything `kickverify robot show` prints, as plain data."""
+        q_pin = self.stance_configuration()
+        torque = self.joint_torque_limits()
+        joints = [dict(name=n, lower=float(self.lower[i]), upper=float(self.upper[i]),
+                       velocity_limit=float(self.velocity_limit[i]), torque_limit=float(torque[i]),
+                       stance=float(self.stance[i]))
+                  for i, n in enumerate(self.joint_names)]
+        actuators = [dict(name=a.name, joint=a.joint,
+                          drives={n: c for n, c in zip(self.joint_names, a.transmission) if c != 0},
+                          motors=a.motors, stall_torque_nm=a.stall_torque, no_load_speed_rad_s=a.no_load_speed,
+                          rotor_inertia_kgm2=a.armature, kp=a.kp, kd=a.kd)
+                     for a in self.actuators]
+        return dict(
+            name=self.name,
+            description=str(self.description),
+            dof=self.dof,
+            floating_base=self.floating,
+            joints=joints,
+            actuators=actuators,
+            total_mass_kg=self.total_mass(),
+            height_m=self.height(),
+            com_stance_m=self.centre_of_mass(q_pin).tolist(),
+            kick_leg=dict(joints=list(self.kick.joints), hip_pitch=self.kick.hip_pitch, knee=self.kick.knee,
+                          contact=self.kick.contact, support=self.kick.support),
+            leg_inertia_hip_kgm2=self.leg_inertia_about_hip(),
+            leg_inertia_hip_with_rotors_kgm2=self.leg_inertia_about_hip(include_rotor=True),
+            notes=list(self.notes),
+        )
