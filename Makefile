@@ -1,0 +1,37 @@
+# kickverify: `make test` and `make report` are the whole set-up on a fresh machine.
+# Each (re)creates .venv when it is missing or older than pyproject.toml, installs the package
+# (which compiles the Pinocchio->CasADi bridge) with what its tests need, then runs.
+
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.kickverify-installed
+BRIDGE := CMakeLists.txt $(wildcard kickverify/ocp/bridge/*.cpp kickverify/ocp/bridge/*.hpp kickverify/ocp/bridge/*.h)
+PYTEST_ARGS ?=
+
+.PHONY: test report install clean bench
+
+install: $(STAMP)
+
+$(VENV)/.created: pyproject.toml
+	rm -rf $(VENV)
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	touch $@
+
+$(STAMP): $(VENV)/.created $(BRIDGE)
+	@echo "installing kickverify and its test dependencies into $(VENV) (compiles the bridge: a few minutes)"
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $@
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q $(PYTEST_ARGS)
+
+report: $(STAMP)
+	$(BIN)/kickverify report --out report
+
+bench: $(STAMP)
+	for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+clean:
+	rm -rf $(VENV) build report

@@ -1,0 +1,70 @@
+"""Writing output without leaving half-written files behind."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+
+from kickverify.errors import OutputError
+
+
+def check_writable_dir(out: str | os.PathLike) -> Path:
+    """The directory ``out`` can be created or replaced; raises OutputError otherwise."""
+    out = Path(out)
+    parent = out.resolve().parent
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"output {out} exists and is not a directory; choose another --out")
+    if not parent.exists():
+        raise OutputError(f"cannot write {out}: its parent {parent} does not exist; create it or choose another --out")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write {out}: {parent} is not writable; choose another --out")
+    return out
+
+
+@contextmanager
+def staged_dir(out: str | os.PathLike):
+    """Yield a temporary directory beside ``out``; on success it replaces ``out`` in one rename,
+    on failure it is removed and ``out`` is left as it was."""
+    out = check_writable_dir(out)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.resolve().parent))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    old = None
+    if out.exists():
+        old = out.resolve().parent / f".{out.name}.old.{os.getpid()}"
+        os.replace(out, old)
+    os.replace(tmp, out)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def check_writable_file(path: str | os.PathLike) -> Path:
+    path = Path(path)
+    parent = path.resolve().parent
+    if path.is_dir():
+        raise OutputError(f"output {path} is a directory; give a file name")
+    if not parent.exists():
+        raise OutputError(f"cannot write {path}: directory {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"cannot write {path}: {parent} is not writable")
+    return path
+
+
+def write_atomic(path: str | os.PathLike, data: bytes | str) -> None:
+    """Write a file via a temporary file and a rename."""
+    path = check_writable_file(path)
+    mode = "wb" if isinstance(data, bytes) else "w"
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.resolve().parent)
+    try:
+        with os.fdopen(fd, mode) as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
