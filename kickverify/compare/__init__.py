@@ -1,0 +1,1 @@
+"""Comparison: the feasibility audit and the MuJoCo replay with a ball."""
