@@ -1,0 +1,27 @@
+"""The paper's kick (Ficht & Behnke 2024, §II): phase timing, swing angle, foot offsets.
+
+:mod:`kickverify.analytic.phases` is pure math (no robot): the four-phase plan and the
+piecewise-constant-acceleration swing-angle trajectory θ_l(t).
+"""
+
+from kickverify.analytic.phases import (
+    DEFAULT_THETA_EXT,
+    ON_THE_WAY_OPTIONS,
+    PHASE_LABELS,
+    PhasePlan,
+    knee_modifier,
+    plan_phases,
+    theta_kick_contact,
+    theta_kick_paper,
+)
+
+__all__ = [
+    "DEFAULT_THETA_EXT",
+    "ON_THE_WAY_OPTIONS",
+    "PHASE_LABELS",
+    "PhasePlan",
+    "knee_modifier",
+    "plan_phases",
+    "theta_kick_contact",
+    "theta_kick_paper",
+]
