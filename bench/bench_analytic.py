@@ -31,6 +31,21 @@ SPEC = dict(ball_radius=0.11, ball_distance=0.2, hip_height=0.6, omega_kick=5.0,
 EXTRA_BENCHMARKS: list[tuple[str, Callable, float | None]] = []
 
 
+def _make_joint_trajectory(plan):
+    """Full analytic joint trajectory on the OP2X at 1 kHz: IK, exact rates, RNEA (target < 0.5 s).
+    The plan argument is unused: generate() plans the OP2X's own default kick."""
+    from kickverify.analytic import generate
+    from kickverify.robot import load_robot
+    from kickverify.spec import KickSpec
+
+    robot = load_robot("op2x")
+    robot.leg_model()
+    return lambda: generate(robot, KickSpec())
+
+
+EXTRA_BENCHMARKS.append(("analytic joint trajectory with IK, OP2X, 1 kHz", _make_joint_trajectory, 0.5))
+
+
 def time_callable(fn: Callable[[], object], number: int, repeats: int) -> float:
     """Median over ``repeats`` of the mean time of one call of ``fn`` over ``number`` calls, s."""
     fn()                                                     # warm up

@@ -58,6 +58,67 @@ def cmd_robot_show(args) -> int:
     return 0
 
 
+def _spec_from_args(args):
+    from kickverify.spec import load_spec
+
+    spec = load_spec(args.spec)
+    return spec.with_overrides(ball_distance=args.ball_distance, ball_radius=args.ball_radius,
+                               hip_height=args.hip_height, omega_kick=args.omega, torque_hip=args.torque,
+                               inertia_leg=args.inertia, theta_ext=args.theta_ext)
+
+
+def _add_spec_flags(p) -> None:
+    p.add_argument("--robot", default="op2x", help="built-in name (op2x) or robot TOML file")
+    p.add_argument("--spec", default=None, help="kick spec TOML ([kick] table)")
+    p.add_argument("--ball-distance", type=float, help="x_b, m: toe contact point to ball centre")
+    p.add_argument("--ball-radius", type=float, help="r_b, m")
+    p.add_argument("--hip-height", type=float, help="z_h, m")
+    p.add_argument("--omega", type=float, help="omega_k, rad/s")
+    p.add_argument("--torque", type=float, help="tau_h, N m")
+    p.add_argument("--inertia", type=float, help="I_l, kg m^2")
+    p.add_argument("--theta-ext", type=float, help="theta_ext, rad")
+
+
+def print_analytic(f: dict) -> None:
+    print("analytic maximum-impulse kick (Ficht & Behnke 2024)")
+    print(f"  {'phase':10s} {'angle (rad)':>22s} {'duration (s)':>13s}")
+    print(f"  {'prepare':10s} {'theta_pre = ' + format(f['theta_pre'], '+.4f'):>22s} {f['t_pre']:13.4f}   ({f['prepare_case']})")
+    print(f"  {'swing':10s} {'theta_k = ' + format(f['theta_kick'], '+.4f'):>22s} {f['t_swing']:13.4f}   (theta_sw = {f['theta_swing']:.4f})")
+    print(f"  {'continue':10s} {'theta_ret = ' + format(f['theta_ret'], '+.4f'):>22s} {f['t_ext']:13.4f}")
+    print(f"  {'return':10s} {'theta_post = ' + format(f['theta_post'], '+.4f'):>22s} {f['t_ret']:13.4f}")
+    print(f"  t_k = {f['t_kick']:.4f} s, f_g = {f['f_gait']:.4f} Hz, impact at {f['t_impact']:.4f} s")
+    print(f"  omega_k = {f['omega_kick']:.4f} rad/s, alpha_k = {f['alpha_kick']:.3f} rad/s^2, tau_h = {f['torque_hip']:.3f} N m")
+    print(f"  I_l = {f['inertia_leg']:.4f} kg m^2 used; full model {f['inertia_leg_full']:.4f} (links + rotors), "
+          f"links only {f['inertia_leg_links']:.4f}, five-mass {f['inertia_leg_five_mass']:.4f}")
+    print(f"  theta_k by eq (1) as read: {f['theta_kick_paper']:.4f} rad (exact contact angle used)")
+    print(f"  foot speed at impact {f['impact_foot_speed']:.4f} m/s along the kick")
+    for k, why in f["defaults_used"].items():
+        print(f"  default {k}: {why}")
+
+
+def cmd_analytic(args) -> int:
+    from kickverify.analytic import generate
+    from kickverify.reports.output import check_writable_file
+    from kickverify.robot import load_robot
+
+    if args.out:
+        check_writable_file(args.out)
+    robot = load_robot(args.robot)
+    kick = generate(robot, _spec_from_args(args))
+    figures = kick.figures()
+    figures["inertia_leg"] = kick.plan.inertia_leg
+    if args.out:
+        kick.trajectory.save(args.out)
+        figures["trajectory_file"] = args.out
+    if args.json:
+        print(json.dumps(figures, indent=2))
+    else:
+        print_analytic(figures)
+        if args.out:
+            print(f"  trajectory written to {args.out} ({len(kick.trajectory.t)} samples)")
+    return 0
+
+
 def cmd_report(args) -> int:
     from kickverify.reports import run_report
 
@@ -75,6 +136,12 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("robot", help="built-in name (op2x) or robot TOML file")
     show.add_argument("--json", action="store_true", help="machine-readable output")
     show.set_defaults(func=cmd_robot_show)
+
+    ana = sub.add_parser("analytic", help="the paper's kick on a robot: phase table and trajectory")
+    _add_spec_flags(ana)
+    ana.add_argument("--out", default=None, help="write the KickTrajectory (.npz)")
+    ana.add_argument("--json", action="store_true", help="machine-readable output")
+    ana.set_defaults(func=cmd_analytic)
 
     rep = sub.add_parser("report", help="run the whole chain and write the comparison report")
     rep.add_argument("--robot", default="op2x", help="built-in name or robot TOML (default op2x)")

@@ -25,3 +25,7 @@ __all__ = [
     "theta_kick_contact",
     "theta_kick_paper",
 ]
+
+from kickverify.analytic.joint import AnalyticKick, generate  # noqa: E402
+
+__all__ += ["AnalyticKick", "generate"]

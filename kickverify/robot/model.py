@@ -298,3 +298,81 @@ class RobotModel:
             leg_inertia_hip_with_rotors_kgm2=self.leg_inertia_about_hip(include_rotor=True),
             notes=list(self.notes),
         )
+
+
+@dataclass
+class LegModel:
+    """The kicking leg alone with the trunk and everything else fixed at the stance pose: a
+    fixed-base Pinocchio model (the analytic kick's and the OCP's assumption).
+
+    ``coupling`` maps the leg's independent coordinates ``joint_names`` to this model's tree
+    joints (in this model's order): q_tree = coupling @ q.
+    """
+
+    pin_model: object
+    joint_names: list[str]
+    coupling: np.ndarray
+    q_stance: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity_limit: np.ndarray
+    actuators: list
+    actuation: np.ndarray  # actuator speed = actuation @ dq (leg coordinates)
+    contact: str
+    sole: str
+    hip_pitch: str
+    knee: str | None
+    hip_forward_sign: float
+
+    def __post_init__(self):
+        self.data = self.pin_model.createData()
+        self.contact_id = self.pin_model.getFrameId(self.contact)
+        self.sole_id = self.pin_model.getFrameId(self.sole)
+
+    @property
+    def nq(self) -> int:
+        return len(self.joint_names)
+
+    def index(self, joint: str) -> int:
+        return self.joint_names.index(joint)
+
+    def tree_q(self, q):
+        return self.coupling @ np.asarray(q, float)
+
+
+def _leg_model(self: RobotModel) -> LegModel:
+    import pinocchio as pin
+
+    cached = getattr(self, "_leg_model_cache", None)
+    if cached is not None:
+        return cached
+    leg_cols = [self.index(j) for j in self.kick.joints]
+    moved = np.any(self.coupling[:, leg_cols] != 0, axis=1)
+    for r, name in enumerate(self.tree_joints):
+        if moved[r] and np.any(np.delete(self.coupling[r], leg_cols) != 0):
+            raise ValueError(f"tree joint {name} couples the kicking leg with other joints")
+    keep = [self.tree_joints[r] for r in range(len(self.tree_joints)) if moved[r]]
+    pm = self.pin_model
+    lock = [pm.getJointId(n) for n in self.tree_joints if n not in keep]
+    if self.floating:
+        lock = [1] + lock
+    q_ref = self.stance_configuration()
+    reduced = pin.buildReducedModel(pm, lock, q_ref)
+    order = [reduced.names[j] for j in range(1, reduced.njoints)]
+    rows = [self.tree_joints.index(n) for n in order]
+    C = self.coupling[np.ix_(rows, leg_cols)]
+    for a in self.actuators:
+        if a.joint in order:
+            reduced.armature[reduced.joints[reduced.getJointId(a.joint)].idx_v] = a.armature
+    acts = [a for a in self.actuators if a.joint in order]
+    A = np.array([[a.transmission[c] for c in leg_cols] for a in acts])
+    leg = LegModel(pin_model=reduced, joint_names=list(self.kick.joints), coupling=C,
+                   q_stance=self.stance[leg_cols].copy(), lower=self.lower[leg_cols].copy(),
+                   upper=self.upper[leg_cols].copy(), velocity_limit=self.velocity_limit[leg_cols].copy(),
+                   actuators=acts, actuation=A, contact=self.kick.contact, sole=self.kick.sole,
+                   hip_pitch=self.kick.hip_pitch, knee=self.kick.knee, hip_forward_sign=self.kick.hip_forward_sign)
+    self._leg_model_cache = leg
+    return leg
+
+
+RobotModel.leg_model = _leg_model
