@@ -1,0 +1,95 @@
+"""Feasibility audit of a KickTrajectory: torques and speeds against each actuator's envelope,
+joints against their limits, and whether the ball is reached.
+
+The trajectory's torques are inverse dynamics with the trunk fixed (``KickTrajectory.tau``, in the
+leg's independent coordinates). Actuator torques follow from virtual work, τ = Aᵀ τ_act, and
+actuator speeds from ω_act = A dq, with A the leg's actuation matrix (``RobotModel.leg_model``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from kickverify.errors import TrajectoryFileError
+
+TOL = 1e-9
+
+
+@dataclass
+class Check:
+    name: str
+    passed: bool
+    value: float
+    limit: float
+    detail: str
+
+
+@dataclass
+class ActuatorAudit:
+    name: str
+    peak_usage: float          #: max over time of |τ| / envelope torque in τ's direction
+    peak_torque: float         #: N m, max |τ_act|
+    peak_speed: float          #: rad/s, max |ω_act|
+    time_of_peak_usage: float  #: s
+    torque: np.ndarray = field(repr=False)
+    speed: np.ndarray = field(repr=False)
+
+
+@dataclass
+class Audit:
+    source: str
+    feasible: bool
+    checks: list[Check]
+    actuators: list[ActuatorAudit]
+    max_usage: float
+
+    def failed(self) -> list[Check]:
+        return [c for c in self.checks if not c.passed]
+
+    def to_dict(self) -> dict:
+        return dict(source=self.source, feasible=self.feasible, max_torque_over_envelope=self.max_usage,
+                    checks=[asdict(c) for c in self.checks],
+                    actuators=[dict(name=a.name, peak_usage=a.peak_usage, peak_torque=a.peak_torque,
+                                    peak_speed=a.peak_speed, time_of_peak_usage=a.time_of_peak_usage)
+                               for a in self.actuators])
+
+
+def audit(robot, trajectory) -> Audit:
+    """Check a kick against the robot's limits along the whole motion."""
+    leg = robot.leg_model()
+    if list(trajectory.joint_names) != list(leg.joint_names):
+        raise TrajectoryFileError(f"trajectory joints {trajectory.joint_names} are not robot {robot.name}'s kicking leg "
+                                  f"{leg.joint_names}; give the --robot the trajectory was made for")
+    A = leg.actuation
+    tau_act = np.linalg.lstsq(A.T, trajectory.tau.T, rcond=None)[0].T  # (N, n_act)
+    speed_act = trajectory.v @ A.T
+    checks, acts = [], []
+    for k, a in enumerate(leg.actuators):
+        usage = a.envelope_usage(tau_act[:, k], speed_act[:, k])
+        i = int(np.argmax(usage))
+        acts.append(ActuatorAudit(a.name, float(usage[i]), float(np.abs(tau_act[:, k]).max()),
+                                  float(np.abs(speed_act[:, k]).max()), float(trajectory.t[i]),
+                                  tau_act[:, k], speed_act[:, k]))
+        checks.append(Check(f"envelope {a.name}", bool(usage[i] <= 1 + TOL), float(usage[i]), 1.0,
+                            f"peak torque {tau_act[i, k]:+.2f} N m at {speed_act[i, k]:+.3f} rad/s (t = {trajectory.t[i]:.3f} s)"))
+        peak = float(np.abs(speed_act[:, k]).max())
+        checks.append(Check(f"speed {a.name}", bool(peak <= a.no_load_speed + TOL), peak, a.no_load_speed,
+                            f"peak actuator speed {peak:.3f} rad/s, no-load speed {a.no_load_speed:.3f} rad/s"))
+    for j, name in enumerate(leg.joint_names):
+        q = trajectory.q[:, j]
+        lo, hi = leg.lower[j], leg.upper[j]
+        worst = float(max(lo - q.min(), q.max() - hi, 0.0))
+        checks.append(Check(f"range {name}", worst <= TOL, float(q.min() if lo - q.min() > q.max() - hi else q.max()),
+                            float(lo if lo - q.min() > q.max() - hi else hi),
+                            f"q in [{q.min():.3f}, {q.max():.3f}] rad, limits [{lo:.3f}, {hi:.3f}]"))
+        vmax = float(np.abs(trajectory.v[:, j]).max())
+        checks.append(Check(f"velocity {name}", bool(vmax <= leg.velocity_limit[j] + TOL), vmax, float(leg.velocity_limit[j]),
+                            f"peak {vmax:.3f} rad/s, limit {leg.velocity_limit[j]:.3f} rad/s"))
+    reached = bool(trajectory.t[0] <= trajectory.impact_time <= trajectory.t[-1] and trajectory.impact_foot_speed > 0)
+    checks.append(Check("ball reached", reached, float(trajectory.impact_foot_speed), 0.0,
+                        f"impact at {trajectory.impact_time:.3f} s, foot speed {trajectory.impact_foot_speed:.3f} m/s"))
+    max_usage = max(a.peak_usage for a in acts) if acts else 0.0
+    return Audit(source=trajectory.source, feasible=all(c.passed for c in checks), checks=checks, actuators=acts,
+                 max_usage=float(max_usage))
