@@ -1,4 +1,9 @@
-"""The MuJoCo and Pinocchio models of a robot agree (same independent coordinates)."""
+"""The MuJoCo and Pinocchio models of a robot agree (same independent coordinates).
+
+Run for the built-in OP2X (MJCF) and the example Unitree G1 (URDF, examples/g1.toml)."""
+
+import functools
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -7,6 +12,19 @@ import pytest
 
 N_CONFIGS = 50
 TOL = 1e-6
+G1_TOML = Path(__file__).resolve().parents[1] / "examples" / "g1.toml"
+
+
+@functools.lru_cache(maxsize=None)
+def _g1():
+    from kickverify.robot import load_robot
+
+    return load_robot(G1_TOML)
+
+
+@pytest.fixture(scope="module", params=["op2x", "g1"])
+def robot(request):
+    return request.getfixturevalue("op2x") if request.param == "op2x" else _g1()
 
 
 def rel(a, b):
@@ -40,17 +58,16 @@ def engines_at(robot, q, dq, pos, quat_xyzw, twist):
 
 
 @pytest.fixture(scope="module")
-def states(op2x):
+def states(robot):
     rng = np.random.default_rng(20241013)
-    return [random_state(op2x, rng) for _ in range(N_CONFIGS)]
+    return [random_state(robot, rng) for _ in range(N_CONFIGS)]
 
 
-def test_total_mass(op2x):
-    assert rel(op2x.total_mass(), op2x.mj_model.body_mass.sum()) < 1e-12
+def test_total_mass(robot):
+    assert rel(robot.total_mass(), robot.mj_model.body_mass.sum()) < 1e-12
 
 
-def test_com_mass_matrix_gravity_bias_contact(op2x, states):
-    robot = op2x
+def test_com_mass_matrix_gravity_bias_contact(robot, states):
     site = mujoco.mj_name2id(robot.mj_model, mujoco.mjtObj.mjOBJ_SITE, robot.kick.contact)
     fid = robot.pin_model.getFrameId(robot.kick.contact)
     worst = {}
@@ -91,19 +108,20 @@ def test_com_mass_matrix_gravity_bias_contact(op2x, states):
         assert value < TOL, f"{key}: relative error {value:.2e}"
 
 
-def test_couplings_hold_in_mujoco(op2x, states):
+def test_couplings_hold_in_mujoco(op2x):
     """The parallelogram couplings are MuJoCo joint equalities: a state built from independent
     coordinates satisfies them (zero constraint violation)."""
     robot = op2x
-    for q, dq, pos, quat, twist in states[:5]:
+    rng = np.random.default_rng(20241013)
+    for q, dq, pos, quat, twist in [random_state(robot, rng) for _ in range(5)]:
         *_, mm, md, _ = engines_at(robot, q, dq, pos, quat, twist)
         eq = md.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
         assert eq.sum() == mm.neq
         assert np.abs(md.efc_pos[eq]).max() < 1e-12
 
 
-def test_armature_from_toml_in_both_engines(op2x):
-    for a in op2x.actuators:
-        i = op2x.tree_joints.index(a.joint)
-        assert op2x.pin_model.armature[op2x.pin_v_index[i]] == pytest.approx(a.armature)
-        assert op2x.mj_model.dof_armature[op2x.mj_dof_index[i]] == pytest.approx(a.armature)
+def test_armature_from_toml_in_both_engines(robot):
+    for a in robot.actuators:
+        i = robot.tree_joints.index(a.joint)
+        assert robot.pin_model.armature[robot.pin_v_index[i]] == pytest.approx(a.armature)
+        assert robot.mj_model.dof_armature[robot.mj_dof_index[i]] == pytest.approx(a.armature)

@@ -93,7 +93,86 @@ def _check_description(desc: Path, toml_path: Path) -> str:
     raise RobotFileError(f"{desc}: root element <{root.tag}> is neither <robot> (URDF) nor <mujoco> (MJCF)")
 
 
-def _load_engines(desc: Path, kind: str, floating: bool):
+def _description_path(path: Path, robot: dict) -> Path:
+    """[robot] description, relative to the TOML file, or, with ``description_package``, relative
+    to the install location of that installed Python distribution (its name as pip knows it), so
+    that a description shipped in a wheel (e.g. example-robot-data's URDFs) is found wherever the
+    wheel is installed. Nothing is fetched: the distribution must be installed."""
+    rel = str(_need(robot, "description", path, "robot"))
+    package = robot.get("description_package")
+    if package is None:
+        return (path.parent / rel).resolve()
+    from importlib import metadata
+
+    try:
+        dist = metadata.distribution(str(package))
+    except metadata.PackageNotFoundError:
+        raise RobotFileError(
+            f"{path}: [robot] description_package {package!r} is not installed; "
+            f"install it (pip install {package}) or give a description relative to this file") from None
+    desc = Path(dist.locate_file(rel)).resolve()
+    if not desc.exists():
+        raise RobotFileError(f"{path}: {rel} is not a file of the installed {package} {dist.version} ({desc}); "
+                             "fix [robot] description")
+    return desc
+
+
+def _vector(value, n: int, path: Path, what: str) -> np.ndarray:
+    if not isinstance(value, list) or len(value) != n:
+        raise RobotFileError(f"{path}: {what} = {value!r} must be a list of {n} numbers")
+    return np.array([_number(x, path, f"{what}[{i}]") for i, x in enumerate(value)])
+
+
+def _add_frames(pm, frames: dict, path: Path, desc: Path) -> None:
+    """[frames]: extra frames fixed on a link, ``name = { parent = "link or frame", position =
+    [x, y, z], rpy = [r, p, y] }`` (m, rad; in the parent frame), added to Pinocchio as
+    operational frames. MuJoCo gets them as sites (see _site_placements)."""
+    import pinocchio as pin
+
+    if not isinstance(frames, dict):
+        raise RobotFileError(f"{path}: [frames] must be a table of name = {{ parent, position }}")
+    for name, t in frames.items():
+        if not isinstance(t, dict):
+            raise RobotFileError(f"{path}: frames.{name} must be a table {{ parent = ..., position = [x, y, z] }}")
+        unknown = set(t) - {"parent", "position", "rpy"}
+        if unknown:
+            raise RobotFileError(f"{path}: frames.{name} has unknown key(s) {', '.join(sorted(unknown))}; "
+                                 "use parent, position, rpy")
+        parent = str(_need(t, "parent", path, f"frames.{name}"))
+        if pm.existFrame(name):
+            raise RobotFileError(f"{path}: frames.{name}: {desc.name} already has a frame {name}; choose another name")
+        if not pm.existFrame(parent):
+            raise RobotFileError(f"{path}: frames.{name}: parent {parent} is not a link (or frame) of {desc.name}")
+        pos = _vector(t.get("position", [0.0, 0.0, 0.0]), 3, path, f"frames.{name}.position")
+        rpy = _vector(t.get("rpy", [0.0, 0.0, 0.0]), 3, path, f"frames.{name}.rpy")
+        pf = pm.getFrameId(parent)
+        placement = pm.frames[pf].placement * pin.SE3(pin.rpy.rpyToMatrix(*rpy), pos)
+        pm.addFrame(pin.Frame(str(name), pm.frames[pf].parentJoint, pf, placement, pin.FrameType.OP_FRAME))
+
+
+def _site_placements(pm, names) -> list:
+    """For each Pinocchio frame in ``names``: (name, MuJoCo body name or None for the world,
+    placement in that body). The body is the one moved by the frame's parent joint: the
+    Pinocchio BODY frame hanging directly off that joint, which both importers name alike
+    (MuJoCo fuses links on fixed joints into that body, so it is the only one sure to exist)."""
+    import pinocchio as pin
+
+    out = []
+    for name in names:
+        frame = pm.frames[pm.getFrameId(name)]
+        j = frame.parentJoint
+        if j == 0:
+            out.append((name, None, frame.placement))
+            continue
+        body = next((f for f in pm.frames if f.type == pin.FrameType.BODY and f.parentJoint == j
+                     and pm.frames[f.parentFrame].type == pin.FrameType.JOINT), None)
+        if body is None:
+            raise RobotFileError(f"frame {name}: joint {pm.names[j]} moves no body; attach the frame to a link")
+        out.append((name, body.name, body.placement.inverse() * frame.placement))
+    return out
+
+
+def _load_engines(desc: Path, kind: str, floating: bool, frames: dict, site_names, path: Path):
     import mujoco
     import pinocchio as pin
 
@@ -102,30 +181,72 @@ def _load_engines(desc: Path, kind: str, floating: bool):
             pm = pin.buildModelFromMJCF(str(desc))
             if not floating and pm.joints[1].shortname() == "JointModelFreeFlyer":
                 raise RobotFileError(f"{desc}: has a free joint but the TOML says base = 'fixed'")
-            mm = mujoco.MjModel.from_xml_path(str(desc))
+            spec = mujoco.MjSpec.from_file(str(desc))
         else:
             pm = pin.buildModelFromUrdf(str(desc), pin.JointModelFreeFlyer()) if floating else pin.buildModelFromUrdf(str(desc))
-            mm = _mujoco_from_urdf(desc, floating)
+            spec = _mujoco_spec_from_urdf(desc, floating, pm.names[1] if floating else None)
     except RobotFileError:
         raise
     except Exception as exc:  # both parsers raise plain exceptions with long messages
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise RobotFileError(f"{desc}: cannot be loaded ({first})") from None
+    _add_frames(pm, frames, path, desc)
+    # frames the kick needs as MuJoCo sites: user frames, and [kick] frames MuJoCo lacks
+    wanted = [n for n in dict.fromkeys(site_names) if pm.existFrame(n) and spec.site(n) is None]
+    try:
+        for name, body, placement in _site_placements(pm, wanted):
+            target = spec.worldbody if body is None else spec.body(body)
+            if target is None:
+                raise RobotFileError(f"{desc}: frame {name} rides on body {body}, which MuJoCo does not have")
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, np.ascontiguousarray(placement.rotation).reshape(-1))
+            target.add_site(name=name, pos=np.array(placement.translation), quat=quat)
+        mm = spec.compile()
+    except RobotFileError:
+        raise
+    except Exception as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise RobotFileError(f"{desc}: MuJoCo cannot compile it ({first})") from None
     return pm, mm
 
 
-def _mujoco_from_urdf(desc: Path, floating: bool):
-    """MuJoCo model from a URDF: MuJoCo's own URDF reader, visual meshes dropped, a floor and
-    (for a floating base) a free joint added with MjSpec."""
+def _mesh_file(uri: str, desc: Path) -> str:
+    """A URDF mesh reference as a path MuJoCo can open. ``package://NAME/REL`` is resolved the
+    ROS way without ROS: NAME is a folder that holds the URDF (at any depth) or sits beside one
+    of its ancestors. ``file://`` URIs lose their scheme; plain relative paths stay relative
+    to the URDF (MuJoCo resolves them there)."""
+    if uri.startswith("file://"):
+        return uri[len("file://"):]
+    if not uri.startswith("package://"):
+        return uri
+    name, _, rel = uri[len("package://"):].partition("/")
+    for folder in (desc.parent, *desc.parent.parents):
+        for candidate in ((folder / rel) if folder.name == name else None, folder / name / rel):
+            if candidate is not None and candidate.is_file():
+                return str(candidate)
+    raise RobotFileError(f"{desc}: mesh {uri} not found: package {name} is neither a folder holding the URDF "
+                         "nor beside one of its parent folders")
+
+
+def _mujoco_spec_from_urdf(desc: Path, floating: bool, root_joint: str | None):
+    """MuJoCo spec from a URDF with MuJoCo's own URDF reader, which imports the collision
+    geometry only (visual meshes are dropped) and fuses links on fixed joints into their parent
+    body (masses and inertias add up as in Pinocchio). Added with MjSpec: mesh files resolved
+    (package:// URIs), a free joint named like Pinocchio's root joint (floating base), a floor,
+    and the simulation options of the built-in robot (1 ms step, implicitfast)."""
     import mujoco
 
     spec = mujoco.MjSpec.from_file(str(desc))
     spec.compiler.discardvisual = True
+    for mesh in spec.meshes:
+        mesh.file = _mesh_file(mesh.file, desc)
+    spec.option.timestep = 0.001
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     root = spec.worldbody.first_body()
     if floating and root is not None:
-        root.add_freejoint(name="root")
+        root.add_freejoint(name=root_joint)
     spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05])
-    return spec.compile()
+    return spec
 
 
 def _build(path: Path, spec: dict) -> RobotModel:
@@ -133,13 +254,17 @@ def _build(path: Path, spec: dict) -> RobotModel:
     if not isinstance(robot, dict):
         raise RobotFileError(f"{path}: no [robot] table; add [robot] with name and description")
     name = str(robot.get("name", path.stem))
-    desc = (path.parent / str(_need(robot, "description", path, "robot"))).resolve()
+    desc = _description_path(path, robot)
     base = robot.get("base", "floating")
     if base not in ("floating", "fixed"):
         raise RobotFileError(f"{path}: [robot] base = {base!r}; use 'floating' or 'fixed'")
     floating = base == "floating"
     kind = _check_description(desc, path)
-    pm, mm = _load_engines(desc, kind, floating)
+    kick_table = spec.get("kick") if isinstance(spec.get("kick"), dict) else {}
+    frames_table = spec.get("frames", {})
+    site_names = list(frames_table) if isinstance(frames_table, dict) else []
+    site_names += [str(kick_table[r]) for r in ("sole", "contact", "support") if r in kick_table]
+    pm, mm = _load_engines(desc, kind, floating, frames_table, site_names, path)
 
     import mujoco
 
