@@ -3,23 +3,44 @@
 Each actuator group is driven by joint PD plus a feedforward torque, in the group's own
 coordinate (its tree joint), and the command is saturated by the group's torque-speed envelope
 (`Actuator.torque_bounds`: back-EMF makes the available motoring torque fall linearly from stall
-at rest to zero at no-load speed). Reflected rotor inertia is in the MuJoCo model as joint
-armature (set by `kickverify.robot` from the robot TOML), not here.
+at rest to zero at no-load speed, and lets the group brake with at most the stall torque).
+Reflected rotor inertia is in the MuJoCo model as joint armature (set by `kickverify.robot` from
+the robot TOML), not here.
+
+Gains. ``kp`` (N m/rad) and ``kd`` (N m s/rad) come from the robot TOML (for the OP2X: the team's
+Gazebo gains, ``controllers_nop2x.yaml``), scaled by ``kp_scale`` and ``kd_scale``. The replay
+(`kickverify.compare.replay`) uses them unscaled: with the trajectory's feedforward torque the
+PD only corrects the model error, and the measured impact foot speed stays within 10 % of the
+trajectory's (figures in the replay module's docstring).
+
+The controller runs at a fixed control rate: the replay calls :meth:`ActuatorController.compute`
+once per control tick and holds the torque over the physics steps in between.
 """
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 
 class ActuatorController:
-    """PD + feedforward per actuator group, saturated by the torque-speed envelope."""
+    """PD + feedforward per actuator group, saturated by the torque-speed envelope.
 
-    def __init__(self, robot, kp_scale: float = 1.0, kd_scale: float = 1.0):
+    ``model``: the MuJoCo model the controller acts on (default ``robot.mj_model``); another
+    model (the replay's scene with a ball, or with the trunk welded) is indexed by joint name.
+    """
+
+    def __init__(self, robot, kp_scale: float = 1.0, kd_scale: float = 1.0, model=None):
         self.robot = robot
         acts = robot.actuators
-        self.dof = np.array([robot.mj_dof_index[robot.tree_joints.index(a.joint)] for a in acts], int)
-        self.qpos = np.array([robot.mj_qpos_index[robot.tree_joints.index(a.joint)] for a in acts], int)
+        if model is None:
+            self.dof = np.array([robot.mj_dof_index[robot.tree_joints.index(a.joint)] for a in acts], int)
+            self.qpos = np.array([robot.mj_qpos_index[robot.tree_joints.index(a.joint)] for a in acts], int)
+        else:
+            ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, a.joint) for a in acts]
+            self.dof = np.array([model.jnt_dofadr[i] for i in ids], int)
+            self.qpos = np.array([model.jnt_qposadr[i] for i in ids], int)
+        self.names = [a.name for a in acts]
         self.kp = np.array([a.kp for a in acts]) * kp_scale
         self.kd = np.array([a.kd for a in acts]) * kd_scale
         self.stall = np.array([a.stall_torque for a in acts])
@@ -27,11 +48,29 @@ class ActuatorController:
         self.A = robot.actuation  # actuator speed = A @ dq (independent coordinates)
         self._At_pinv = np.linalg.pinv(self.A.T)
         self.saturated = np.zeros(len(acts), bool)
+        n = len(acts)
+        # work arrays of compute(): no allocation per control tick
+        self.q = np.zeros(n)
+        self.dq = np.zeros(n)
+        self.requested = np.zeros(n)
+        self.torque = np.zeros(n)
+        self._lower = np.zeros(n)
+        self._upper = np.zeros(n)
+        self._tmp = np.zeros(n)
+        self._stall_over_no_load = self.stall / self.no_load
+
+    @property
+    def n(self) -> int:
+        return len(self.names)
 
     def to_actuator(self, q, dq, tau=None):
-        """Independent-coordinate reference (q, dq, tau) -> actuator coordinates."""
-        tau_act = None if tau is None else self._At_pinv @ np.asarray(tau, float)
-        return self.A @ np.asarray(q, float), self.A @ np.asarray(dq, float), tau_act
+        """Independent-coordinate reference (q, dq, tau) -> actuator coordinates.
+
+        Works on one sample (shape (nq,)) or on a time series (shape (N, nq)).
+        """
+        q, dq = np.asarray(q, float), np.asarray(dq, float)
+        tau_act = None if tau is None else np.asarray(tau, float) @ self._At_pinv.T
+        return q @ self.A.T, dq @ self.A.T, tau_act
 
     def bounds(self, speed):
         ratio = speed / self.no_load
@@ -54,3 +93,41 @@ class ActuatorController:
     def apply(self, data, torque):
         data.qfrc_applied[:] = 0.0
         data.qfrc_applied[self.dof] = torque
+
+    # ------------------------------------------------------------------ the replay's fast path
+    def compute(self, qpos, qvel, q_ref_act, dq_ref_act, tau_ff_act):
+        """Same law as :meth:`command`, without allocating: reads ``qpos``/``qvel`` (MuJoCo
+        arrays), leaves the measured ``q``, ``dq``, the unsaturated ``requested`` torque and the
+        saturated ``torque`` in this object's arrays and returns ``torque``."""
+        q, dq, req, tmp = self.q, self.dq, self.requested, self._tmp
+        np.take(qpos, self.qpos, out=q)
+        np.take(qvel, self.dof, out=dq)
+        np.subtract(q_ref_act, q, out=req)
+        req *= self.kp
+        np.subtract(dq_ref_act, dq, out=tmp)
+        tmp *= self.kd
+        req += tmp
+        req += tau_ff_act
+        # envelope: upper = min(stall, stall - stall/w0 * w), lower = max(-stall, -stall - stall/w0 * w)
+        np.multiply(dq, self._stall_over_no_load, out=tmp)
+        np.subtract(self.stall, tmp, out=self._upper)
+        np.minimum(self._upper, self.stall, out=self._upper)
+        np.add(self.stall, tmp, out=self._lower)
+        np.minimum(self._lower, self.stall, out=self._lower)
+        np.negative(self._lower, out=self._lower)
+        np.clip(req, self._lower, self._upper, out=self.torque)
+        return self.torque
+
+    def write(self, data, torque=None):
+        """Write ``torque`` (default: the last :meth:`compute`) into ``data.qfrc_applied``."""
+        data.qfrc_applied[self.dof] = self.torque if torque is None else torque
+
+    def usage(self, requested, speed):
+        """|requested torque| over what the envelope allows in its direction, per sample and
+        actuator (arrays (N, n)); inf where the envelope allows nothing in that direction."""
+        lower, upper = self.bounds(np.asarray(speed, float))
+        requested = np.asarray(requested, float)
+        allowed = np.where(requested >= 0, upper, -lower)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(allowed > 0, np.abs(requested) / np.where(allowed > 0, allowed, 1.0),
+                            np.where(np.abs(requested) > 0, np.inf, 0.0))

@@ -1,0 +1,258 @@
+"""Balance controller of the ``standing`` replay: stand on the support leg while the other kicks.
+
+What it does, in order (times in simulated seconds; the kick trajectory starts at ``lead_time``):
+
+1. settle (``SETTLE_S``): the robot, dropped ``DROP_M`` onto the floor in its stance, holds the
+   stance in double support.
+2. shift (``SHIFT_S``): the centre of mass moves sideways over the support sole with a
+   minimum-jerk profile. Both legs lean by the same angle φ at their hip roll joints, and their
+   ankle roll joints turn by −φ, so the trunk stays upright and both feet stay flat where they
+   were (a parallelogram in the frontal plane). φ is solved (bisection, Pinocchio, stance pose with
+   the kicking foot lifted) so that the CoM lies above the support sole frame.
+3. lift (``LIFT_S``): the kicking foot rises by ``LIFT_M`` (hip pitch and knee offsets from the
+   sole Jacobian at the stance). The lift and the lean stay on the kicking leg during the whole
+   kick, added to the trajectory's joint angles (the trajectory leaves hip and ankle roll at the
+   stance value, and its swing passes the sole through floor height at θ = 0: the lift is the
+   clearance the fixed trunk does not need).
+4. kick: the kicking leg follows the trajectory (+ the offsets); the support leg holds the leaned
+   stance with feedback on the trunk's attitude (below).
+5. after the trajectory: the kicking foot is put down again over ``LIFT_S`` and the pose held.
+
+Feedforward. The legs get the quasi-static torques of the reference pose: gravity minus the
+contact wrench at the feet, ``τ = g(q) − Jᵀ F``. F is the wrench at one foot's sole frame that
+balances gravity alone (6 base equations, 6 unknowns); the support foot's share rises from 1/2
+in double support to 1 by the end of the shift (a convex combination of the two one-foot
+solutions still balances gravity). On the kicking leg the trajectory's own torque replaces it
+once the trajectory starts. Arms and head: gravity compensation as in fixed-trunk mode.
+
+Feedback on the trunk attitude, at the control rate (the IMU's roll and pitch, taken from the
+trunk's orientation, and its angular rate):
+
+- roll r (about x): the support ankle roll reference moves by ``K_ROLL·r + D_ROLL·ṙ``: an ankle
+  strategy, the servo's extra torque moves the centre of pressure under the foot and rolls the
+  body back; the support hip roll reference moves by the same amount with the opposite sign,
+  which keeps the trunk upright relative to the foot.
+- pitch p (about y): the support hip pitch reference moves by ``s·(K_PITCH·p + D_PITCH·ṗ)``
+  (s = the hip's forward sign): the support foot swings forward under a trunk that tips forward.
+  On the OP2X the foot stays parallel to the trunk (parallel leg), so the hip pitch is the only
+  sagittal lever; there is no separate ankle pitch strategy.
+
+Gains are in rad per rad and rad per rad/s of joint reference change; they were chosen by hand
+on the default kick (module constants).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from kickverify.errors import SpecError
+
+SETTLE_S = 0.3
+SHIFT_S = 0.8
+LIFT_S = 0.3
+DROP_M = 0.001
+LIFT_M = 0.012
+K_ROLL = 1.0
+D_ROLL = 0.05
+K_PITCH = 1.0
+D_PITCH = 0.05
+FF_SAMPLE_S = 0.01
+
+
+def min_jerk(s):
+    """Minimum-jerk 0 → 1 profile and its derivative for s in [0, 1] (clipped outside)."""
+    s = np.clip(s, 0.0, 1.0)
+    return s ** 3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2
+
+
+def _leg_coordinates(robot, frame):
+    """Independent coordinates moving the chain from the base to ``frame``, in chain order,
+    with the unit axis (body frame, stance) of the first tree joint each one moves."""
+    pm = robot.pin_model
+    j = pm.frames[pm.getFrameId(frame)].parentJoint
+    chain = []
+    while j > 0:
+        chain.append(pm.names[j])
+        j = pm.parents[j]
+    chain.reverse()
+    out = []
+    m = robot.mj_model
+    for name in chain:
+        if name not in robot.tree_joints:
+            continue
+        r = robot.tree_joints.index(name)
+        nz = np.nonzero(robot.coupling[r])[0]
+        if len(nz) != 1:
+            continue
+        c = int(nz[0])
+        if any(c == cc for cc, _ in out):
+            continue
+        axis = np.array(m.jnt_axis[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)])
+        out.append((c, axis))
+    return out
+
+
+def _pick(coords, axis_index, which):
+    sel = [c for c, a in coords if abs(a[axis_index]) > 0.9]
+    if not sel:
+        return None
+    return sel[0] if which == "first" else sel[-1]
+
+
+@dataclass
+class BalancePlan:
+    robot: object
+    cols: list
+    lead_time: float
+    t_end: float                 #: s, simulated time at the trajectory's end
+    phi: float                   #: rad, lean of both legs
+    lift: np.ndarray             #: (nq,) joint offset lifting the kicking foot by LIFT_M
+    lean: np.ndarray             #: (nq,) joint offset per rad of lean
+    support_hip_roll: int
+    support_ankle_roll: int
+    support_hip_pitch: int
+    ff_support: object = None    #: callable(q) -> joint torques, support foot carries all
+    ff_kick: object = None
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def make(cls, robot, trajectory, cols):
+        sup = _leg_coordinates(robot, robot.kick.support)
+        kick = _leg_coordinates(robot, robot.kick.foot)
+        idx = dict(
+            s_hr=_pick(sup, 0, "first"), s_ar=_pick(sup, 0, "last"), s_hp=_pick(sup, 1, "first"),
+            k_hr=_pick(kick, 0, "first"), k_ar=_pick(kick, 0, "last"))
+        if any(v is None for v in idx.values()) or idx["s_hr"] == idx["s_ar"] or idx["k_hr"] == idx["k_ar"]:
+            raise SpecError(f"standing mode needs hip roll, ankle roll and hip pitch joints on both legs of "
+                            f"{robot.name}; use --mode fixed-trunk")
+        nq = robot.nq
+        lean = np.zeros(nq)
+        lean[[idx["s_hr"], idx["k_hr"]]] = 1.0
+        lean[[idx["s_ar"], idx["k_ar"]]] = -1.0
+        i_hip = robot.index(robot.kick.hip_pitch)
+        i_knee = robot.index(robot.kick.knee) if robot.kick.knee else None
+        lift = np.zeros(nq)
+        if i_knee is not None:
+            lift_cols = [i_hip, i_knee]
+            q = robot.pin_configuration(robot.stance, robot.stance_base_position())
+            J = _frame_jacobian(robot, q, robot.kick.sole)
+            Jq = (J[:3][:, robot.pin_v_index] @ robot.coupling)[:, lift_cols]
+            d = np.linalg.solve(Jq[[0, 2]], np.array([0.0, LIFT_M]))
+            lift[lift_cols] = d
+        # lean angle: CoM over the support sole, kicking foot lifted
+        def com_offset(phi):
+            q = robot.stance + phi * lean + lift
+            qp = robot.pin_configuration(q, robot.stance_base_position())
+            com = robot.centre_of_mass(qp)
+            sole = robot.frame_position(robot.kick.support, qp)
+            return com[1] - sole[1]
+        lo, hi = -0.5, 0.5
+        flo = com_offset(lo)
+        if flo * com_offset(hi) > 0:
+            raise SpecError(f"standing mode: no lean of the legs puts {robot.name}'s CoM over the support foot")
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            fm = com_offset(mid)
+            if (fm > 0) == (flo > 0):
+                lo, flo = mid, fm
+            else:
+                hi = mid
+        phi = 0.5 * (lo + hi)
+        lead = SETTLE_S + SHIFT_S + LIFT_S
+        t_end = lead + float(trajectory.t[-1] - trajectory.t[0])
+        return cls(robot=robot, cols=list(cols), lead_time=lead, t_end=t_end, phi=phi, lift=lift, lean=lean,
+                   support_hip_roll=idx["s_hr"], support_ankle_roll=idx["s_ar"], support_hip_pitch=idx["s_hp"])
+
+    # ------------------------------------------------------------------ reference
+    def profiles(self, t):
+        """Lean (rad), lift fraction, support share, and their rates at simulated times t."""
+        shift, dshift = min_jerk((t - SETTLE_S) / SHIFT_S)
+        up, dup = min_jerk((t - SETTLE_S - SHIFT_S) / LIFT_S)
+        down, ddown = min_jerk((t - self.t_end) / LIFT_S)
+        lift = up - down
+        dlift = dup / LIFT_S - ddown / LIFT_S
+        share = 0.5 + 0.5 * shift
+        return self.phi * shift, self.phi * dshift / SHIFT_S, lift, dlift, share
+
+    def add_to_reference(self, t_sim, Q, V, T):
+        """Add lean and lift to the reference Q, V and set the legs' quasi-static feedforward
+        (the kicking leg's only before and after the trajectory)."""
+        robot = self.robot
+        lean_a, dlean, lift, dlift, share = self.profiles(t_sim)
+        Q += lean_a[:, None] * self.lean + lift[:, None] * self.lift
+        V += dlean[:, None] * self.lean + dlift[:, None] * self.lift
+        # quasi-static torques sampled every FF_SAMPLE_S
+        step = max(1, int(round(FF_SAMPLE_S / (t_sim[1] - t_sim[0])))) if len(t_sim) > 1 else 1
+        samples = list(range(0, len(t_sim), step))
+        if samples[-1] != len(t_sim) - 1:
+            samples.append(len(t_sim) - 1)
+        ts = t_sim[samples]
+        ff = np.zeros((len(samples), robot.nq))
+        for n, i in enumerate(samples):
+            ff[n] = self.static_torque(Q[i], share[i])
+        ffi = np.empty((len(t_sim), robot.nq))
+        for c in range(robot.nq):
+            ffi[:, c] = np.interp(t_sim, ts, ff[:, c])
+        t_rel = t_sim - self.lead_time
+        in_traj = (t_rel >= 0.0) & (t_sim <= self.t_end)
+        keep = np.zeros_like(T, bool)
+        keep[np.ix_(in_traj, self.cols)] = True
+        T[:] = np.where(keep, T, ffi)
+
+    def static_torque(self, q, share):
+        """τ = g − Jᵀ F: gravity held by the feet, the support foot taking ``share``."""
+        robot = self.robot
+        import pinocchio as pin
+
+        pm = robot.pin_model
+        qp = robot.pin_configuration(q, robot.stance_base_position())
+        data = pm.createData()
+        g = pin.computeGeneralizedGravity(pm, data, qp)
+        tau = g.copy()
+        for frame, w in ((robot.kick.support, share), (robot.kick.sole, 1.0 - share)):
+            if w <= 0:
+                continue
+            J = _frame_jacobian(robot, qp, frame)
+            F = np.linalg.solve(J[:, :6].T, g[:6])
+            tau -= w * (J.T @ F)
+        return robot.coupling.T @ tau[robot.pin_v_index]
+
+    # ------------------------------------------------------------------ feedback
+    def feedback(self, robot, scene, ctrl):
+        """The per-tick attitude feedback: a callable(data, j, Qa, Va, Ta) -> (q, dq, tau) refs
+        in actuator coordinates (work arrays, valid until the next call)."""
+        A = ctrl.A
+        a_roll = np.ascontiguousarray(A[:, self.support_ankle_roll] - A[:, self.support_hip_roll])
+        a_pitch = np.ascontiguousarray(A[:, self.support_hip_pitch] * robot.kick.hip_forward_sign)
+        trunk = scene.trunk_body
+        q_out = np.zeros(ctrl.n)
+        tmp = np.zeros(ctrl.n)
+
+        def fb(d, j, Qa, Va, Ta):
+            R = d.xmat[trunk]
+            roll = math.atan2(R[7], R[8])
+            pitch = math.asin(max(-1.0, min(1.0, -R[6])))
+            w = d.qvel
+            du = K_ROLL * roll + D_ROLL * w[3]
+            dp = K_PITCH * pitch + D_PITCH * w[4]
+            np.multiply(a_roll, du, out=q_out)
+            np.multiply(a_pitch, dp, out=tmp)
+            q_out += tmp
+            q_out += Qa[j]
+            return q_out, Va[j], Ta[j]
+
+        return fb
+
+
+def _frame_jacobian(robot, qp, frame):
+    import pinocchio as pin
+
+    pm = robot.pin_model
+    data = pm.createData()
+    pin.computeJointJacobians(pm, data, qp)
+    pin.framesForwardKinematics(pm, data, qp)
+    return pin.getFrameJacobian(pm, data, pm.getFrameId(frame), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)

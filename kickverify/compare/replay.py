@@ -1,0 +1,628 @@
+"""Replay a KickTrajectory on the MuJoCo robot with a ball: ``replay(robot, trajectory, mode)``.
+
+Modes
+-----
+``fixed-trunk``
+    The analytic kick's and the fixed-base OCP's assumption. The scene is built with MjSpec from
+    the robot's description: the trunk's free joint is removed, so the trunk is part of the world
+    at the nominal stance height (``RobotModel.stance_base_position``, upright); the support foot
+    stands on the floor (the stance puts its sole at z = 0), the floor is kept.
+``standing``
+    The whole robot free on the floor, with the balance controller of
+    :mod:`kickverify.compare.balance`: the centre of mass is shifted over the support foot before
+    the kick, the kicking foot is lifted a little, and the support leg's roll and pitch joints
+    get feedback on the trunk's attitude during the kick (that module's docstring says exactly
+    what it does and with which gains).
+
+In both modes every actuator group is driven by :class:`~kickverify.compare.actuation.
+ActuatorController` at ``control_rate`` (default 1 kHz): joint PD with the robot description's
+gains plus the trajectory's feedforward torque (kicking leg) or gravity compensation at the
+reference pose (the other joints; fixed-trunk mode only, in standing mode the balance
+controller's quasi-static torques), saturated by each group's torque-speed envelope. Reflected
+rotor inertia is the MuJoCo joint armature (copied from the robot model by joint name).
+
+The ball
+--------
+A :class:`~kickverify.compare.ball.BallParams` ball (default: radius and mass from the KickSpec,
+FIFA size 5, 0.11 m, 0.43 kg; restitution from the KickSpec), its centre at the stance position
+of the toe contact point plus ``ball_distance`` along x (the kick direction) and
+``ball_lateral`` along y, at height ``ball_radius``. Contacts take the ball's parameters (the
+ball geom has priority); :class:`~kickverify.compare.ball.TurfResistance` is applied before every
+``mj_step``. The scene uses the elliptic friction cone and the implicitfast integrator, the
+setting ball.py's restitution and roll-out figures were measured with.
+
+Timeline and ending
+-------------------
+The trajectory's t = 0 is at ``lead_time`` of simulated time (fixed-trunk 0.1 s of holding the
+stance so the ball and the support foot settle; standing: settle, shift and lift, see balance).
+After the trajectory ends the final pose is held. The whole model is stepped until the ball is
+clear of the robot: launched, out of contact, moving away, and farther than
+``BALL_CLEARANCE_M`` from every robot collision geom's bounding sphere, and (standing mode) at
+least ``HOLD_AFTER_KICK_S`` after the trajectory's end so a fall shows. From there on nothing can
+touch the ball but the floor, and the ball alone (same floor, contact parameters, timestep,
+solver options, turf resistance) is stepped until its speed drops below ``stop_speed`` or it has
+travelled ``FIELD_LENGTH_M`` (reported as capped) or ``max_time`` has passed. This keeps the
+physics (the robot holds still and cannot reach the ball) and saves the ~30 µs per step that the
+robot's 26 joints and contacts cost while the ball rolls for seconds.
+``continue_ball_alone=False`` steps the whole model to the end instead.
+
+Metrics (``ReplayResult``)
+--------------------------
+- impact: the first step with a contact between the ball and a geom of the kicking foot; time on
+  the trajectory's clock, foot speed = velocity of the contact frame (``kick.contact`` site)
+  along the kick direction (+x) at that step, before the contact force acts.
+- launch: the ball's velocity on the first step after its last contact with the robot ended:
+  speed (3D), direction (azimuth from +x towards +y, elevation above the floor), in degrees.
+- kick distance: horizontal distance from the ball's start to where it came to rest (or the
+  field length, ``distance_capped``).
+- fell: trunk origin below ``FALL_HEIGHT_FRACTION`` of its initial height or trunk tilt above
+  ``FALL_TILT_DEG`` at any time the robot was simulated.
+- actuators, over the trajectory's duration: the peak of the demanded (PD + feedforward) torque
+  over what the envelope allows at the measured speed (> 1: saturated), and the fraction of
+  control ticks on which the envelope clipped the command.
+- tracking: RMS and peak of q_ref - q of the kicking leg's coordinates over the trajectory.
+- support-foot slip: largest horizontal displacement of the support sole frame from its position
+  at the trajectory's start, while the robot was simulated.
+- MuJoCo warnings of both models.
+Time series (control rate): ``t`` (trajectory clock), ``ball_xy``, ``foot_speed``,
+``trunk_height``; ``frames``: qpos of the full scene every ``FRAME_PERIOD_S`` for rendering.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, fields
+
+import mujoco
+import numpy as np
+
+from kickverify.compare.actuation import ActuatorController
+from kickverify.compare.ball import BallParams, TurfResistance, add_ball, warning_counts
+from kickverify.errors import SpecError, TrajectoryFileError
+from kickverify.spec import KickSpec
+
+MODES = ("fixed-trunk", "standing")
+
+FIELD_LENGTH_M = 14.0
+"""m; cap of the kick distance: the length of a RoboCup Humanoid AdultSize field (14 m x 9 m)."""
+FALL_HEIGHT_FRACTION = 0.6
+"""The robot fell if its trunk origin drops below this fraction of its initial height."""
+FALL_TILT_DEG = 45.0
+"""The robot fell if its trunk tilts more than this from upright (degrees)."""
+BALL_CLEARANCE_M = 0.10
+"""m; the ball is clear of the robot when this far from every robot geom's bounding sphere."""
+HOLD_AFTER_KICK_S = 1.0
+"""s; standing mode simulates the robot at least this long after the trajectory ends."""
+FIXED_LEAD_S = 0.1
+"""s; fixed-trunk mode holds the stance this long before the trajectory starts."""
+FRAME_PERIOD_S = 0.01
+"""s; period of the stored scene states (``ReplayResult.frames``) for rendering."""
+STOP_SPEED = 0.01
+"""m/s; the ball is at rest below this speed."""
+MAX_TIME_S = 30.0
+"""s; time cap after the trajectory's end."""
+
+
+@dataclass
+class ReplayResult:
+    """What a replay measured. SI units; angles of directions in degrees."""
+
+    mode: str
+    robot: str
+    source: str
+    timestep: float                   #: s, physics
+    control_rate: float               #: Hz
+    impact_time: float                #: s on the trajectory's clock (nan: no impact)
+    impact_foot_speed: float          #: m/s along the kick direction at the first contact
+    trajectory_impact_time: float     #: s, the trajectory's own
+    trajectory_impact_foot_speed: float  #: m/s, the trajectory's own
+    ball_contacts: int                #: number of separate ball-robot contact episodes
+    ball_launch_speed: float          #: m/s
+    ball_launch_direction_deg: float  #: azimuth from +x towards +y
+    ball_launch_elevation_deg: float  #: above the floor
+    kick_distance_m: float            #: horizontal, start to rest (or the cap)
+    distance_capped: bool
+    field_length_m: float
+    ball_rest_position: np.ndarray    #: (3,) m
+    ball_stopped: bool                #: speed fell below stop_speed before the time cap
+    fell: bool
+    min_trunk_height: float           #: m
+    max_trunk_tilt_deg: float
+    actuator_names: list
+    torque_over_envelope: np.ndarray  #: per actuator, peak demanded / allowed over the trajectory
+    saturation_fraction: np.ndarray   #: per actuator, fraction of control ticks clipped
+    tracking_joints: list             #: the kicking leg's coordinates
+    tracking_rms: np.ndarray          #: rad, per kicking-leg joint
+    tracking_max: np.ndarray          #: rad, per kicking-leg joint
+    support_slip_m: float
+    warnings: dict
+    simulated_time: float             #: s, from the scene's start to the end
+    robot_time: float                 #: s of it with the robot simulated
+    ball_params: BallParams
+    ball_start: np.ndarray            #: (3,) m
+    lead_time: float                  #: s of simulated time before the trajectory's t = 0
+    t: np.ndarray = field(repr=False)             #: (N,) s, trajectory clock, control rate
+    ball_xy: np.ndarray = field(repr=False)       #: (N, 2) m
+    foot_speed: np.ndarray = field(repr=False)    #: (N,) m/s along +x, nan once the robot stops
+    trunk_height: np.ndarray = field(repr=False)  #: (N,) m, nan once the robot stops
+    frame_times: np.ndarray = field(repr=False)   #: (F,) s, trajectory clock
+    frames: np.ndarray = field(repr=False)        #: (F, nq) qpos of the full scene
+    wall_time: float = field(default=float("nan"), compare=False)  #: s, not part of the result
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.simulated_time / self.wall_time
+
+    @property
+    def max_torque_over_envelope(self) -> float:
+        return float(np.max(self.torque_over_envelope))
+
+    @property
+    def max_saturation_fraction(self) -> float:
+        return float(np.max(self.saturation_fraction))
+
+    def to_dict(self) -> dict:
+        """Scalar metrics only (deterministic; no wall time). Non-finite numbers become None."""
+        def num(x):
+            x = float(x)
+            return x if math.isfinite(x) else None
+
+        return dict(
+            mode=self.mode, robot=self.robot, source=self.source, timestep=self.timestep,
+            control_rate=self.control_rate,
+            impact_time=num(self.impact_time), impact_foot_speed=num(self.impact_foot_speed),
+            trajectory_impact_time=num(self.trajectory_impact_time),
+            trajectory_impact_foot_speed=num(self.trajectory_impact_foot_speed),
+            ball_contacts=int(self.ball_contacts),
+            ball_launch_speed=num(self.ball_launch_speed),
+            ball_launch_direction_deg=num(self.ball_launch_direction_deg),
+            ball_launch_elevation_deg=num(self.ball_launch_elevation_deg),
+            kick_distance_m=num(self.kick_distance_m), distance_capped=bool(self.distance_capped),
+            field_length_m=self.field_length_m, ball_stopped=bool(self.ball_stopped),
+            fell=bool(self.fell), min_trunk_height=num(self.min_trunk_height),
+            max_trunk_tilt_deg=num(self.max_trunk_tilt_deg),
+            max_torque_over_envelope=num(self.max_torque_over_envelope),
+            saturation_fraction=num(self.max_saturation_fraction),
+            tracking_rms_rad=num(np.sqrt(np.mean(self.tracking_rms ** 2))),
+            tracking_max_rad=num(np.max(self.tracking_max)),
+            support_slip_m=num(self.support_slip_m),
+            simulated_time=self.simulated_time, robot_time=self.robot_time,
+            actuators={n: dict(torque_over_envelope=num(u), saturation_fraction=num(s))
+                       for n, u, s in zip(self.actuator_names, self.torque_over_envelope,
+                                          self.saturation_fraction)},
+            warnings=dict(self.warnings),
+        )
+
+    def __eq__(self, other):  # numpy fields: compare element-wise, nan equal to nan
+        if not isinstance(other, ReplayResult):
+            return NotImplemented
+        for f in fields(self):
+            if not f.compare:
+                continue
+            a, b = getattr(self, f.name), getattr(other, f.name)
+            if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+                if not np.array_equal(np.asarray(a), np.asarray(b), equal_nan=True):
+                    return False
+            elif isinstance(a, float) and isinstance(b, float):
+                if not (a == b or (math.isnan(a) and math.isnan(b))):
+                    return False
+            elif a != b:
+                return False
+        return True
+
+
+# ------------------------------------------------------------------------------------ the scene
+@dataclass
+class Scene:
+    """The replay's MuJoCo model and the indices the loop uses."""
+
+    model: mujoco.MjModel
+    mode: str
+    ball_body: int
+    ball_geom: int
+    ball_qpos: int
+    ball_dof: int
+    robot_geoms: np.ndarray   #: bool mask over geoms: collision geoms of the robot
+    foot_geoms: np.ndarray    #: bool mask over geoms: geoms of the kicking foot
+    trunk_body: int
+    contact_site: int
+    support_site: int
+    joint_qpos: np.ndarray    #: qpos address of each tree joint (robot.tree_joints order)
+    joint_dof: np.ndarray
+
+
+def _robot_spec(robot) -> mujoco.MjSpec:
+    desc = robot.description
+    spec = mujoco.MjSpec.from_file(str(desc))
+    if desc.suffix.lower() == ".urdf":  # as kickverify.robot.loader builds it
+        spec.compiler.discardvisual = True
+        root = spec.worldbody.first_body()
+        if robot.floating and root is not None:
+            root.add_freejoint(name="root")
+        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05])
+    return spec
+
+
+def ball_start_position(robot, spec: KickSpec) -> np.ndarray:
+    """Ball centre: toe contact point's stance position + (ball_distance, ball_lateral), at
+    height ball_radius."""
+    toe = robot.frame_position(robot.kick.contact, robot.stance_configuration())
+    return np.array([toe[0] + spec.ball_distance, toe[1] + spec.ball_lateral, spec.ball_radius])
+
+
+def build_scene(robot, mode: str, ball: BallParams, ball_pos, timestep: float | None = None) -> Scene:
+    """The replay's model: the robot (trunk welded to the world in fixed-trunk mode), its floor
+    and the ball; armature copied from ``robot.mj_model`` by joint name."""
+    if mode not in MODES:
+        raise SpecError(f"replay mode {mode!r}: use one of {', '.join(MODES)}")
+    spec = _robot_spec(robot)
+    root = spec.worldbody.first_body()
+    if mode == "fixed-trunk" and robot.floating:
+        joint = root.first_joint()
+        if joint is not None and joint.type == mujoco.mjtJoint.mjJNT_FREE:
+            spec.delete(joint)
+        root.pos = list(robot.stance_base_position())
+        root.quat = [1.0, 0.0, 0.0, 0.0]
+    add_ball(spec, ball, pos=ball_pos)
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    if timestep is not None:
+        if not (timestep > 0 and math.isfinite(timestep)):
+            raise SpecError(f"timestep = {timestep!r} s must be positive")
+        spec.option.timestep = float(timestep)
+    model = spec.compile()
+    src = robot.mj_model
+    for j in range(src.njnt):
+        name = mujoco.mj_id2name(src, mujoco.mjtObj.mjOBJ_JOINT, j)
+        k = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name) if name else -1
+        if k >= 0 and src.jnt_type[j] == model.jnt_type[k]:
+            n = {0: 6, 1: 3}.get(int(src.jnt_type[j]), 1)
+            model.dof_armature[model.jnt_dofadr[k]:model.jnt_dofadr[k] + n] = \
+                src.dof_armature[src.jnt_dofadr[j]:src.jnt_dofadr[j] + n]
+    ball_body = model.body("ball").id
+    ball_geom = model.geom("ball").id
+    floor = model.geom("floor").id
+    robot_geoms = np.zeros(model.ngeom, bool)
+    for g in range(model.ngeom):
+        b = model.geom_bodyid[g]
+        robot_geoms[g] = b != 0 and b != ball_body and g != floor and (model.geom_contype[g] or model.geom_conaffinity[g])
+    foot_body = model.body(robot.kick.foot).id
+    foot_geoms = (model.geom_bodyid == foot_body) & robot_geoms
+    trunk = model.body(root.name).id
+
+    def site(name):
+        i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name)
+        if i < 0:
+            raise SpecError(f"the replay needs {name!r} as a MuJoCo site of {robot.description.name}")
+        return i
+
+    jid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in robot.tree_joints]
+    return Scene(model=model, mode=mode, ball_body=ball_body, ball_geom=ball_geom,
+                 ball_qpos=int(model.jnt_qposadr[model.joint("ball_free").id]),
+                 ball_dof=int(model.jnt_dofadr[model.joint("ball_free").id]),
+                 robot_geoms=robot_geoms, foot_geoms=foot_geoms, trunk_body=trunk,
+                 contact_site=site(robot.kick.contact), support_site=site(robot.kick.support),
+                 joint_qpos=np.array([model.jnt_qposadr[i] for i in jid]),
+                 joint_dof=np.array([model.jnt_dofadr[i] for i in jid]))
+
+
+def ball_scene(scene: Scene, ball: BallParams) -> tuple[mujoco.MjModel, int]:
+    """The ball alone on the replay's floor, with the replay's solver options."""
+    src = scene.model
+    spec = mujoco.MjSpec()
+    spec.option.timestep = src.opt.timestep
+    spec.option.cone = src.opt.cone
+    spec.option.integrator = src.opt.integrator
+    spec.option.gravity = list(src.opt.gravity)
+    f = src.geom("floor")
+    spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
+                            friction=list(f.friction), solref=list(f.solref), solimp=list(f.solimp),
+                            condim=int(f.condim[0]))
+    add_ball(spec, ball, pos=(0.0, 0.0, ball.radius))
+    model = spec.compile()
+    return model, int(model.jnt_qposadr[model.joint("ball_free").id])
+
+
+# ------------------------------------------------------------------------------------ inputs
+def _spec_of(trajectory, spec):
+    if spec is not None:
+        return spec
+    known = {f.name for f in fields(KickSpec)}
+    values = {k: v for k, v in trajectory.parameters.items() if k in known}
+    try:
+        return KickSpec(**values)
+    except (SpecError, TypeError) as exc:
+        raise TrajectoryFileError(f"the trajectory's kick parameters are not a valid KickSpec ({exc})") from None
+
+
+def _check(robot, trajectory):
+    if trajectory.robot != robot.name:
+        raise TrajectoryFileError(f"the trajectory is for robot {trajectory.robot!r}, not {robot.name!r}; "
+                                  "replay it with --robot for that robot or make one for this robot")
+    unknown = [j for j in trajectory.joint_names if j not in robot.joint_names]
+    if unknown:
+        raise TrajectoryFileError(f"the trajectory moves {unknown[0]}, which {robot.name} does not have")
+    if len(trajectory.t) < 2 or not np.all(np.diff(trajectory.t) > 0):
+        raise TrajectoryFileError("the trajectory's time grid is not increasing")
+    for name in ("q", "v", "tau"):
+        if not np.all(np.isfinite(getattr(trajectory, name))):
+            raise TrajectoryFileError(f"the trajectory's {name} has non-finite values")
+
+
+def _interp_columns(t_query, t, values):
+    out = np.empty((len(t_query), values.shape[1]))
+    for j in range(values.shape[1]):
+        out[:, j] = np.interp(t_query, t, values[:, j])
+    return out
+
+
+def gravity_torque(robot, q) -> np.ndarray:
+    """Static torque in independent coordinates holding pose ``q`` with the trunk fixed."""
+    import pinocchio as pin
+
+    pm = robot.pin_model
+    data = pm.createData()
+    qp = robot.pin_configuration(q, robot.stance_base_position() if robot.floating else (0, 0, 0))
+    g = pin.computeGeneralizedGravity(pm, data, qp)
+    return robot.coupling.T @ g[robot.pin_v_index]
+
+
+# ------------------------------------------------------------------------------------ replay
+def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | None = None,
+           ball: BallParams | None = None, timestep: float | None = None,
+           control_rate: float = 1000.0, kp_scale: float = 1.0, kd_scale: float = 1.0,
+           stop_speed: float = STOP_SPEED, max_time: float = MAX_TIME_S,
+           continue_ball_alone: bool = True) -> ReplayResult:
+    """Replay ``trajectory`` on ``robot`` in MuJoCo with a ball (module docstring)."""
+    from kickverify.compare import balance
+
+    wall0 = time.perf_counter()
+    _check(robot, trajectory)
+    if mode not in MODES:
+        raise SpecError(f"replay mode {mode!r}: use one of {', '.join(MODES)}")
+    if mode == "standing" and not robot.floating:
+        raise SpecError(f"standing mode needs a floating-base robot; {robot.name} has a fixed base")
+    spec = _spec_of(trajectory, spec)
+    if ball is None:
+        ball = BallParams(radius=spec.ball_radius, mass=spec.ball_mass, restitution=spec.restitution)
+    ball_pos = ball_start_position(robot, spec)
+    scene = build_scene(robot, mode, ball, ball_pos, timestep)
+    m = scene.model
+    dt = float(m.opt.timestep)
+    if not control_rate > 0:
+        raise SpecError(f"control_rate = {control_rate!r} Hz must be positive")
+    substeps = int(round(1.0 / (control_rate * dt)))
+    if substeps < 1 or abs(substeps * dt * control_rate - 1.0) > 1e-9:
+        raise SpecError(f"control period 1/{control_rate:g} s is not a whole number of {dt:g} s timesteps")
+    tick = substeps * dt
+
+    # ---- reference in independent coordinates at every control tick
+    cols = [robot.index(j) for j in trajectory.joint_names]
+    t_traj0, t_traj1 = float(trajectory.t[0]), float(trajectory.t[-1])
+    duration = t_traj1 - t_traj0
+    if mode == "standing":
+        plan = balance.BalancePlan.make(robot, trajectory, cols)
+        lead = plan.lead_time
+    else:
+        plan = None
+        lead = FIXED_LEAD_S
+    n_ref = int(math.ceil((lead + duration) / tick - 1e-9)) + 1
+    t_sim = np.arange(n_ref) * tick
+    t_rel = t_sim - lead + t_traj0
+    Q = np.tile(robot.stance, (n_ref, 1))
+    V = np.zeros_like(Q)
+    T = np.zeros_like(Q)
+    Q[:, cols] = _interp_columns(t_rel, trajectory.t, trajectory.q)
+    inside = (t_rel >= t_traj0) & (t_rel <= t_traj1)
+    V[:, cols] = _interp_columns(t_rel, trajectory.t, trajectory.v) * inside[:, None]
+    T[:, cols] = _interp_columns(t_rel, trajectory.t, trajectory.tau)  # held at the ends (static)
+    others = [i for i in range(robot.nq) if i not in cols]
+    if plan is None:
+        T[:, others] = gravity_torque(robot, robot.stance)[others]
+    else:
+        plan.add_to_reference(t_sim, Q, V, T)
+    ctrl = ActuatorController(robot, kp_scale=kp_scale, kd_scale=kd_scale, model=m)
+    Qa, Va, Ta = ctrl.to_actuator(Q, V, T)
+    Qa, Va, Ta = (np.ascontiguousarray(x) for x in (Qa, Va, Ta))
+
+    # ---- state
+    d = mujoco.MjData(m)
+    q_tree = robot.coupling @ robot.stance
+    d.qpos[scene.joint_qpos] = q_tree
+    if mode == "standing":
+        base = robot.stance_base_position() + np.array([0.0, 0.0, balance.DROP_M])
+        d.qpos[:3] = base
+        d.qpos[3:7] = [1.0, 0.0, 0.0, 0.0]
+    d.qpos[scene.ball_qpos:scene.ball_qpos + 3] = ball_pos
+    d.qpos[scene.ball_qpos + 3:scene.ball_qpos + 7] = [1.0, 0.0, 0.0, 0.0]
+    mujoco.mj_forward(m, d)
+    feedback = plan.feedback(robot, scene, ctrl) if plan is not None else None
+    turf = TurfResistance(m, ball)
+
+    # ---- records
+    n_max_robot = n_ref + int(math.ceil(max_time / tick)) + 2
+    cap_ticks = int(math.ceil((lead + duration + max_time) / tick)) + 2
+    rec_q = np.zeros((n_ref, ctrl.n))
+    rec_dq = np.zeros((n_ref, ctrl.n))
+    rec_req = np.zeros((n_ref, ctrl.n))
+    rec_sat = np.zeros((n_ref, ctrl.n), bool)
+    ts_ball = np.full((cap_ticks, 2), np.nan)
+    ts_foot = np.full(cap_ticks, np.nan)
+    ts_trunk = np.full(cap_ticks, np.nan)
+    frame_every = max(1, int(round(FRAME_PERIOD_S / tick)))
+    frames, frame_t = [], []
+    vel6 = np.zeros(6)
+    bq, bd = scene.ball_qpos, scene.ball_dof
+    bgeom, robot_geoms, foot_geoms = scene.ball_geom, scene.robot_geoms, scene.foot_geoms
+    trunk, csite, ssite = scene.trunk_body, scene.contact_site, scene.support_site
+    z0 = float(d.xpos[trunk][2])
+    min_height, max_tilt = z0, 0.0
+    support0 = None
+    slip = 0.0
+    impact_time = impact_speed = math.nan
+    in_contact = False
+    episodes = 0
+    launch = None
+    launched = False
+    geom_rbound = m.geom_rbound
+    hold_until = lead + duration + (HOLD_AFTER_KICK_S if mode == "standing" else 0.0)
+    end_time = lead + duration + max_time
+    qpos, qvel = d.qpos, d.qvel
+    k = 0
+    stopped = capped = False
+    robot_done = False
+    while True:
+        # ---- control tick k at time k * tick
+        j = k if k < n_ref else n_ref - 1
+        if feedback is not None:
+            ctrl.compute(qpos, qvel, *feedback(d, j, Qa, Va, Ta))
+        else:
+            ctrl.compute(qpos, qvel, Qa[j], Va[j], Ta[j])
+        ctrl.write(d)
+        if k < n_ref:
+            rec_q[k] = ctrl.q
+            rec_dq[k] = ctrl.dq
+            rec_req[k] = ctrl.requested
+            np.not_equal(ctrl.torque, ctrl.requested, out=rec_sat[k])
+        for _ in range(substeps):
+            turf.apply(d)
+            mujoco.mj_step(m, d)
+            # derived quantities after mj_step belong to the state before the step
+            ncon = d.ncon
+            if ncon:
+                g = d.contact.geom
+                g1, g2 = g[:, 0], g[:, 1]
+                with_ball = np.concatenate((g2[g1 == bgeom], g1[g2 == bgeom]))
+                touching = bool(with_ball.size and robot_geoms[with_ball].any())
+            else:
+                touching = False
+            if touching:
+                if not in_contact:
+                    episodes += 1
+                if math.isnan(impact_time) and foot_geoms[with_ball].any():
+                    mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, csite, vel6, 0)
+                    impact_time = d.time - dt - lead + t_traj0
+                    impact_speed = float(vel6[3])
+                in_contact = True
+            elif in_contact:
+                in_contact = False
+                launched = True
+                launch = np.array(qvel[bd:bd + 3])
+        t_now = d.time
+        # ---- per tick records (state after the tick)
+        if k < cap_ticks:
+            ts_ball[k] = qpos[bq:bq + 2]
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, csite, vel6, 0)
+            ts_foot[k] = vel6[3]
+            ts_trunk[k] = d.xpos[trunk][2]
+        zt = float(d.xpos[trunk][2])
+        up = float(d.xmat[trunk][8])
+        min_height = min(min_height, zt)
+        max_tilt = max(max_tilt, math.degrees(math.acos(max(-1.0, min(1.0, up)))))
+        if support0 is None and t_now >= lead - 1e-12:
+            support0 = np.array(d.site_xpos[ssite][:2])
+        elif support0 is not None:
+            s = d.site_xpos[ssite]
+            slip = max(slip, math.hypot(s[0] - support0[0], s[1] - support0[1]))
+        if k % frame_every == 0:
+            frames.append(np.array(qpos))
+            frame_t.append(t_now - lead + t_traj0)
+        k += 1
+        # ---- ending
+        bv = qvel[bd:bd + 3]
+        travelled = math.hypot(qpos[bq] - ball_pos[0], qpos[bq + 1] - ball_pos[1])
+        if travelled >= FIELD_LENGTH_M:
+            capped = True
+            break
+        if t_now >= end_time:
+            break
+        if t_now >= hold_until and not in_contact:
+            speed = math.sqrt(bv[0] ** 2 + bv[1] ** 2 + bv[2] ** 2)
+            if speed < stop_speed:
+                stopped = True
+                break
+            if continue_ball_alone and launched:
+                bpos = qpos[bq:bq + 3]
+                rel = d.geom_xpos[robot_geoms] - bpos
+                dist = np.sqrt(np.einsum("ij,ij->i", rel, rel)) - geom_rbound[robot_geoms] - ball.radius
+                away = float(np.dot(-rel.mean(axis=0), bv)) > 0.0
+                if dist.min() > BALL_CLEARANCE_M and away:
+                    robot_done = True
+                    break
+        if k >= n_max_robot:
+            break
+    robot_time = d.time
+    warnings = {f"robot_scene.{kk}": v for kk, v in warning_counts(d).items()}
+
+    # ---- the ball alone
+    if robot_done:
+        mb, bq2 = ball_scene(scene, ball)
+        db = mujoco.MjData(mb)
+        db.qpos[bq2:bq2 + 7] = qpos[bq:bq + 7]
+        db.qvel[0:6] = qvel[bd:bd + 6]
+        db.time = d.time
+        db.qacc_warmstart[0:6] = d.qacc_warmstart[bd:bd + 6]
+        mujoco.mj_forward(mb, db)
+        turf_b = TurfResistance(mb, ball)
+        ball_q, ball_v = db.qpos, db.qvel
+        while True:
+            for _ in range(substeps):
+                turf_b.apply(db)
+                mujoco.mj_step(mb, db)
+            if k < cap_ticks:
+                ts_ball[k] = ball_q[bq2:bq2 + 2]
+            k += 1
+            v = ball_v
+            if math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < stop_speed:
+                stopped = True
+                break
+            if math.hypot(ball_q[bq2] - ball_pos[0], ball_q[bq2 + 1] - ball_pos[1]) >= FIELD_LENGTH_M:
+                capped = True
+                break
+            if db.time >= end_time:
+                break
+        rest = np.array(ball_q[bq2:bq2 + 3])
+        sim_time = db.time
+        warnings.update({f"ball_scene.{kk}": v for kk, v in warning_counts(db).items()})
+    else:
+        rest = np.array(qpos[bq:bq + 3])
+        sim_time = d.time
+
+    # ---- metrics
+    n_ticks = min(k, cap_ticks)
+    t_series = np.arange(n_ticks) * tick + tick - lead + t_traj0
+    window = inside[:min(n_ref, k)]
+    A_inv = np.linalg.inv(ctrl.A) if ctrl.A.shape[0] == ctrl.A.shape[1] else np.linalg.pinv(ctrl.A)
+    q_meas = rec_q[:min(n_ref, k)] @ A_inv.T
+    err = (Q[:min(n_ref, k)] - q_meas)[window][:, cols]
+    usage = ctrl.usage(rec_req[:min(n_ref, k)][window], rec_dq[:min(n_ref, k)][window])
+    if launch is None:
+        launch_speed = direction = elevation = math.nan
+    else:
+        launch_speed = float(np.linalg.norm(launch))
+        direction = math.degrees(math.atan2(launch[1], launch[0]))
+        elevation = math.degrees(math.atan2(launch[2], math.hypot(launch[0], launch[1])))
+    distance = FIELD_LENGTH_M if capped else float(math.hypot(rest[0] - ball_pos[0], rest[1] - ball_pos[1]))
+    fell = min_height < FALL_HEIGHT_FRACTION * z0 or max_tilt > FALL_TILT_DEG
+    return ReplayResult(
+        mode=mode, robot=robot.name, source=trajectory.source, timestep=dt, control_rate=float(control_rate),
+        impact_time=float(impact_time), impact_foot_speed=float(impact_speed),
+        trajectory_impact_time=float(trajectory.impact_time),
+        trajectory_impact_foot_speed=float(trajectory.impact_foot_speed),
+        ball_contacts=episodes, ball_launch_speed=launch_speed, ball_launch_direction_deg=direction,
+        ball_launch_elevation_deg=elevation, kick_distance_m=distance, distance_capped=capped,
+        field_length_m=FIELD_LENGTH_M, ball_rest_position=rest, ball_stopped=stopped, fell=bool(fell),
+        min_trunk_height=float(min_height), max_trunk_tilt_deg=float(max_tilt),
+        actuator_names=list(ctrl.names),
+        torque_over_envelope=usage.max(axis=0) if len(usage) else np.zeros(ctrl.n),
+        saturation_fraction=rec_sat[:min(n_ref, k)][window].mean(axis=0) if window.any() else np.zeros(ctrl.n),
+        tracking_joints=list(trajectory.joint_names),
+        tracking_rms=np.sqrt(np.mean(err ** 2, axis=0)) if len(err) else np.zeros(len(cols)),
+        tracking_max=np.abs(err).max(axis=0) if len(err) else np.zeros(len(cols)),
+        support_slip_m=float(slip), warnings=warnings, simulated_time=float(sim_time),
+        robot_time=float(robot_time), ball_params=ball, ball_start=ball_pos, lead_time=float(lead),
+        t=t_series, ball_xy=ts_ball[:n_ticks], foot_speed=ts_foot[:n_ticks], trunk_height=ts_trunk[:n_ticks],
+        frame_times=np.array(frame_t), frames=np.array(frames),
+        wall_time=time.perf_counter() - wall0,
+    )
