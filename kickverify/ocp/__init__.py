@@ -3,3 +3,25 @@ the transcription, the kick problems and the solve.
 
 Kept free of imports so that ``import kickverify.ocp.<module>`` loads only what it needs.
 """
+
+
+def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, progress=None):
+    """Solve the kick OCP (see :mod:`kickverify.ocp.problem`); warm-started from the analytic kick.
+
+    Returns an :class:`~kickverify.ocp.problem.OcpSolution` (KickTrajectory + SolverStats). Raises
+    InfeasibleKickError when IPOPT finds no feasible kick (its status is in the message).
+    """
+    from kickverify.ocp.problem import KickOCP
+    from kickverify.spec import KickSpec
+
+    spec = spec or KickSpec()
+    warm = None
+    if warm_start:
+        from kickverify.analytic import generate
+        from kickverify.errors import SpecError
+
+        try:
+            warm = generate(robot, spec).trajectory
+        except SpecError:
+            warm = None  # the analytic kick cannot be built for this spec: start from rest
+    return KickOCP(robot, spec, objective, knots=knots).solve(warm, progress=progress)

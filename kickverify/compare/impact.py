@@ -1,0 +1,74 @@
+"""Impact figures of a KickTrajectory: where and how fast the toe meets the ball, the leg's
+effective mass there, and the ball's exit speed.
+
+Impact mechanics (FACTS.md): along the contact normal n (ball centre minus contact point), a foot
+moving at v_n with effective mass M_eff = 1 / (nᵀ J M⁻¹ Jᵀ n) (J the contact point's linear
+Jacobian, M the leg's joint-space inertia with the trunk fixed, reflected rotor inertia included)
+sends a ball of mass m_b off at v_b = v_n (1 + e) M_eff / (M_eff + m_b).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class ImpactFigures:
+    time: float
+    contact_point: np.ndarray
+    normal: np.ndarray
+    foot_velocity: np.ndarray     #: contact point velocity, m/s (world)
+    foot_speed_kick: float        #: along the kick direction (x), m/s
+    normal_speed: float           #: along the contact normal, m/s
+    effective_mass: float         #: kg
+    ball_exit_speed: float        #: m/s
+    gap: float                    #: distance of the contact point from the ball surface, m
+
+
+def ball_centre(robot, spec) -> np.ndarray:
+    """Ball centre in the fixed-trunk leg frame: ball_distance ahead of the toe's contact point
+    in the stance, ball_lateral to its left, resting on the floor (the support sole's height)."""
+    import pinocchio as pin
+
+    leg = robot.leg_model()
+    data = leg.pin_model.createData()
+    pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
+    floor = data.oMf[leg.sole_id].translation[2]
+    c0 = data.oMf[leg.contact_id].translation
+    return np.array([c0[0] + spec.ball_distance, c0[1] + spec.ball_lateral, floor + spec.ball_radius])
+
+
+def state_at(trajectory, t):
+    """(q, v) at time t, linear interpolation of the samples."""
+    q = np.array([np.interp(t, trajectory.t, trajectory.q[:, j]) for j in range(trajectory.q.shape[1])])
+    v = np.array([np.interp(t, trajectory.t, trajectory.v[:, j]) for j in range(trajectory.v.shape[1])])
+    return q, v
+
+
+def impact_figures(robot, trajectory, spec, q=None, v=None) -> ImpactFigures:
+    import pinocchio as pin
+
+    leg = robot.leg_model()
+    model, data = leg.pin_model, leg.pin_model.createData()
+    if q is None:
+        q, v = state_at(trajectory, trajectory.impact_time)
+    C = leg.coupling
+    qt = C @ q
+    pin.framesForwardKinematics(model, data, qt)
+    p = data.oMf[leg.contact_id].translation.copy()
+    J = (pin.computeFrameJacobian(model, data, qt, leg.contact_id, pin.LOCAL_WORLD_ALIGNED) @ C)[:3]
+    M = pin.crba(model, data, qt)
+    M = C.T @ (np.triu(M) + np.triu(M, 1).T) @ C
+    c = ball_centre(robot, spec)
+    rel = c - p
+    dist = float(np.linalg.norm(rel))
+    n = rel / dist
+    vc = J @ v
+    vn = float(n @ vc)
+    m_eff = 1.0 / float(n @ J @ np.linalg.solve(M, J.T @ n))
+    vb = max(vn, 0.0) * (1 + spec.restitution) * m_eff / (m_eff + spec.ball_mass)
+    return ImpactFigures(time=float(trajectory.impact_time), contact_point=p, normal=n, foot_velocity=vc,
+                         foot_speed_kick=float(vc[0]), normal_speed=vn, effective_mass=m_eff, ball_exit_speed=vb,
+                         gap=dist - spec.ball_radius)

@@ -1,0 +1,432 @@
+"""The kick OCP: the kicking leg's full rigid-body dynamics under actuator limits (CasADi + IPOPT).
+
+Recipe, top to bottom (Crocoddyl's order): state, actuation, dynamics, transcription, costs and
+constraints, solver, checks.
+
+- **State**: the kicking leg's independent coordinates q (and v, a) with the trunk and support leg
+  fixed, the analytic kick's own assumption (``RobotModel.leg_model``).
+- **Actuation**: one decision variable per actuator group, scaled by its stall torque
+  (u = τ_act/τ_s); joint torques τ = Aᵀ τ_act by virtual work.
+- **Dynamics**: implicit, by inverse dynamics from the Pinocchio→CasADi bridge:
+  Cᵀ rnea(C q, C v, C a) = Aᵀ τ_act at every knot (C: couplings of the parallel leg).
+- **Transcription**: direct collocation, trapezoidal, in two phases with free durations:
+  start → impact (N₁ intervals of T₁/N₁) and impact → rest (N₂ intervals of T₂/N₂), with
+  q_{k+1} = q_k + h (v_k + v_{k+1})/2 and v_{k+1} = v_k + h (a_k + a_{k+1})/2. Why collocation
+  with implicit dynamics: every constraint involves only neighbouring knots (a banded, very sparse
+  Jacobian), RNEA is the cheapest exact dynamics (O(n), no matrix inverse in the graph), the
+  torque–speed envelope is *linear* in (τ_act, v), and IPOPT gets exact second derivatives from
+  CasADi. Multiple shooting would need an integrator (and its sensitivities) inside every
+  interval for a gain that five joints do not need.
+- **Constraints**: each actuator's torque–speed envelope at every knot (τ ≤ τ_s (1 − ω/ω₀),
+  τ ≥ −τ_s (1 + ω/ω₀), |τ| ≤ τ_s; with a margin so that the 1 kHz resampling stays inside), joint
+  position and velocity limits, rest at the stance at start and end, at the impact knot the toe's
+  contact point on the ball's surface in the sagittal plane, moving into the ball, and the sole
+  and contact frames never below the floor.
+- **Objectives**: ``foot-speed`` (max contact-point velocity along the kick direction at impact:
+  the paper's goal), ``ball-speed`` (max ball exit speed from the leg's effective mass at the
+  contact point along the contact normal and the restitution: v_b = v_n (1 + e) M_eff /
+  (M_eff + m_b), M_eff = 1 / (nᵀ J M⁻¹ Jᵀ n)), ``min-time`` (shortest time to impact reaching the
+  required foot speed). A small regulariser on the actuator rates keeps the solution smooth.
+- **Checks after the solve**: the dynamics residual recomputed with numeric Pinocchio at every
+  knot (not the CasADi functions), and a forward simulation of every interval with numeric ABA and
+  the collocated (linear) torque (RK4) against the next knot.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kickverify.errors import InfeasibleKickError, SpecError
+
+OBJECTIVES = ("foot-speed", "ball-speed", "min-time")
+ENVELOPE_MARGIN = 0.98      #: the OCP uses 98 % of the envelope, so resampled motion stays inside
+VELOCITY_MARGIN = 0.98      #: ... and of the joint velocity limits
+RANGE_MARGIN = 0.01         #: rad kept clear of each joint limit
+SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+
+
+@dataclass
+class SolverStats:
+    status: str
+    success: bool
+    iterations: int
+    solve_time_s: float
+    build_time_s: float
+    constraint_violation: float
+    objective: float
+    max_dynamics_defect: float        #: N m, numeric RNEA residual at the knots
+    max_integration_defect: float     #: rad, rad/s: forward simulation of each interval vs the next knot
+    knots: int
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass
+class OcpSolution:
+    objective: str
+    trajectory: object            #: KickTrajectory (1 kHz)
+    stats: SolverStats
+    t_impact: float
+    t_kick: float
+    impact_foot_speed: float      #: m/s along the kick direction
+    ball_exit_speed: float        #: m/s
+    effective_mass: float         #: kg, leg at the contact along the contact normal
+    knots: dict = field(default_factory=dict)  #: the collocation solution (t, q, v, a, tau_act)
+
+
+class KickOCP:
+    """The kick trajectory optimisation for one robot, spec and objective."""
+
+    def __init__(self, robot, spec, objective="foot-speed", knots=100, impact_fraction=0.5,
+                 t_bounds=(0.05, 1.0), sagittal=True, ipopt_options=None):
+        import casadi as ca
+
+        from kickverify.ocp.bridge import CasadiDynamics
+
+        if objective not in OBJECTIVES:
+            raise SpecError(f"objective {objective!r} is not one of {', '.join(OBJECTIVES)}")
+        if not isinstance(knots, int) or knots < 10:
+            raise SpecError(f"knots = {knots!r}: give an integer of at least 10")
+        if objective == "min-time" and spec.target_speed is None:
+            raise SpecError("objective min-time needs the required impact foot speed: set target_speed in the spec")
+        self.ca = ca
+        self.robot, self.spec, self.objective = robot, spec, objective
+        self.leg = leg = robot.leg_model()
+        self.dyn = CasadiDynamics(leg.pin_model)
+        self.N1 = max(4, int(round(knots * impact_fraction)))
+        self.N2 = max(4, knots - self.N1)
+        self.N = self.N1 + self.N2
+        self.t_bounds = t_bounds
+        self.ipopt_options = ipopt_options or {}
+        self.sagittal = sagittal
+        self.frozen = self._out_of_plane_joints() if sagittal else []
+        self._geometry()
+
+    def _out_of_plane_joints(self) -> list[int]:
+        """Leg coordinates that do not rotate about the lateral (y) axis in the stance: held at
+        the stance for a sagittal kick, the analytic kick's own plane of motion."""
+        import pinocchio as pin
+
+        leg = self.leg
+        model, data = leg.pin_model, leg.pin_model.createData()
+        qt = leg.tree_q(leg.q_stance)
+        pin.computeJointJacobians(model, data, qt)
+        frozen = []
+        for i in range(leg.nq):
+            dq = np.zeros(leg.nq)
+            dq[i] = 1.0
+            # angular velocity of the foot for a unit speed of coordinate i
+            J = pin.getFrameJacobian(model, data, leg.sole_id, pin.LOCAL_WORLD_ALIGNED) @ leg.coupling
+            w = J[3:] @ dq
+            if np.linalg.norm(w[[0, 2]]) > 1e-6 and abs(w[1]) < 0.9 * np.linalg.norm(w):
+                frozen.append(i)
+        return frozen
+
+    # ------------------------------------------------------------------------------ geometry
+    def _geometry(self):
+        import pinocchio as pin
+
+        leg, spec = self.leg, self.spec
+        data = leg.pin_model.createData()
+        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
+        self.floor = float(data.oMf[leg.sole_id].translation[2])
+        contact0 = data.oMf[leg.contact_id].translation.copy()
+        self.ball_centre = np.array([contact0[0] + spec.ball_distance, contact0[1] + spec.ball_lateral,
+                                     self.floor + spec.ball_radius])
+        self.direction = np.array([1.0, 0.0, 0.0])
+        # reach: hip pivot to the ball's nearest point vs the longest reach of the contact point
+        hip_rows = [r for r in range(leg.pin_model.nq) if leg.coupling[r, leg.index(leg.hip_pitch)] != 0]
+        pin.forwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
+        hip = data.oMi[min(hip_rows) + 1].translation
+        reach = np.linalg.norm(contact0 - hip) + 0.05
+        gap = np.linalg.norm(self.ball_centre - hip) - spec.ball_radius
+        if gap > reach:
+            raise InfeasibleKickError(
+                f"ball out of reach: its nearest point is {gap:.3f} m from the hip, the toe reaches {reach:.3f} m; "
+                "move the ball closer (smaller ball_distance)")
+
+    # ------------------------------------------------------------------------------ build
+    def build(self):
+        ca, leg, spec = self.ca, self.leg, self.spec
+        n, na, N = leg.nq, len(leg.actuators), self.N
+        C = ca.DM(leg.coupling)
+        A = np.array(leg.actuation)
+        stall = np.array([a.stall_torque for a in leg.actuators])
+        no_load = np.array([a.no_load_speed for a in leg.actuators])
+        rnea = self.dyn.rnea()
+        place = self.dyn.frame_placement(leg.contact)
+        place_sole = self.dyn.frame_placement(leg.sole)
+        jac = self.dyn.frame_jacobian(leg.contact, "LOCAL_WORLD_ALIGNED")
+        crba = self.dyn.crba()
+
+        T1 = ca.SX.sym("T1")
+        T2 = ca.SX.sym("T2")
+        free = self.free = [i for i in range(n) if i not in self.frozen]
+        nf = len(free)
+        Qf = ca.SX.sym("q", nf, N + 1)
+        Vf = ca.SX.sym("v", nf, N + 1)
+        Af = ca.SX.sym("a", nf, N + 1)
+
+        def full(Mf, const):
+            rows, fi = [], 0
+            for i in range(n):
+                if i in free:
+                    rows.append(Mf[fi, :])
+                    fi += 1
+                else:
+                    rows.append(ca.SX(ca.DM.ones(1, N + 1) * const[i]))
+            return ca.vertcat(*rows)
+
+        Q, V, Aacc = full(Qf, leg.q_stance), full(Vf, np.zeros(n)), full(Af, np.zeros(n))
+        U = ca.SX.sym("u", na, N + 1)
+        g, lbg, ubg = [], [], []
+
+        def add(expr, lo, hi):
+            g.append(ca.vec(expr))
+            size = g[-1].shape[0]
+            lbg.extend(np.broadcast_to(lo, size).tolist() if np.ndim(lo) else [lo] * size)
+            ubg.extend(np.broadcast_to(hi, size).tolist() if np.ndim(hi) else [hi] * size)
+
+        tau_scale = np.maximum(np.abs(A.T) @ stall, 1.0)
+        for k in range(N + 1):
+            qt, vt, at = C @ Q[:, k], C @ V[:, k], C @ Aacc[:, k]
+            tau = C.T @ rnea(qt, vt, at)
+            tau_act = stall * U[:, k]
+            add((tau - ca.DM(A.T) @ tau_act) / tau_scale, 0.0, 0.0)  # implicit dynamics, scaled
+            w = ca.DM(A) @ V[:, k] / no_load                          # actuator speed / no-load
+            m = ENVELOPE_MARGIN
+            add(U[:, k] + m * w, -ca.inf, m)                          # τ ≤ m τ_s (1 − ω/ω₀)
+            add(U[:, k] + m * w, -m, ca.inf)                          # τ ≥ −m τ_s (1 + ω/ω₀)
+            add(w, -VELOCITY_MARGIN, VELOCITY_MARGIN)                 # |ω| below the no-load speed
+            p, _ = place(qt)
+            ps, _ = place_sole(qt)
+            add(ca.vertcat(p[2], ps[2]) - self.floor, 0.0, ca.inf)   # above the floor
+        for k in range(N):
+            h = T1 / self.N1 if k < self.N1 else T2 / self.N2
+            # envelope and speed at the interval midpoint too, on the collocation interpolants
+            # (v quadratic, τ linear), so the resampled motion stays inside between the knots
+            v_mid = (V[:, k] + V[:, k + 1]) / 2 + h * (Aacc[:, k] - Aacc[:, k + 1]) / 8
+            w_mid = ca.DM(A) @ v_mid / no_load
+            u_mid = (U[:, k] + U[:, k + 1]) / 2
+            add(u_mid + ENVELOPE_MARGIN * w_mid, -ENVELOPE_MARGIN, ENVELOPE_MARGIN)
+            add(w_mid, -VELOCITY_MARGIN, VELOCITY_MARGIN)
+            add(Qf[:, k + 1] - Qf[:, k] - h / 2 * (Vf[:, k] + Vf[:, k + 1]), 0.0, 0.0)
+            add(Vf[:, k + 1] - Vf[:, k] - h / 2 * (Af[:, k] + Af[:, k + 1]), 0.0, 0.0)
+        # impact
+        ki = self.N1
+        qi, vi = C @ Q[:, ki], C @ V[:, ki]
+        p_c, _ = place(qi)
+        J = jac(qi)[:3, :] @ C
+        v_c = J @ V[:, ki]
+        rel = self.ball_centre - p_c
+        add(ca.sumsqr(rel) - spec.ball_radius ** 2, 0.0, 0.0)           # on the ball's surface
+        add(rel[1], 0.0, 0.0)                                          # in the sagittal plane
+        normal = rel / spec.ball_radius
+        v_n = ca.dot(v_c, normal)
+        add(v_n, 0.0, ca.inf)                                          # moving into the ball
+        v_dir = ca.dot(v_c, ca.DM(self.direction))
+        M = C.T @ crba(qi) @ C
+        inv_m = ca.dot(normal, J @ ca.solve(M, J.T @ normal))
+        m_eff = 1.0 / inv_m
+        v_ball = v_n * (1 + spec.restitution) * m_eff / (m_eff + spec.ball_mass)
+        if self.objective == "min-time":
+            add(v_dir, spec.target_speed, ca.inf)
+        # objective
+        dU = U[:, 1:] - U[:, :-1]
+        reg = 1e-4 * ca.sumsqr(dU) / N
+        # a small price on time: among kicks of (nearly) equal speed prefer the shorter one, so the
+        # free durations do not drift to their bounds where the objective is flat
+        time_price = 1e-2 * (T1 + T2)
+        if self.objective == "foot-speed":
+            f = -v_dir + reg + time_price
+        elif self.objective == "ball-speed":
+            f = -v_ball + reg + time_price
+        else:
+            f = T1 + reg
+        x = ca.vertcat(T1, T2, ca.vec(Qf), ca.vec(Vf), ca.vec(Af), ca.vec(U))
+        # bounds
+        lo_q = np.where(np.isfinite(leg.lower), leg.lower + RANGE_MARGIN, -10.0)
+        hi_q = np.where(np.isfinite(leg.upper), leg.upper - RANGE_MARGIN, 10.0)
+        lo_q, hi_q = np.minimum(lo_q, leg.q_stance), np.maximum(hi_q, leg.q_stance)
+        vl = np.where(np.isfinite(leg.velocity_limit), VELOCITY_MARGIN * leg.velocity_limit, 50.0)
+        lbq, ubq = np.tile(lo_q[:, None], (1, N + 1)), np.tile(hi_q[:, None], (1, N + 1))
+        lbv, ubv = np.tile(-vl[:, None], (1, N + 1)), np.tile(vl[:, None], (1, N + 1))
+        lbq, ubq, lbv, ubv = lbq[free], ubq[free], lbv[free], ubv[free]
+        for k in (0, N):
+            lbq[:, k] = ubq[:, k] = leg.q_stance[free]
+            lbv[:, k] = ubv[:, k] = 0.0
+        a_big = 1e3
+        lbx = np.concatenate([[self.t_bounds[0]] * 2, lbq.ravel("F"), lbv.ravel("F"), [-a_big] * nf * (N + 1),
+                              [-ENVELOPE_MARGIN] * na * (N + 1)])
+        ubx = np.concatenate([[self.t_bounds[1]] * 2, ubq.ravel("F"), ubv.ravel("F"), [a_big] * nf * (N + 1),
+                              [ENVELOPE_MARGIN] * na * (N + 1)])
+        self.nlp = dict(x=x, f=f, g=ca.vertcat(*g))
+        self.bounds = dict(lbx=lbx, ubx=ubx, lbg=np.array(lbg), ubg=np.array(ubg))
+        self.outputs = ca.Function("outputs", [x], [v_dir, v_ball, m_eff, v_n])
+        self.shapes = dict(n=n, na=na, stall=stall)
+
+    # ------------------------------------------------------------------------------ warm start
+    def warm_start(self, trajectory=None):
+        """Initial guess from a KickTrajectory (the analytic kick) resampled onto the knots."""
+        n, na, N = self.leg.nq, len(self.leg.actuators), self.N
+        if trajectory is None:
+            T1, T2 = 0.3, 0.4
+            t1 = np.linspace(0, T1, self.N1 + 1)
+            q = np.tile(self.leg.q_stance, (N + 1, 1))
+            v = np.zeros((N + 1, n))
+            a = np.zeros((N + 1, n))
+            tau = np.zeros((N + 1, n))
+            del t1
+        else:
+            T1 = float(trajectory.impact_time)
+            T2 = float(trajectory.t[-1] - trajectory.impact_time)
+            times = np.concatenate([np.linspace(0, T1, self.N1 + 1), T1 + np.linspace(0, T2, self.N2 + 1)[1:]])
+            interp = lambda Y: np.stack([np.interp(times, trajectory.t, Y[:, j]) for j in range(n)], axis=1)  # noqa: E731
+            q, v, a, tau = (interp(Y) for Y in (trajectory.q, trajectory.v, trajectory.a, trajectory.tau))
+        T1 = float(np.clip(T1, *self.t_bounds))
+        T2 = float(np.clip(T2, *self.t_bounds))
+        stall = self.shapes["stall"]
+        tau_act = np.linalg.lstsq(self.leg.actuation.T, tau.T, rcond=None)[0].T
+        u = np.clip(tau_act / stall, -0.95, 0.95)
+        lo = np.where(np.isfinite(self.leg.lower), self.leg.lower, -10)
+        hi = np.where(np.isfinite(self.leg.upper), self.leg.upper, 10)
+        q = np.clip(q, lo, hi)
+        vl = np.where(np.isfinite(self.leg.velocity_limit), self.leg.velocity_limit, 50.0)
+        v = np.clip(v, -vl, vl)
+        f = self.free
+        return np.concatenate([[T1, T2], q[:, f].T.ravel("F"), v[:, f].T.ravel("F"), a[:, f].T.ravel("F"),
+                               u.T.ravel("F")])
+
+    # ------------------------------------------------------------------------------ solve
+    def solve(self, warm=None, progress=None) -> OcpSolution:
+        ca = self.ca
+        t0 = time.perf_counter()
+        self.build()
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": 3000, "ipopt.tol": 1e-8,
+                "ipopt.acceptable_tol": 1e-6, "ipopt.max_cpu_time": 120.0, "ipopt.mu_strategy": "adaptive",
+                "ipopt.sb": "yes"}
+        opts.update(self.ipopt_options)
+        solver = ca.nlpsol("kick", "ipopt", self.nlp, opts)
+        build_time = time.perf_counter() - t0
+        x0 = self.warm_start(warm)
+        if progress:
+            progress(f"IPOPT: {self.nlp['x'].shape[0]} variables, {self.nlp['g'].shape[0]} constraints, {self.N} intervals")
+        t1 = time.perf_counter()
+        sol = solver(x0=x0, **self.bounds)
+        solve_time = time.perf_counter() - t1
+        st = solver.stats()
+        self.timings = {k: v for k, v in st.items() if k.startswith("t_wall")}
+        status = str(st.get("return_status", "unknown"))
+        x = np.array(sol["x"]).ravel()
+        g = np.array(sol["g"]).ravel()
+        viol = float(np.max(np.concatenate([self.bounds["lbg"] - g, g - self.bounds["ubg"], [0.0]])))
+        success = status in SUCCESS and viol < 1e-5
+        if not success:
+            raise InfeasibleKickError(
+                f"the kick OCP ({self.objective}) found no feasible kick: IPOPT status {status} after "
+                f"{st.get('iter_count', '?')} iterations (constraint violation {viol:.2e}); the ball may be out of reach "
+                "or the actuator limits too weak for it")
+        return self._solution(x, status, st, solve_time, build_time, viol, float(sol["f"]))
+
+    def _unpack(self, x):
+        n, na, N = self.leg.nq, len(self.leg.actuators), self.N
+        f, nf = self.free, len(self.free)
+        T1, T2 = x[0], x[1]
+        o = 2
+        out = []
+        for const in (self.leg.q_stance, np.zeros(n), np.zeros(n)):
+            M = np.tile(const, (N + 1, 1))
+            M[:, f] = x[o:o + nf * (N + 1)].reshape(N + 1, nf)
+            o += nf * (N + 1)
+            out.append(M)
+        U = x[o:o + na * (N + 1)].reshape(N + 1, na)
+        t = np.concatenate([np.linspace(0, T1, self.N1 + 1), T1 + np.linspace(0, T2, self.N2 + 1)[1:]])
+        return (T1, T2, t, *out, U)
+
+    def _solution(self, x, status, st, solve_time, build_time, viol, fval) -> OcpSolution:
+        import pinocchio as pin
+
+        T1, T2, t, Q, V, Acc, U = self._unpack(x)
+        leg = self.leg
+        C = leg.coupling
+        stall = self.shapes["stall"]
+        tau_act = U * stall
+        tau_joint = tau_act @ leg.actuation  # (Aᵀ τ_act)ᵀ
+        model, data = leg.pin_model, leg.pin_model.createData()
+        dyn_defect = max(float(np.abs(C.T @ pin.rnea(model, data, C @ Q[k], C @ V[k], C @ Acc[k]) - tau_joint[k]).max())
+                         for k in range(len(t)))
+        # forward simulation of every interval with numeric ABA (independent coordinates)
+        int_defect = 0.0
+        for k in range(len(t) - 1):
+            h = t[k + 1] - t[k]
+            state = np.concatenate([Q[k], V[k]])
+            steps = 8
+            for s in range(steps):
+                tau0 = tau_joint[k] + (tau_joint[k + 1] - tau_joint[k]) * (s / steps)
+                tau1 = tau_joint[k] + (tau_joint[k + 1] - tau_joint[k]) * ((s + 0.5) / steps)
+                tau2 = tau_joint[k] + (tau_joint[k + 1] - tau_joint[k]) * ((s + 1) / steps)
+                state = _rk4(model, data, C, state, (tau0, tau1, tau2), h / steps)
+            int_defect = max(int_defect, float(np.abs(state - np.concatenate([Q[k + 1], V[k + 1]])).max()))
+        v_dir, v_ball, m_eff, _ = (float(y) for y in self.outputs(x))
+        stats = SolverStats(status=status, success=True, iterations=int(st.get("iter_count", -1)),
+                            solve_time_s=solve_time, build_time_s=build_time, constraint_violation=viol,
+                            objective=fval, max_dynamics_defect=dyn_defect, max_integration_defect=int_defect,
+                            knots=self.N)
+        traj = self._resample(t, Q, V, Acc, tau_joint, T1, v_dir)
+        return OcpSolution(objective=self.objective, trajectory=traj, stats=stats, t_impact=float(T1),
+                           t_kick=float(T1 + T2), impact_foot_speed=v_dir, ball_exit_speed=v_ball,
+                           effective_mass=m_eff,
+                           knots=dict(t=t, q=Q, v=V, a=Acc, tau_act=tau_act))
+
+    def _resample(self, t, Q, V, Acc, tau_joint, T1, v_dir):
+        """1 kHz KickTrajectory with the collocation's own interpolants (trapezoidal: a linear,
+        v and q quadratic in each interval, exact at the knots) and the OCP's torques, linear
+        between knots (the envelope is linear in torque and speed, so it holds between knots up
+        to the small curvature of v)."""
+        from kickverify.trajectory import KickTrajectory
+
+        rate = self.spec.rate_hz
+        tt = np.arange(int(math.floor(t[-1] * rate + 1e-9)) + 1) / rate
+        if tt[-1] < t[-1] - 1e-12:
+            tt = np.append(tt, t[-1])
+        k = np.clip(np.searchsorted(t, tt, side="right") - 1, 0, len(t) - 2)
+        h = (t[k + 1] - t[k])[:, None]
+        s = (tt - t[k])[:, None]
+        q = Q[k] + V[k] * s + (V[k + 1] - V[k]) * s**2 / (2 * h)
+        v = V[k] + Acc[k] * s + (Acc[k + 1] - Acc[k]) * s**2 / (2 * h)
+        a = Acc[k] + (Acc[k + 1] - Acc[k]) * s / h
+        tau = tau_joint[k] + (tau_joint[k + 1] - tau_joint[k]) * s / h
+        labels = ["swing", "return"]
+        phase = (tt >= T1).astype(int)
+        params = dict(self.spec.to_dict())
+        params.update(objective=self.objective, knots=self.N, ball_centre=self.ball_centre.tolist(),
+                      sagittal=self.sagittal)
+        return KickTrajectory(t=tt, joint_names=list(self.leg.joint_names), q=q, v=v, a=a, tau=tau, phase=phase,
+                              phase_labels=labels, phase_boundaries=[0.0, float(T1), float(t[-1])],
+                              impact_time=float(T1), impact_foot_speed=float(v_dir), source="ocp",
+                              robot=self.robot.name, parameters=params)
+
+
+def _rk4(model, data, C, state, taus, h):
+    import pinocchio as pin
+
+    n = C.shape[1]
+
+    def f(x, tau):
+        q, v = x[:n], x[n:]
+        M = pin.crba(model, data, C @ q)
+        M = np.triu(M) + np.triu(M, 1).T
+        b = pin.nonLinearEffects(model, data, C @ q, C @ v)
+        a = np.linalg.solve(C.T @ M @ C, tau - C.T @ b)
+        return np.concatenate([v, a])
+
+    k1 = f(state, taus[0])
+    k2 = f(state + h / 2 * k1, taus[1])
+    k3 = f(state + h / 2 * k2, taus[1])
+    k4 = f(state + h * k3, taus[2])
+    return state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
