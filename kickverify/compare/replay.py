@@ -46,6 +46,15 @@ physics (the robot holds still and cannot reach the ball) and saves the ~30 µs 
 robot's 26 joints and contacts cost while the ball rolls for seconds.
 ``continue_ball_alone=False`` steps the whole model to the end instead.
 
+Impacts with shorter steps. A penalty contact enters the solver on the first step that finds the
+bodies overlapping, so the spring starts compressed by up to v h (ball.py: "single drop
+scatters"); for the kick (v ~ 1.8 m/s, contact w0 = 300 rad/s) that adds up to (w0 h)^2 = 9 % of
+energy at h = 1 ms and showed as +1.6 % launch speed and +3.5 % kick distance against 0.5 ms. So
+around impacts (the ball within ``REFINE_GAP`` plus two control periods of travel of the toe or,
+moving faster than ``REFINE_SPEED`` vertically, of the floor, or touching the robot) the physics
+steps are ``REFINE`` times shorter; the control rate is unchanged (more physics steps per tick).
+Halving ``timestep`` halves the refined step too.
+
 Metrics (``ReplayResult``)
 --------------------------
 - impact: the first step with a contact between the ball and a geom of the kicking foot; time on
@@ -102,6 +111,12 @@ STOP_SPEED = 0.01
 """m/s; the ball is at rest below this speed."""
 MAX_TIME_S = 30.0
 """s; time cap after the trajectory's end."""
+REFINE = 4
+"""Physics steps are this many times shorter around the ball's impacts (module docstring)."""
+REFINE_SPEED = 0.1
+"""m/s; a ball moving slower than this towards the floor is not impacting it."""
+REFINE_GAP = 0.02
+"""m; gap below which an approaching ball counts as about to impact the foot or the floor."""
 
 
 @dataclass
@@ -469,6 +484,11 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     hold_until = lead + duration + (HOLD_AFTER_KICK_S if mode == "standing" else 0.0)
     end_time = lead + duration + max_time
     qpos, qvel = d.qpos, d.qvel
+    radius = ball.radius
+    dt_fine = dt / REFINE
+    lookahead = 2.0 * tick
+    near_foot = REFINE_GAP + lookahead * 10.0  # 10 m/s: faster than any toe and ball together
+    h = dt
     k = 0
     stopped = capped = False
     robot_done = False
@@ -485,7 +505,19 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
             rec_dq[k] = ctrl.dq
             rec_req[k] = ctrl.requested
             np.not_equal(ctrl.torque, ctrl.requested, out=rec_sat[k])
-        for _ in range(substeps):
+        # shorter physics steps around impacts (ball near the toe or hitting the floor)
+        toe = d.site_xpos[csite]
+        ex, ey, ez = qpos[bq] - toe[0], qpos[bq + 1] - toe[1], qpos[bq + 2] - toe[2]
+        vz = qvel[bd + 2]
+        refine = (in_contact or math.sqrt(ex * ex + ey * ey + ez * ez) - radius < near_foot
+                  or (abs(vz) > REFINE_SPEED and qpos[bq + 2] - radius < abs(vz) * lookahead + REFINE_GAP))
+        if refine:
+            m.opt.timestep = h = dt_fine
+            n_sub = substeps * REFINE
+        else:
+            m.opt.timestep = h = dt
+            n_sub = substeps
+        for _ in range(n_sub):
             turf.apply(d)
             mujoco.mj_step(m, d)
             # derived quantities after mj_step belong to the state before the step
@@ -502,7 +534,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
                     episodes += 1
                 if math.isnan(impact_time) and foot_geoms[with_ball].any():
                     mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, csite, vel6, 0)
-                    impact_time = d.time - dt - lead + t_traj0
+                    impact_time = d.time - h - lead + t_traj0
                     impact_speed = float(vel6[3])
                 in_contact = True
             elif in_contact:
@@ -567,7 +599,14 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         turf_b = TurfResistance(mb, ball)
         ball_q, ball_v = db.qpos, db.qvel
         while True:
-            for _ in range(substeps):
+            vz = ball_v[2]
+            if abs(vz) > REFINE_SPEED and ball_q[bq2 + 2] - radius < abs(vz) * lookahead + REFINE_GAP:
+                mb.opt.timestep = dt_fine
+                n_sub = substeps * REFINE
+            else:
+                mb.opt.timestep = dt
+                n_sub = substeps
+            for _ in range(n_sub):
                 turf_b.apply(db)
                 mujoco.mj_step(mb, db)
             if k < cap_ticks:
