@@ -119,6 +119,89 @@ def cmd_analytic(args) -> int:
     return 0
 
 
+def solve_summary(robot, spec, objective, knots, progress=None) -> dict:
+    """The OCP, the analytic kick of the same spec, their audits and the gap (analytic/optimal)."""
+    from kickverify.analytic import generate
+    from kickverify.compare.audit import audit
+    from kickverify.compare.impact import impact_figures
+    from kickverify.errors import SpecError
+    from kickverify.ocp import solve
+
+    sol = solve(robot, spec, objective, knots=knots, progress=progress)
+    opt_audit = audit(robot, sol.trajectory)
+    opt_imp = impact_figures(robot, sol.trajectory, spec)
+    out = dict(sol.stats.to_dict(), objective=objective, impact_foot_speed=sol.impact_foot_speed,
+               ball_exit_speed=sol.ball_exit_speed, effective_mass=sol.effective_mass, t_impact=sol.t_impact,
+               t_kick=sol.t_kick, max_torque_over_envelope=opt_audit.max_usage, feasible=opt_audit.feasible,
+               failed_checks=[c.name for c in opt_audit.failed()], ball_exit_speed_numeric=opt_imp.ball_exit_speed)
+    try:
+        kick = generate(robot, spec)
+    except SpecError as exc:
+        out["analytic"] = None
+        out["analytic_error"] = str(exc)
+        out["ratio"] = None
+        return out, sol
+    a_audit = audit(robot, kick.trajectory)
+    a_imp = impact_figures(robot, kick.trajectory, spec)
+    out["analytic"] = dict(impact_foot_speed=kick.trajectory.impact_foot_speed, ball_exit_speed=a_imp.ball_exit_speed,
+                           effective_mass=a_imp.effective_mass, t_impact=kick.plan.t_impact, t_kick=kick.plan.t_kick,
+                           max_torque_over_envelope=a_audit.max_usage, feasible=a_audit.feasible,
+                           failed_checks=[c.name for c in a_audit.failed()])
+    key = {"foot-speed": "impact_foot_speed", "ball-speed": "ball_exit_speed", "min-time": "t_impact"}[objective]
+    out["ratio"] = out["analytic"][key] / out[key] if out[key] else None
+    return out, sol
+
+
+def print_solve(s: dict) -> None:
+    print(f"kick OCP ({s['objective']}): {s['status']} in {s['iterations']} iterations, {s['solve_time_s']:.2f} s "
+          f"(+{s['build_time_s']:.2f} s to build), {s['knots']} intervals")
+    print(f"  constraint violation {s['constraint_violation']:.1e}; numeric Pinocchio: dynamics defect "
+          f"{s['max_dynamics_defect']:.1e} N m, interval forward-simulation defect {s['max_integration_defect']:.1e}")
+    a = s.get("analytic")
+    rows = [("impact foot speed (m/s)", "impact_foot_speed"), ("ball exit speed (m/s)", "ball_exit_speed"),
+            ("effective mass (kg)", "effective_mass"), ("time to impact (s)", "t_impact"), ("kick time t_k (s)", "t_kick"),
+            ("peak torque / envelope", "max_torque_over_envelope")]
+    print(f"  {'':26s} {'optimal':>10s} {'analytic':>10s} {'analytic/optimal':>17s}")
+    for label, key in rows:
+        o = s[key]
+        if a:
+            r = a[key] / o if o else float("nan")
+            print(f"  {label:26s} {o:10.4f} {a[key]:10.4f} {r:17.3f}")
+        else:
+            print(f"  {label:26s} {o:10.4f} {'-':>10s}")
+    print(f"  within every limit: optimal {'yes' if s['feasible'] else 'NO: ' + ', '.join(s['failed_checks'])}", end="")
+    print(f"; analytic {'yes' if a['feasible'] else 'no: ' + ', '.join(a['failed_checks'])}" if a else "")
+    if not a:
+        print(f"  analytic kick: {s['analytic_error']}")
+    if s.get("ratio") is not None:
+        print(f"  ratio for the objective (analytic/optimal): {s['ratio']:.3f}")
+
+
+def cmd_solve(args) -> int:
+    from kickverify.reports.output import check_writable_file
+    from kickverify.robot import load_robot
+
+    if args.out:
+        check_writable_file(args.out)
+    if args.knots < 10:
+        from kickverify.errors import SpecError
+
+        raise SpecError(f"--knots {args.knots}: give at least 10 intervals")
+    robot = load_robot(args.robot)
+    from kickverify.spec import load_spec
+
+    spec = load_spec(args.spec)
+    progress = None if args.json else (lambda m: print(m, file=sys.stderr, flush=True))
+    summary, sol = solve_summary(robot, spec, args.objective, args.knots, progress)
+    if args.out:
+        sol.trajectory.save(args.out)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print_solve(summary)
+    return 0
+
+
 def cmd_report(args) -> int:
     from kickverify.reports import run_report
 
@@ -142,6 +225,15 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument("--out", default=None, help="write the KickTrajectory (.npz)")
     ana.add_argument("--json", action="store_true", help="machine-readable output")
     ana.set_defaults(func=cmd_analytic)
+
+    sol = sub.add_parser("solve", help="solve the kick OCP and compare it with the analytic kick")
+    sol.add_argument("--robot", default="op2x", help="built-in name (op2x) or robot TOML file")
+    sol.add_argument("--spec", default=None, help="kick spec TOML ([kick] table)")
+    sol.add_argument("--objective", default="foot-speed", choices=["foot-speed", "ball-speed", "min-time"])
+    sol.add_argument("--knots", type=int, default=100, help="collocation intervals (default 100)")
+    sol.add_argument("--out", default=None, help="write the optimal KickTrajectory (.npz)")
+    sol.add_argument("--json", action="store_true", help="machine-readable output")
+    sol.set_defaults(func=cmd_solve)
 
     rep = sub.add_parser("report", help="run the whole chain and write the comparison report")
     rep.add_argument("--robot", default="op2x", help="built-in name or robot TOML (default op2x)")

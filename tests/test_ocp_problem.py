@@ -1,0 +1,115 @@
+"""The kick OCP on the OP2X: solves, respects every limit, agrees with numeric Pinocchio."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from kickverify.compare.audit import audit
+from kickverify.compare.impact import impact_figures
+from kickverify.errors import InfeasibleKickError
+from kickverify.ocp import solve
+from kickverify.ocp.problem import KickOCP
+from kickverify.spec import KickSpec
+
+KNOTS = 60
+
+
+@pytest.fixture(scope="module")
+def foot(op2x):
+    return solve(op2x, KickSpec(), "foot-speed", knots=KNOTS)
+
+
+@pytest.fixture(scope="module")
+def ball(op2x):
+    return solve(op2x, KickSpec(), "ball-speed", knots=KNOTS)
+
+
+def test_solves_with_small_defects(foot):
+    s = foot.stats
+    assert s.success and s.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    assert s.constraint_violation < 1e-6
+    assert s.max_dynamics_defect < 1e-5          # numeric RNEA residual at the knots, N m
+    assert s.max_integration_defect < 2e-2       # forward simulation of each interval
+
+
+def test_solution_within_every_limit(op2x, foot):
+    a = audit(op2x, foot.trajectory)
+    assert a.feasible, [c.detail for c in a.failed()]
+    assert a.max_usage <= 1.0
+
+
+def test_rest_at_stance_and_ball_contact(op2x, foot):
+    tr = foot.trajectory
+    leg = op2x.leg_model()
+    assert np.allclose(tr.q[0], leg.q_stance, atol=1e-8) and np.allclose(tr.q[-1], leg.q_stance, atol=1e-8)
+    assert np.abs(tr.v[0]).max() < 1e-8 and np.abs(tr.v[-1]).max() < 1e-8
+    k = foot.knots
+    i = int(np.argmin(np.abs(k["t"] - foot.t_impact)))
+    imp = impact_figures(op2x, tr, KickSpec(), q=k["q"][i], v=k["v"][i])
+    assert abs(imp.gap) < 1e-6                   # the toe's contact point is on the ball's surface
+    assert imp.normal_speed > 0
+
+
+def test_symbolic_and_numeric_impact_agree(op2x, foot):
+    """CasADi's effective mass and ball speed (the objective) equal the numeric computation."""
+    k = foot.knots
+    i = int(np.argmin(np.abs(k["t"] - foot.t_impact)))
+    imp = impact_figures(op2x, foot.trajectory, KickSpec(), q=k["q"][i], v=k["v"][i])
+    assert imp.effective_mass == pytest.approx(foot.effective_mass, rel=1e-9)
+    assert imp.ball_exit_speed == pytest.approx(foot.ball_exit_speed, rel=1e-9)
+    assert imp.foot_speed_kick == pytest.approx(foot.impact_foot_speed, rel=1e-9)
+
+
+def test_objectives_are_consistent(foot, ball):
+    """Each objective's optimum is at least as good as the other's solution on its own figure."""
+    assert ball.ball_exit_speed >= foot.ball_exit_speed - 1e-3
+    assert foot.impact_foot_speed >= ball.impact_foot_speed - 1e-3
+
+
+def test_min_time_reaches_target(op2x):
+    sol = solve(op2x, KickSpec(target_speed=1.2), "min-time", knots=KNOTS)
+    assert sol.impact_foot_speed >= 1.2 - 1e-6
+    assert sol.t_impact < 0.5
+
+
+def test_impossible_target_is_infeasible(op2x):
+    with pytest.raises(InfeasibleKickError) as info:
+        solve(op2x, KickSpec(target_speed=10.0), "min-time", knots=30)
+    assert "IPOPT status" in str(info.value)
+
+
+def test_ball_out_of_reach(op2x):
+    with pytest.raises(InfeasibleKickError):
+        KickOCP(op2x, KickSpec(ball_distance=1.5), "foot-speed", knots=20)
+
+
+def test_integration_defect_converges(op2x):
+    """Trapezoidal collocation is second order: doubling the knots cuts the forward-simulation
+    defect by about four."""
+    d = [solve(op2x, KickSpec(), "foot-speed", knots=n).stats.max_integration_defect for n in (40, 80)]
+    assert d[1] < d[0] / 2.5
+
+
+def test_cli_json(tmp_path):
+    out = tmp_path / "opt.npz"
+    run = subprocess.run([sys.executable, "-m", "kickverify.cli", "solve", "--knots", "40", "--json", "--out", str(out)],
+                         capture_output=True, text=True, check=True)
+    data = json.loads(run.stdout)
+    for key in ("status", "iterations", "solve_time_s", "max_dynamics_defect", "impact_foot_speed",
+                "ball_exit_speed", "t_kick", "analytic", "ratio"):
+        assert key in data
+    assert out.exists()
+
+
+def test_cli_infeasible_one_line(tmp_path):
+    spec = tmp_path / "far.toml"
+    spec.write_text("[kick]\nball_distance = 1.5\n")
+    out = tmp_path / "opt.npz"
+    run = subprocess.run([sys.executable, "-m", "kickverify.cli", "solve", "--spec", str(spec), "--out", str(out)],
+                         capture_output=True, text=True)
+    assert run.returncode == 2
+    assert len(run.stderr.strip().splitlines()) == 1 and "Traceback" not in run.stderr
+    assert not out.exists()
