@@ -56,10 +56,13 @@ SHIFT_S = 0.8
 LIFT_S = 0.3
 DROP_M = 0.001
 LIFT_M = 0.012
-K_ROLL = 1.0
+K_COM = 3.0
+K_ROLL = 0.0
 D_ROLL = 0.05
-K_PITCH = 1.0
+K_PITCH = 0.0
 D_PITCH = 0.05
+ROLL_ANKLE = 1.0
+ROLL_HIP = 0.0
 FF_SAMPLE_S = 0.01
 
 
@@ -226,23 +229,35 @@ class BalancePlan:
         """The per-tick attitude feedback: a callable(data, j, Qa, Va, Ta) -> (q, dq, tau) refs
         in actuator coordinates (work arrays, valid until the next call)."""
         A = ctrl.A
-        a_roll = np.ascontiguousarray(A[:, self.support_ankle_roll] - A[:, self.support_hip_roll])
+        a_roll = np.ascontiguousarray(A[:, self.support_ankle_roll])
         a_pitch = np.ascontiguousarray(A[:, self.support_hip_pitch] * robot.kick.hip_forward_sign)
         trunk = scene.trunk_body
+        root = trunk
+        ssite = scene.support_site
         q_out = np.zeros(ctrl.n)
         tmp = np.zeros(ctrl.n)
+        omega = math.sqrt(9.81 / max(0.2, float(robot.centre_of_mass(robot.stance_configuration())[2])))
+        active_from = SETTLE_S
 
         def fb(d, j, Qa, Va, Ta):
+            if d.time < active_from:
+                return Qa[j], Va[j], Ta[j]
             R = d.xmat[trunk]
             roll = math.atan2(R[7], R[8])
             pitch = math.asin(max(-1.0, min(1.0, -R[6])))
             w = d.qvel
-            du = K_ROLL * roll + D_ROLL * w[3]
-            dp = K_PITCH * pitch + D_PITCH * w[4]
+            c = d.subtree_com[root]
+            s = d.site_xpos[ssite]
+            # capture point of the CoM relative to the support sole (trunk velocity as CoM rate)
+            ey = c[1] - s[1] + w[1] / omega
+            ex = c[0] - s[0] + w[0] / omega
+            share = min(1.0, max(0.0, (d.time - SETTLE_S) / SHIFT_S))
+            du = share * (-K_COM * ey) + K_ROLL * roll + D_ROLL * w[3]
+            dp = share * (K_COM * ex) + K_PITCH * pitch + D_PITCH * w[4]
             np.multiply(a_roll, du, out=q_out)
             np.multiply(a_pitch, dp, out=tmp)
-            q_out += tmp
-            q_out += Qa[j]
+            np.add(q_out, tmp, out=q_out)
+            np.add(q_out, Qa[j], out=q_out)
             return q_out, Va[j], Ta[j]
 
         return fb
