@@ -113,3 +113,23 @@ def test_cli_infeasible_one_line(tmp_path):
     assert run.returncode == 2
     assert len(run.stderr.strip().splitlines()) == 1 and "Traceback" not in run.stderr
     assert not out.exists()
+
+
+def test_ocp_solves_on_g1():
+    """The OCP works for a robot that is not the OP2X (Unitree G1, example-robot-data)."""
+    from pathlib import Path
+
+    from kickverify.robot import load_robot
+    from kickverify.spec import load_spec
+
+    root = Path(__file__).resolve().parents[1] / "examples"
+    robot = load_robot(root / "g1.toml")
+    spec = load_spec(root / "g1_spec.toml")
+    sol = KickOCP(robot, spec, "foot-speed", knots=60).solve()
+    assert sol.stats.success
+    assert sol.stats.max_dynamics_defect < 1e-4
+    assert sol.impact_foot_speed > 1.0
+    k = sol.knots
+    i = int(np.argmin(np.abs(k["t"] - sol.t_impact)))
+    imp = impact_figures(robot, sol.trajectory, spec, q=k["q"][i], v=k["v"][i])
+    assert abs(imp.gap) < 1e-6

@@ -8,10 +8,12 @@ Kept free of imports so that ``import kickverify.ocp.<module>`` loads only what 
 def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, progress=None):
     """Solve the kick OCP (see :mod:`kickverify.ocp.problem`); warm-started from the analytic kick.
 
+    The knots are doubled while the solution's relative forward-simulation defect exceeds 1 %
+    or its 1 kHz resampling leaves a limit (``problem.solve_refined``).
     Returns an :class:`~kickverify.ocp.problem.OcpSolution` (KickTrajectory + SolverStats). Raises
     InfeasibleKickError when IPOPT finds no feasible kick (its status is in the message).
     """
-    from kickverify.ocp.problem import KickOCP
+    from kickverify.ocp.problem import solve_refined
     from kickverify.spec import KickSpec
 
     spec = spec or KickSpec()
@@ -24,4 +26,4 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
             warm = generate(robot, spec).trajectory
         except SpecError:
             warm = None  # the analytic kick cannot be built for this spec: start from rest
-    return KickOCP(robot, spec, objective, knots=knots).solve(warm, progress=progress)
+    return solve_refined(robot, spec, objective, knots=knots, warm=warm, progress=progress)

@@ -47,6 +47,8 @@ ENVELOPE_MARGIN = 0.98      #: the OCP uses 98 % of the envelope, so resampled m
 VELOCITY_MARGIN = 0.98      #: ... and of the joint velocity limits
 RANGE_MARGIN = 0.01         #: rad kept clear of each joint limit
 SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
+REFINE_TOL = 0.01           #: relative interval defect above which the knots are doubled
+MAX_KNOTS = 400
 
 
 @dataclass
@@ -60,7 +62,9 @@ class SolverStats:
     objective: float
     max_dynamics_defect: float        #: N m, numeric RNEA residual at the knots
     max_integration_defect: float     #: rad, rad/s: forward simulation of each interval vs the next knot
+    relative_integration_defect: float  #: the same over the largest |q - q_stance| and |v| of the kick
     knots: int
+    refinements: int = 0              #: times the knots were doubled (relative defect above REFINE_TOL)
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -362,6 +366,7 @@ class KickOCP:
                          for k in range(len(t)))
         # forward simulation of every interval with numeric ABA (independent coordinates)
         int_defect = 0.0
+        self._interval_defects = []
         for k in range(len(t) - 1):
             h = t[k + 1] - t[k]
             state = np.concatenate([Q[k], V[k]])
@@ -371,12 +376,19 @@ class KickOCP:
                 tau1 = tau_joint[k] + (tau_joint[k + 1] - tau_joint[k]) * ((s + 0.5) / steps)
                 tau2 = tau_joint[k] + (tau_joint[k + 1] - tau_joint[k]) * ((s + 1) / steps)
                 state = _rk4(model, data, C, state, (tau0, tau1, tau2), h / steps)
-            int_defect = max(int_defect, float(np.abs(state - np.concatenate([Q[k + 1], V[k + 1]])).max()))
+            err = np.abs(state - np.concatenate([Q[k + 1], V[k + 1]]))
+            self._interval_defects.append(err)
+            int_defect = max(int_defect, float(err.max()))
+        scale = np.concatenate([np.full(leg.nq, max(np.abs(Q - leg.q_stance).max(), 1e-3)),
+                                np.full(leg.nq, max(np.abs(V).max(), 1e-3))])
+        rel_defect = 0.0
+        for k in range(len(t) - 1):
+            rel_defect = max(rel_defect, float((self._interval_defects[k] / scale).max()))
         v_dir, v_ball, m_eff, _ = (float(y) for y in self.outputs(x))
         stats = SolverStats(status=status, success=True, iterations=int(st.get("iter_count", -1)),
                             solve_time_s=solve_time, build_time_s=build_time, constraint_violation=viol,
                             objective=fval, max_dynamics_defect=dyn_defect, max_integration_defect=int_defect,
-                            knots=self.N)
+                            relative_integration_defect=rel_defect, knots=self.N)
         traj = self._resample(t, Q, V, Acc, tau_joint, T1, v_dir)
         return OcpSolution(objective=self.objective, trajectory=traj, stats=stats, t_impact=float(T1),
                            t_kick=float(T1 + T2), impact_foot_speed=v_dir, ball_exit_speed=v_ball,
@@ -430,3 +442,24 @@ def _rk4(model, data, C, state, taus, h):
     k3 = f(state + h / 2 * k2, taus[1])
     k4 = f(state + h * k3, taus[2])
     return state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def solve_refined(robot, spec, objective="foot-speed", knots=100, warm=None, progress=None, **options) -> OcpSolution:
+    """Solve, then double the knots (warm-started from the last solution) while the relative
+    forward-simulation defect exceeds REFINE_TOL or the 1 kHz motion leaves the limits between
+    knots, up to MAX_KNOTS intervals."""
+    from kickverify.compare.audit import audit
+
+    refinements = 0
+    while True:
+        sol = KickOCP(robot, spec, objective, knots=knots, **options).solve(warm, progress=progress)
+        sol.stats.refinements = refinements
+        ok = sol.stats.relative_integration_defect <= REFINE_TOL and audit(robot, sol.trajectory).feasible
+        if ok or 2 * knots > MAX_KNOTS:
+            return sol
+        if progress:
+            progress(f"refining: relative interval defect {sol.stats.relative_integration_defect:.3f}, "
+                     f"{knots} -> {2 * knots} intervals")
+        knots *= 2
+        warm = sol.trajectory
+        refinements += 1
