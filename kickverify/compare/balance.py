@@ -63,7 +63,7 @@ K_PITCH = 0.0
 D_PITCH = 0.05
 ROLL_ANKLE = 1.0
 ROLL_HIP = 0.0
-FF_SAMPLE_S = 0.01
+FF_SAMPLE_S = 0.02
 
 
 def min_jerk(s):
@@ -213,13 +213,17 @@ class BalancePlan:
 
         pm = robot.pin_model
         qp = robot.pin_configuration(q, robot.stance_base_position())
-        data = pm.createData()
-        g = pin.computeGeneralizedGravity(pm, data, qp)
+        data = getattr(self, "_pin_data", None)
+        if data is None:
+            data = self._pin_data = pm.createData()
+        g = pin.computeGeneralizedGravity(pm, data, qp).copy()
         tau = g.copy()
+        pin.computeJointJacobians(pm, data, qp)
+        pin.framesForwardKinematics(pm, data, qp)
         for frame, w in ((robot.kick.support, share), (robot.kick.sole, 1.0 - share)):
             if w <= 0:
                 continue
-            J = _frame_jacobian(robot, qp, frame)
+            J = pin.getFrameJacobian(pm, data, pm.getFrameId(frame), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
             F = np.linalg.solve(J[:, :6].T, g[:6])
             tau -= w * (J.T @ F)
         return robot.coupling.T @ tau[robot.pin_v_index]

@@ -322,6 +322,70 @@ def build_scene(robot, mode: str, ball: BallParams, ball_pos, timestep: float | 
                  joint_dof=np.array([model.jnt_dofadr[i] for i in jid]))
 
 
+class FastTurfResistance(TurfResistance):
+    """:class:`TurfResistance` with the same law and the same arithmetic, but finding the
+    ball-floor contacts with one vectorised look-up instead of a Python loop over every contact
+    of the scene (17 with the robot standing in it). tests/test_compare_replay.py checks it
+    against the base class (same contacts, same law; scalar arithmetic, so agreement to rounding)."""
+
+    def __init__(self, model, params, ball="ball", floor_geoms=("floor",), omega_eps=0.05):
+        super().__init__(model, params, ball, floor_geoms, omega_eps)
+        self._ball_ids = np.array(sorted(self._ball_geoms))
+        self._floor_ids = np.array(sorted(self._floor_geoms))
+        self._tau = np.zeros(3)
+        others = [g for g in range(model.ngeom) if g not in self._ball_geoms and g not in self._floor_geoms]
+        self._scene_is_ball_only = not others
+
+    def _rows(self, data):
+        ncon = data.ncon
+        if ncon == 0:
+            return ()
+        if self._scene_is_ball_only:
+            return range(ncon)
+        g = data.contact.geom
+        a, b = g[:, 0], g[:, 1]
+        if len(self._ball_ids) == 1 and len(self._floor_ids) == 1:
+            ball, floor = self._ball_ids[0], self._floor_ids[0]
+            hit = ((a == ball) & (b == floor)) | ((b == ball) & (a == floor))
+        else:
+            hit = ((np.isin(a, self._ball_ids) & np.isin(b, self._floor_ids))
+                   | (np.isin(b, self._ball_ids) & np.isin(a, self._floor_ids)))
+        return np.flatnonzero(hit).tolist()
+
+    def torque(self, data):
+        """Same law and operation order as the base class, in scalar arithmetic."""
+        tx = ty = tz = 0.0
+        rows = self._rows(data)
+        if rows:
+            mujoco.mj_objectVelocity(self._model, data, mujoco.mjtObj.mjOBJ_BODY, self._body,
+                                     self._velocity, 0)
+            wx, wy, wz = (float(x) for x in self._velocity[:3])
+            for i in rows:
+                contact = data.contact[i]
+                if contact.efc_address < 0:
+                    continue
+                mujoco.mj_contactForce(self._model, data, i, self._force)
+                normal_force = float(self._force[0])
+                if normal_force <= 0.0:
+                    continue
+                nx, ny, nz = (float(x) for x in contact.frame[:3])
+                dot = wx * nx + wy * ny + wz * nz
+                ox, oy, oz = wx - dot * nx, wy - dot * ny, wz - dot * nz
+                speed = math.sqrt(ox * ox + oy * oy + oz * oz)
+                scale = self._mu_r * normal_force / max(speed, self._omega_eps)
+                tx -= scale * ox
+                ty -= scale * oy
+                tz -= scale * oz
+        self._tau[0], self._tau[1], self._tau[2] = tx, ty, tz
+        return self._tau
+
+    def apply(self, data):
+        tau = self.torque(data)
+        row = data.xfrc_applied[self._body]
+        row[0] = row[1] = row[2] = 0.0
+        row[3], row[4], row[5] = tau[0], tau[1], tau[2]
+
+
 def ball_scene(scene: Scene, ball: BallParams) -> tuple[mujoco.MjModel, int]:
     """The ball alone on the replay's floor, with the replay's solver options."""
     src = scene.model
@@ -453,7 +517,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     d.qpos[scene.ball_qpos + 3:scene.ball_qpos + 7] = [1.0, 0.0, 0.0, 0.0]
     mujoco.mj_forward(m, d)
     feedback = plan.feedback(robot, scene, ctrl) if plan is not None else None
-    turf = TurfResistance(m, ball)
+    turf = FastTurfResistance(m, ball)
 
     # ---- records
     n_max_robot = n_ref + int(math.ceil(max_time / tick)) + 2
@@ -596,7 +660,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         db.time = d.time
         db.qacc_warmstart[0:6] = d.qacc_warmstart[bd:bd + 6]
         mujoco.mj_forward(mb, db)
-        turf_b = TurfResistance(mb, ball)
+        turf_b = FastTurfResistance(mb, ball)
         ball_q, ball_v = db.qpos, db.qvel
         while True:
             vz = ball_v[2]
