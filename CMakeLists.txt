@@ -32,16 +32,21 @@ def pkg_dir(name):
     if spec is None or not spec.submodule_search_locations:
         return ""
     return os.path.realpath(list(spec.submodule_search_locations)[0])
-cmeel = ""
+def has(prefix, *parts):
+    return os.path.exists(os.path.join(prefix, "include", *parts))
+# Candidates in order: cmeel.prefix beside a site-packages entry of sys.path (pip's isolated
+# build environment puts its own first and hides the target environment's site-packages, but
+# not the paths that the target's cmeel .pth file added), then the one holding `pinocchio`.
+candidates = []
+for entry in sys.path:
+    if entry and "cmeel.prefix" not in entry:
+        candidates.append(os.path.join(entry, "cmeel.prefix"))
 pin = pkg_dir("pinocchio")
 if pin:  # <prefix>/lib/pythonX.Y/site-packages/pinocchio
-    cmeel = os.path.realpath(os.path.join(pin, "..", "..", "..", ".."))
-if not os.path.isdir(os.path.join(cmeel, "include", "pinocchio")):
-    for entry in sys.path:
-        candidate = os.path.join(entry, "cmeel.prefix")
-        if os.path.isdir(os.path.join(candidate, "include", "pinocchio")):
-            cmeel = os.path.realpath(candidate)
-            break
+    candidates.append(os.path.join(pin, "..", "..", "..", ".."))
+candidates = [os.path.realpath(c) for c in candidates if has(c, "pinocchio", "autodiff", "casadi.hpp")]
+complete = [c for c in candidates if has(c, "eigen3", "Eigen", "Core")]
+cmeel = (complete or candidates or [""])[0]
 print("CMEEL=" + cmeel)
 print("CASADI=" + pkg_dir("casadi"))
 try:
