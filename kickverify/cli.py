@@ -209,6 +209,61 @@ def cmd_report(args) -> int:
     return 0
 
 
+def cmd_replay(args) -> int:
+    """Replay a saved KickTrajectory in MuJoCo with a ball and print the metrics."""
+    import os
+
+    if args.render:
+        from kickverify.reports.output import check_writable_file
+
+        check_writable_file(args.render)
+        if "mujoco" not in sys.modules:  # MUJOCO_GL must be set before mujoco is imported
+            from kickverify.compare.render import prepare_environment
+
+            prepare_environment()
+    from kickverify.compare.replay import replay
+    from kickverify.robot import load_robot
+    from kickverify.trajectory import KickTrajectory
+
+    trajectory = KickTrajectory.load(args.trajectory)
+    robot = load_robot(args.robot)
+    result = replay(robot, trajectory, args.mode)
+    if args.render:
+        from kickverify.compare.render import filmstrip
+
+        filmstrip(robot, result, args.render)
+    metrics = result.to_dict()
+    if args.render:
+        metrics["render"] = os.fspath(args.render)
+    if args.json:
+        print(json.dumps(metrics, indent=2))
+        return 0
+    f = lambda x, fmt: "n/a" if x is None else format(x, fmt)  # noqa: E731
+    print(f"replay of {trajectory.source} kick on {robot.name}, mode {result.mode} "
+          f"(timestep {result.timestep * 1e3:g} ms, control {result.control_rate:g} Hz)")
+    print(f"  impact at {f(metrics['impact_time'], '.4f')} s, foot speed {f(metrics['impact_foot_speed'], '.3f')} m/s "
+          f"(trajectory: {metrics['trajectory_impact_time']:.4f} s, {metrics['trajectory_impact_foot_speed']:.3f} m/s)")
+    print(f"  ball launch {f(metrics['ball_launch_speed'], '.3f')} m/s, direction "
+          f"{f(metrics['ball_launch_direction_deg'], '+.1f')} deg, elevation {f(metrics['ball_launch_elevation_deg'], '.1f')} deg")
+    capped = f" (capped at the {metrics['field_length_m']:g} m field length)" if metrics["distance_capped"] else ""
+    print(f"  kick distance {metrics['kick_distance_m']:.3f} m{capped}"
+          f"{'' if metrics['ball_stopped'] else ', ball still moving at the time cap'}")
+    print(f"  fell: {'yes' if metrics['fell'] else 'no'} (lowest trunk {metrics['min_trunk_height']:.3f} m, "
+          f"largest tilt {metrics['max_trunk_tilt_deg']:.1f} deg), support foot slip {metrics['support_slip_m'] * 1e3:.1f} mm")
+    print(f"  torque over envelope, peak {f(metrics['max_torque_over_envelope'], '.2f')} "
+          f"(n/a: demanded beyond no-load speed); saturated {metrics['saturation_fraction'] * 100:.1f} % of the kick")
+    print(f"  tracking RMS {metrics['tracking_rms_rad']:.4f} rad, peak {metrics['tracking_max_rad']:.4f} rad")
+    for name, a in metrics["actuators"].items():
+        if a["saturation_fraction"]:
+            print(f"    {name:24s} over envelope {f(a['torque_over_envelope'], '.2f'):>7s}, "
+                  f"saturated {a['saturation_fraction'] * 100:5.1f} %")
+    if metrics["warnings"]:
+        print(f"  MuJoCo warnings: {metrics['warnings']}")
+    if args.render:
+        print(f"  filmstrip written to {args.render}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="kickverify", description="Optimal-control verifier for humanoid soccer kicks.")
     sub = p.add_subparsers(dest="command", parser_class=_Parser, required=True)
@@ -241,6 +296,15 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", default="report", help="output directory (default ./report)")
     rep.add_argument("--quiet", action="store_true", help="no progress on the terminal")
     rep.set_defaults(func=cmd_report)
+
+    rpl = sub.add_parser("replay", help="replay a trajectory in MuJoCo with a ball and print the metrics")
+    rpl.add_argument("trajectory", help="KickTrajectory file (.npz) from 'kickverify analytic --out'")
+    rpl.add_argument("--robot", default="op2x", help="built-in name or robot TOML (default op2x)")
+    rpl.add_argument("--mode", choices=["fixed-trunk", "standing"], default="fixed-trunk",
+                     help="fixed-trunk: trunk held at the stance height; standing: free robot with balance control")
+    rpl.add_argument("--render", default=None, metavar="FILE.png", help="write a filmstrip of the kick (needs libOSMesa)")
+    rpl.add_argument("--json", action="store_true", help="machine-readable output")
+    rpl.set_defaults(func=cmd_replay)
 
     return p
 
