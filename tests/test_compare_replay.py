@@ -1,0 +1,178 @@
+"""compare.replay: the kick replayed in MuJoCo with a ball, both modes; CLI replay; filmstrip."""
+
+import ctypes.util
+import json
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+
+from kickverify.analytic import generate
+from kickverify.cli import main
+from kickverify.compare.ball import BallParams, TurfResistance
+from kickverify.compare.replay import (FIELD_LENGTH_M, FastTurfResistance, ReplayResult, ball_start_position,
+                                       build_scene, replay)
+from kickverify.errors import SpecError, TrajectoryFileError
+from kickverify.spec import KickSpec
+
+
+@pytest.fixture(scope="module")
+def kick(op2x):
+    return generate(op2x, KickSpec()).trajectory
+
+
+@pytest.fixture(scope="module")
+def fixed(op2x, kick):
+    return replay(op2x, kick, "fixed-trunk")
+
+
+@pytest.fixture(scope="module")
+def standing(op2x, kick):
+    return replay(op2x, kick, "standing")
+
+
+def test_fixed_trunk_kicks_the_ball_forward_at_the_trajectorys_foot_speed(fixed, kick):
+    assert isinstance(fixed, ReplayResult)
+    assert np.isfinite(fixed.impact_time)
+    assert abs(fixed.impact_time - kick.impact_time) < 0.02
+    rel = fixed.impact_foot_speed / kick.impact_foot_speed - 1.0
+    assert abs(rel) <= 0.10, f"foot speed {fixed.impact_foot_speed:.3f} vs {kick.impact_foot_speed:.3f} m/s"
+    assert fixed.ball_rest_position[0] - fixed.ball_start[0] > 0.5
+    assert fixed.ball_launch_speed > kick.impact_foot_speed  # a light ball leaves faster than the foot
+    assert abs(fixed.ball_launch_direction_deg) < 5.0
+    assert fixed.ball_stopped and not fixed.distance_capped
+    assert fixed.field_length_m == FIELD_LENGTH_M
+    assert not fixed.fell
+    assert fixed.warnings == {}
+
+
+def test_result_metrics_and_series(fixed, op2x):
+    d = fixed.to_dict()
+    for key in ("impact_time", "impact_foot_speed", "ball_launch_speed", "kick_distance_m", "fell",
+                "max_torque_over_envelope", "saturation_fraction"):
+        assert key in d
+    json.dumps(d)  # scalars only
+    assert all(not isinstance(v, (list, np.ndarray)) for v in d.values())
+    n = len(fixed.t)
+    assert fixed.ball_xy.shape == (n, 2) and fixed.foot_speed.shape == (n,) and fixed.trunk_height.shape == (n,)
+    assert len(fixed.actuator_names) == len(op2x.actuators)
+    assert np.all((fixed.saturation_fraction >= 0) & (fixed.saturation_fraction <= 1))
+    # the default analytic kick exceeds the envelope (the audit says so): the replay saturates
+    assert fixed.max_torque_over_envelope > 1.0
+    assert fixed.tracking_rms.shape == (5,) and np.all(np.isfinite(fixed.tracking_rms))
+    ball_start = ball_start_position(op2x, KickSpec())
+    assert np.allclose(fixed.ball_start, ball_start)
+    assert ball_start[2] == pytest.approx(0.11)
+
+
+def test_deterministic(op2x, kick, fixed):
+    again = replay(op2x, kick, "fixed-trunk")
+    assert again == fixed
+    assert again.to_dict() == fixed.to_dict()
+
+
+def test_halving_the_timestep_changes_the_distance_by_at_most_3_percent(op2x, kick, fixed):
+    half = replay(op2x, kick, "fixed-trunk", timestep=fixed.timestep / 2)
+    assert half.control_rate == fixed.control_rate
+    assert abs(half.kick_distance_m / fixed.kick_distance_m - 1.0) <= 0.03, (half.kick_distance_m, fixed.kick_distance_m)
+
+
+def test_standing_mode_runs_and_stands(standing, kick):
+    d = standing.to_dict()
+    for key in ("impact_time", "impact_foot_speed", "ball_launch_speed", "kick_distance_m", "min_trunk_height",
+                "max_trunk_tilt_deg", "support_slip_m", "tracking_rms_rad", "saturation_fraction"):
+        assert d[key] is not None and np.isfinite(d[key]), key
+    # measured here: the balance controller keeps the OP2X up for the default kick
+    assert not standing.fell
+    assert standing.kick_distance_m > 0.5
+    assert abs(standing.impact_foot_speed / kick.impact_foot_speed - 1.0) <= 0.10
+    assert standing.support_slip_m < 0.01
+    assert standing.warnings == {}
+
+
+def test_fast_turf_resistance_matches_ball_py(op2x):
+    ball = BallParams()
+    scene = build_scene(op2x, "fixed-trunk", ball, [0.5, -0.085, 0.11])
+    m = scene.model
+    d = mujoco.MjData(m)
+    d.qpos[scene.joint_qpos] = op2x.coupling @ op2x.stance
+    d.qvel[scene.ball_dof:scene.ball_dof + 6] = [2.0, 0.3, 0.0, 1.0, -3.0, 0.5]
+    fast, slow = FastTurfResistance(m, ball), TurfResistance(m, ball)
+    nonzero = 0
+    for _ in range(200):
+        a, b = fast.torque(d).copy(), slow.torque(d)
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-15)
+        nonzero += bool(np.any(a != 0.0))
+        fast.apply(d)
+        mujoco.mj_step(m, d)
+    assert nonzero > 20
+
+
+def test_bad_inputs(op2x, kick):
+    with pytest.raises(SpecError):
+        replay(op2x, kick, "flying")
+    other = type(kick)(**{**kick.__dict__, "robot": "g1"})
+    with pytest.raises(TrajectoryFileError):
+        replay(op2x, other, "fixed-trunk")
+
+
+# ------------------------------------------------------------------------------------------ CLI
+@pytest.fixture(scope="module")
+def kick_file(kick, tmp_path_factory):
+    path = tmp_path_factory.mktemp("replay") / "kick.npz"
+    kick.save(path)
+    return path
+
+
+def test_cli_json(kick_file, capsys):
+    assert main(["replay", str(kick_file), "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    for key in ("impact_time", "impact_foot_speed", "ball_launch_speed", "kick_distance_m", "fell",
+                "max_torque_over_envelope", "saturation_fraction"):
+        assert key in d
+    assert d["mode"] == "fixed-trunk"
+
+
+@pytest.mark.parametrize("content", [None, b"garbage"])
+def test_cli_bad_trajectory_file(tmp_path, capsys, content):
+    path = tmp_path / "kick.npz"
+    if content is not None:
+        path.write_bytes(content)
+    assert main(["replay", str(path), "--json"]) == 2
+    out = capsys.readouterr()
+    assert out.out == ""
+    assert len(out.err.strip().splitlines()) == 1
+
+
+def test_cli_trajectory_for_another_robot(kick, tmp_path, capsys):
+    path = tmp_path / "g1.npz"
+    type(kick)(**{**kick.__dict__, "robot": "g1"}).save(path)
+    assert main(["replay", str(path)]) == 2
+    out = capsys.readouterr()
+    assert out.out == "" and "g1" in out.err and len(out.err.strip().splitlines()) == 1
+
+
+def test_cli_unwritable_render_path(kick_file, tmp_path, capsys):
+    target = tmp_path / "missing" / "strip.png"
+    assert main(["replay", str(kick_file), "--render", str(target)]) == 2
+    out = capsys.readouterr()
+    assert out.out == "" and len(out.err.strip().splitlines()) == 1
+    assert not target.exists()
+
+
+@pytest.mark.skipif(ctypes.util.find_library("OSMesa") is None,
+                    reason="libOSMesa is not installed (Debian: apt-get install libosmesa6)")
+def test_cli_render_filmstrip(kick_file, tmp_path):
+    # a fresh interpreter: MUJOCO_GL must be set before mujoco is imported
+    target = tmp_path / "strip.png"
+    run = subprocess.run([sys.executable, "-m", "kickverify.cli", "replay", str(kick_file), "--render", str(target)],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "error" not in run.stderr.lower(), run.stderr
+    from matplotlib import image as mpimg
+
+    img = mpimg.imread(target)
+    assert img.shape[0] == 240 and img.shape[1] >= 4 * 320
+    assert img[..., :3].std() > 0.05  # not a blank frame
