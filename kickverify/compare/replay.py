@@ -50,8 +50,9 @@ Impacts with shorter steps. A penalty contact enters the solver on the first ste
 bodies overlapping, so the spring starts compressed by up to v h (ball.py: "single drop
 scatters"); for the kick (v ~ 1.8 m/s, contact w0 = 300 rad/s) that adds up to (w0 h)^2 = 9 % of
 energy at h = 1 ms and showed as +1.6 % launch speed and +3.5 % kick distance against 0.5 ms. So
-around impacts (the ball within ``REFINE_GAP`` plus two control periods of travel of the toe or,
-moving faster than ``REFINE_SPEED`` vertically, of the floor, or touching the robot) the physics
+around impacts (the ball within ``REFINE_GAP`` plus two control periods of travel of the toe, or moving
+faster than ``REFINE_SPEED`` vertically within ``REFINE_FLOOR_GAP`` plus two control periods of
+travel of the floor, or touching the robot) the physics
 steps are ``REFINE`` times shorter; the control rate is unchanged (more physics steps per tick).
 Halving ``timestep`` halves the refined step too.
 
@@ -116,7 +117,9 @@ REFINE = 4
 REFINE_SPEED = 0.1
 """m/s; a ball moving slower than this towards the floor is not impacting it."""
 REFINE_GAP = 0.02
-"""m; gap below which an approaching ball counts as about to impact the foot or the floor."""
+"""m; gap below which an approaching ball counts as about to impact the foot."""
+REFINE_FLOOR_GAP = 0.003
+"""m; the same for the floor (the ball's speed towards it is known, two control periods ahead)."""
 
 
 @dataclass
@@ -574,7 +577,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         ex, ey, ez = qpos[bq] - toe[0], qpos[bq + 1] - toe[1], qpos[bq + 2] - toe[2]
         vz = qvel[bd + 2]
         refine = (in_contact or math.sqrt(ex * ex + ey * ey + ez * ez) - radius < near_foot
-                  or (abs(vz) > REFINE_SPEED and qpos[bq + 2] - radius < abs(vz) * lookahead + REFINE_GAP))
+                  or (abs(vz) > REFINE_SPEED and qpos[bq + 2] - radius < abs(vz) * lookahead + REFINE_FLOOR_GAP))
         if refine:
             m.opt.timestep = h = dt_fine
             n_sub = substeps * REFINE
@@ -664,7 +667,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         ball_q, ball_v = db.qpos, db.qvel
         while True:
             vz = ball_v[2]
-            if abs(vz) > REFINE_SPEED and ball_q[bq2 + 2] - radius < abs(vz) * lookahead + REFINE_GAP:
+            if abs(vz) > REFINE_SPEED and ball_q[bq2 + 2] - radius < abs(vz) * lookahead + REFINE_FLOOR_GAP:
                 mb.opt.timestep = dt_fine
                 n_sub = substeps * REFINE
             else:
