@@ -25,20 +25,30 @@ in double support to 1 by the end of the shift (a convex combination of the two 
 solutions still balances gravity). On the kicking leg the trajectory's own torque replaces it
 once the trajectory starts. Arms and head: gravity compensation as in fixed-trunk mode.
 
-Feedback on the trunk attitude, at the control rate (the IMU's roll and pitch, taken from the
-trunk's orientation, and its angular rate):
+Feedback, at the control rate, on the support leg's joint references (from the settle phase on;
+the CoM terms fade in over the shift):
 
-- roll r (about x): the support ankle roll reference moves by ``K_ROLL·r + D_ROLL·ṙ``: an ankle
-  strategy, the servo's extra torque moves the centre of pressure under the foot and rolls the
-  body back; the support hip roll reference moves by the same amount with the opposite sign,
-  which keeps the trunk upright relative to the foot.
-- pitch p (about y): the support hip pitch reference moves by ``s·(K_PITCH·p + D_PITCH·ṗ)``
-  (s = the hip's forward sign): the support foot swings forward under a trunk that tips forward.
-  On the OP2X the foot stays parallel to the trunk (parallel leg), so the hip pitch is the only
-  sagittal lever; there is no separate ankle pitch strategy.
+- lateral: the support ankle roll reference moves by ``−K_COM·e_y + K_ROLL·r + D_ROLL·ṙ``, with
+  e_y the capture point of the CoM (MuJoCo's subtree CoM of the trunk, plus the trunk's lateral
+  velocity over ω = √(g/z_CoM)) to the left of the support sole frame, and r the trunk roll (the
+  IMU's, from the trunk orientation; ṙ its rate). An ankle strategy: the servo's extra torque
+  moves the centre of pressure under the foot towards the side the CoM is going.
+- sagittal: the support hip pitch reference moves by ``s·(K_COM·e_x + K_PITCH·p + D_PITCH·ṗ)``
+  (s = the hip's forward sign, e_x the capture point ahead of the sole, p the trunk pitch): the
+  support foot swings forward under a robot that tips forward. On the OP2X the foot stays
+  parallel to the trunk (parallel leg), so the hip pitch is the only sagittal lever.
 
-Gains are in rad per rad and rad per rad/s of joint reference change; they were chosen by hand
-on the default kick (module constants).
+Why the CoM term carries the load: with the team's gains the support ankle roll servo
+(170 N m/rad) is barely stiffer than the robot's gravitational toppling stiffness m g z_CoM
+(~120 N m/rad), so on one foot the leaned stance sags outwards and the CoM walks off the foot
+(measured: the robot fell during the lift with attitude feedback alone, at K_ROLL of 1 to 3).
+Feeding back the capture point makes the ankle servo act on where the CoM goes. The attitude
+terms are kept small: with them at 0 the largest trunk tilt of the default kick is 3.5 deg, with
+0.3 it is 3.6 deg, with 1.0 4.4 deg (the robot stands in all three).
+
+Gains are joint reference change in rad per m of capture point (K_COM), per rad and per rad/s of
+attitude; chosen by hand on the default kick (module constants). The actuator PD gains are the
+robot description's, unchanged.
 """
 
 from __future__ import annotations
@@ -57,12 +67,10 @@ LIFT_S = 0.3
 DROP_M = 0.001
 LIFT_M = 0.012
 K_COM = 3.0
-K_ROLL = 0.0
-D_ROLL = 0.05
-K_PITCH = 0.0
-D_PITCH = 0.05
-ROLL_ANKLE = 1.0
-ROLL_HIP = 0.0
+K_ROLL = 0.3
+D_ROLL = 0.03
+K_PITCH = 0.3
+D_PITCH = 0.03
 FF_SAMPLE_S = 0.02
 
 
