@@ -567,6 +567,9 @@ def specs(draw):
                 inertia_leg=draw(st.floats(0.05, 3.0)),
                 on_the_way=draw(st.sampled_from(["reduce-acceleration",
                                                  "accelerate-then-coast"])))
+    # a leg swings less than a turn: θ_sw = ω_k² I_l / (2 τ_h) ≤ 2π (beyond it θ reaches hundreds of
+    # rad and 1e-12 is below the float resolution of θ itself)
+    assume(spec["omega_kick"] ** 2 * spec["inertia_leg"] / (2 * spec["torque_hip"]) <= 2 * math.pi)
     if draw(st.booleans()):
         spec["theta_ext"] = draw(st.floats(0.0, 0.5))
     else:

@@ -64,9 +64,15 @@ def test_symbolic_and_numeric_impact_agree(op2x, foot):
 
 
 def test_objectives_are_consistent(foot, ball):
-    """Each objective's optimum is at least as good as the other's solution on its own figure."""
-    assert ball.ball_exit_speed >= foot.ball_exit_speed - 1e-3
-    assert foot.impact_foot_speed >= ball.impact_foot_speed - 1e-3
+    """Each objective's optimum is at least as good as the other's solution on its own objective
+    (the figure minus the small price on time, TIME_PRICE (m/s)/s × t_k)."""
+    from kickverify.ocp.problem import TIME_PRICE
+
+    def cost(sol, figure):
+        return -figure + TIME_PRICE * sol.t_kick
+
+    assert cost(ball, ball.ball_exit_speed) <= cost(foot, foot.ball_exit_speed) + 1e-3
+    assert cost(foot, foot.impact_foot_speed) <= cost(ball, ball.impact_foot_speed) + 1e-3
 
 
 def test_min_time_reaches_target(op2x):
@@ -89,7 +95,8 @@ def test_ball_out_of_reach(op2x):
 def test_integration_defect_converges(op2x):
     """Trapezoidal collocation is second order: doubling the knots cuts the forward-simulation
     defect by about four."""
-    d = [solve(op2x, KickSpec(), "foot-speed", knots=n).stats.max_integration_defect for n in (40, 80)]
+    d = [KickOCP(op2x, KickSpec(), "foot-speed", knots=n).solve().stats.relative_integration_defect
+         for n in (40, 80)]
     assert d[1] < d[0] / 2.5
 
 

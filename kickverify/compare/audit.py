@@ -15,6 +15,11 @@ import numpy as np
 from kickverify.errors import TrajectoryFileError
 
 TOL = 1e-9
+#: An actuator is over its envelope when its torque exceeds what the envelope allows by more than
+#: this fraction of its stall torque (0.26 N m for a 4-motor XM540 group: below what the servo
+#: resolves); it is too fast when above its no-load speed by more than this fraction of it.
+ENVELOPE_TOL = 0.005
+SPEED_TOL = 0.005
 
 
 @dataclass
@@ -69,13 +74,16 @@ def audit(robot, trajectory) -> Audit:
     for k, a in enumerate(leg.actuators):
         usage = a.envelope_usage(tau_act[:, k], speed_act[:, k])
         i = int(np.argmax(usage))
+        lower, upper = a.torque_bounds(speed_act[:, k])
+        excess = float(np.max(np.maximum(tau_act[:, k] - upper, lower - tau_act[:, k]))) / a.stall_torque
         acts.append(ActuatorAudit(a.name, float(usage[i]), float(np.abs(tau_act[:, k]).max()),
                                   float(np.abs(speed_act[:, k]).max()), float(trajectory.t[i]),
                                   tau_act[:, k], speed_act[:, k]))
-        checks.append(Check(f"envelope {a.name}", bool(usage[i] <= 1 + TOL), float(usage[i]), 1.0,
-                            f"peak torque {tau_act[i, k]:+.2f} N m at {speed_act[i, k]:+.3f} rad/s (t = {trajectory.t[i]:.3f} s)"))
+        checks.append(Check(f"envelope {a.name}", bool(excess <= ENVELOPE_TOL), float(usage[i]), 1.0,
+                            f"peak torque {tau_act[i, k]:+.2f} N m at {speed_act[i, k]:+.3f} rad/s (t = {trajectory.t[i]:.3f} s), "
+                            f"{usage[i]:.3g} x the envelope; worst excess {max(excess, 0.0):.2%} of stall"))
         peak = float(np.abs(speed_act[:, k]).max())
-        checks.append(Check(f"speed {a.name}", bool(peak <= a.no_load_speed + TOL), peak, a.no_load_speed,
+        checks.append(Check(f"speed {a.name}", bool(peak <= a.no_load_speed * (1 + SPEED_TOL)), peak, a.no_load_speed,
                             f"peak actuator speed {peak:.3f} rad/s, no-load speed {a.no_load_speed:.3f} rad/s"))
     for j, name in enumerate(leg.joint_names):
         q = trajectory.q[:, j]

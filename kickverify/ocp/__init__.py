@@ -6,7 +6,8 @@ Kept free of imports so that ``import kickverify.ocp.<module>`` loads only what 
 
 
 def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, progress=None):
-    """Solve the kick OCP (see :mod:`kickverify.ocp.problem`); warm-started from the analytic kick.
+    """Solve the kick OCP (see :mod:`kickverify.ocp.problem`); warm-started from the analytic kick
+    (``ball-speed``: from the ``foot-speed`` optimum).
 
     The knots are doubled while the solution's relative forward-simulation defect exceeds 1 %
     or its 1 kHz resampling leaves a limit (``problem.solve_refined``).
@@ -26,4 +27,8 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
             warm = generate(robot, spec).trajectory
         except SpecError:
             warm = None  # the analytic kick cannot be built for this spec: start from rest
+    if objective == "ball-speed":
+        # the exit speed couples foot speed and effective mass and has poor local optima (a slow
+        # kick with the leg stretched): start from the fastest kick instead of the analytic one
+        warm = solve_refined(robot, spec, "foot-speed", knots=knots, warm=warm, progress=progress).trajectory
     return solve_refined(robot, spec, objective, knots=knots, warm=warm, progress=progress)

@@ -46,6 +46,9 @@ OBJECTIVES = ("foot-speed", "ball-speed", "min-time")
 ENVELOPE_MARGIN = 0.98      #: the OCP uses 98 % of the envelope, so resampled motion stays inside
 VELOCITY_MARGIN = 0.98      #: ... and of the joint velocity limits
 RANGE_MARGIN = 0.01         #: rad kept clear of each joint limit
+TIME_PRICE = 0.05           #: (m/s)/s: a kick must gain 5 cm/s of foot speed per second it takes longer
+FOOT_CLEARANCE = 0.01       #: m, sole above the floor during the kick
+RAMP_TIME = 0.1             #: s over which the clearance ramps up (quadratically) from the rest poses
 SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 REFINE_TOL = 0.01           #: relative interval defect above which the knots are doubled
 MAX_KNOTS = 400
@@ -147,6 +150,15 @@ class KickOCP:
         hip_rows = [r for r in range(leg.pin_model.nq) if leg.coupling[r, leg.index(leg.hip_pitch)] != 0]
         pin.forwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
         hip = data.oMi[min(hip_rows) + 1].translation
+        # follow-through (the analytic kick's continue phase, eq 6): after the impact the contact
+        # point must go on forward by the arc the analytic kick keeps ω_k for, L θ_ext
+        from kickverify.analytic.phases import DEFAULT_THETA_EXT
+
+        z_h = spec.hip_height if spec.hip_height is not None else float(hip[2] - self.floor)
+        theta_ext = spec.theta_ext if spec.theta_ext is not None else DEFAULT_THETA_EXT
+        if spec.t_ext is not None:
+            theta_ext = 0.0 if spec.omega_kick is None else spec.omega_kick * spec.t_ext
+        self.follow_through = max(0.0, (z_h - spec.ball_radius) * theta_ext)
         reach = np.linalg.norm(contact0 - hip) + 0.05
         gap = np.linalg.norm(self.ball_centre - hip) - spec.ball_radius
         if gap > reach:
@@ -209,7 +221,11 @@ class KickOCP:
             add(w, -VELOCITY_MARGIN, VELOCITY_MARGIN)                 # |ω| below the no-load speed
             p, _ = place(qt)
             ps, _ = place_sole(qt)
-            add(ca.vertcat(p[2], ps[2]) - self.floor, 0.0, ca.inf)   # above the floor
+            # above the floor; the sole clears it by FOOT_CLEARANCE away from the rest poses (a foot
+            # planned to skim the floor would scrape it in the replay), ramped over RAMP_TIME
+            t_k = k * T1 / self.N1 if k <= self.N1 else T1 + (k - self.N1) * T2 / self.N2
+            ramp = ca.fmin(1.0, (ca.fmin(t_k, T1 + T2 - t_k) / RAMP_TIME) ** 2)  # from rest: quadratic
+            add(ca.vertcat(p[2], ps[2] - FOOT_CLEARANCE * ramp) - self.floor, 0.0, ca.inf)
         for k in range(N):
             h = T1 / self.N1 if k < self.N1 else T2 / self.N2
             # envelope and speed at the interval midpoint too, on the collocation interpolants
@@ -240,12 +256,17 @@ class KickOCP:
         v_ball = v_n * (1 + spec.restitution) * m_eff / (m_eff + spec.ball_mass)
         if self.objective == "min-time":
             add(v_dir, spec.target_speed, ca.inf)
+        # follow-through: a later knot of the return phase has the contact point further forward
+        if self.follow_through > 0:
+            k_ext = self.N1 + max(2, self.N2 // 4)
+            p_ext, _ = place(C @ Q[:, k_ext])
+            add(ca.dot(p_ext - p_c, ca.DM(self.direction)), self.follow_through, ca.inf)
         # objective
         dU = U[:, 1:] - U[:, :-1]
         reg = 1e-4 * ca.sumsqr(dU) / N
         # a small price on time: among kicks of (nearly) equal speed prefer the shorter one, so the
         # free durations do not drift to their bounds where the objective is flat
-        time_price = 1e-2 * (T1 + T2)
+        time_price = TIME_PRICE * (T1 + T2)
         if self.objective == "foot-speed":
             f = -v_dir + reg + time_price
         elif self.objective == "ball-speed":
@@ -312,7 +333,7 @@ class KickOCP:
         t0 = time.perf_counter()
         self.build()
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": 3000, "ipopt.tol": 1e-8,
-                "ipopt.acceptable_tol": 1e-6, "ipopt.max_cpu_time": 120.0, "ipopt.mu_strategy": "adaptive",
+                "ipopt.acceptable_tol": 1e-6, "ipopt.max_cpu_time": 120.0,
                 "ipopt.sb": "yes"}
         opts.update(self.ipopt_options)
         solver = ca.nlpsol("kick", "ipopt", self.nlp, opts)

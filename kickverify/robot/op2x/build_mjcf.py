@@ -320,7 +320,7 @@ def model_xml() -> str:
   <compiler angle="radian" autolimits="true"/>
   <option timestep="0.001" integrator="implicitfast"/>
   <default>
-    <joint damping="0.05" frictionloss="0"/>
+    <joint damping="0" frictionloss="0"/>
     <default class="collision">
       <geom contype="2" conaffinity="1" condim="3" friction="1.0 0.005 0.0001" rgba="0.3 0.4 0.8 1" group="0"/>
     </default>
