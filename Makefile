@@ -19,7 +19,20 @@ $(VENV)/.created: pyproject.toml
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	touch $@
 
-$(STAMP): $(VENV)/.created $(BRIDGE)
+# Debian packages the tests need: libosmesa6 (MuJoCo's offscreen renderer without a GPU or a
+# display) and chromium (the report is opened in a headless browser). Installed once, with apt.
+SYSDEPS := libosmesa6 chromium
+$(VENV)/.sysdeps:
+	@missing=$$(for p in $(SYSDEPS); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing Debian packages: $$missing"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -q && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -q $$missing \
+	    || { echo "error: could not install $$missing with apt-get; install them and rerun"; exit 1; }; \
+	fi
+	mkdir -p $(VENV) && touch $@
+
+$(STAMP): $(VENV)/.created $(VENV)/.sysdeps $(BRIDGE)
 	@echo "installing kickverify and its test dependencies into $(VENV) (compiles the bridge: a few minutes)"
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@

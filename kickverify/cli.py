@@ -191,7 +191,7 @@ def cmd_solve(args) -> int:
     from kickverify.spec import load_spec
 
     spec = load_spec(args.spec)
-    progress = None if args.json else (lambda m: print(m, file=sys.stderr, flush=True))
+    progress = (lambda m: print(m, file=sys.stderr, flush=True)) if sys.stderr.isatty() and not args.json else None
     summary, sol = solve_summary(robot, spec, args.objective, args.knots, progress)
     if args.out:
         sol.trajectory.save(args.out)
@@ -202,10 +202,40 @@ def cmd_solve(args) -> int:
     return 0
 
 
+def cmd_check(args) -> int:
+    from kickverify.reports.check import junit_xml, run_check
+    from kickverify.reports.output import check_writable_file, write_atomic
+    from kickverify.robot import load_robot
+    from kickverify.spec import load_spec
+
+    if args.junit:
+        check_writable_file(args.junit)
+    if not (args.min_ratio >= 0):
+        from kickverify.errors import SpecError
+
+        raise SpecError(f"--min-ratio {args.min_ratio}: give a number >= 0")
+    robot = load_robot(args.robot)
+    checks, summary = run_check(robot, load_spec(args.spec), args.min_ratio)
+    if args.junit:
+        write_atomic(args.junit, junit_xml(checks, robot.name))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    elif summary["passed"]:
+        print(f"kickverify check: passed ({len(checks)} checks; ratio to the optimum {summary['ratio']:.3f} "
+              f">= {args.min_ratio:g})")
+    else:
+        print(f"kickverify check: FAILED {len(summary['failed'])} of {len(checks)} checks")
+        print(f"  {'check':34s} detail")
+        for c in checks:
+            if not c.passed:
+                print(f"  {c.name:34s} {c.detail}")
+    return 0 if summary["passed"] else 1
+
+
 def cmd_report(args) -> int:
     from kickverify.reports import run_report
 
-    run_report(robot=args.robot, spec=args.spec, out=args.out, progress=not args.quiet)
+    run_report(robot=args.robot, spec=args.spec, out=args.out, progress=not args.quiet and sys.stderr.isatty())
     return 0
 
 
@@ -290,11 +320,20 @@ def build_parser() -> argparse.ArgumentParser:
     sol.add_argument("--json", action="store_true", help="machine-readable output")
     sol.set_defaults(func=cmd_solve)
 
+    chk = sub.add_parser("check", help="CI gate: the analytic kick is feasible and close enough to the optimum")
+    chk.add_argument("--robot", default="op2x", help="built-in name (op2x) or robot TOML file")
+    chk.add_argument("--spec", default=None, help="kick spec TOML ([kick] table)")
+    chk.add_argument("--min-ratio", type=float, default=0.9,
+                     help="least analytic/optimal impact foot speed (default 0.9)")
+    chk.add_argument("--junit", default=None, help="write a JUnit XML file, one test case per check")
+    chk.add_argument("--json", action="store_true", help="machine-readable output")
+    chk.set_defaults(func=cmd_check)
+
     rep = sub.add_parser("report", help="run the whole chain and write the comparison report")
     rep.add_argument("--robot", default="op2x", help="built-in name or robot TOML (default op2x)")
     rep.add_argument("--spec", default=None, help="kick spec TOML (default: the robot's defaults)")
     rep.add_argument("--out", default="report", help="output directory (default ./report)")
-    rep.add_argument("--quiet", action="store_true", help="no progress on the terminal")
+    rep.add_argument("--quiet", action="store_true", help="no progress (shown when stderr is a terminal)")
     rep.set_defaults(func=cmd_report)
 
     rpl = sub.add_parser("replay", help="replay a trajectory in MuJoCo with a ball and print the metrics")
@@ -320,6 +359,11 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("kickverify: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into e.g. `head`
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 if __name__ == "__main__":

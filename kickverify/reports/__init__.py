@@ -1,10 +1,9 @@
-"""Reports: figures, tables and the HTML/Markdown/JSON writers.
+"""Reports: figures, tables and the HTML/Markdown/JSON writers, and the CI gate.
 
-``run_report`` runs every stage that is built for one robot and spec and writes ``report.md``,
-``report.html`` (self-contained) and ``results.json`` into the output directory. Stages that are
-not built yet are named in the report; no section is filled with placeholder numbers.
+``run_report`` runs the whole chain for one robot and spec and writes ``report.html``
+(self-contained), ``report.md``, ``results.json`` and ``figures/*.png``.
 """
 
-from kickverify.reports.report import SCHEMA_VERSION, run_report
+from kickverify.reports.report import SCHEMA_FILE, SCHEMA_VERSION, run_report
 
-__all__ = ["SCHEMA_VERSION", "run_report"]
+__all__ = ["SCHEMA_FILE", "SCHEMA_VERSION", "run_report"]

@@ -1,0 +1,142 @@
+"""The report's figures (matplotlib, Agg backend: no display needed).
+
+Each function takes plain data (KickTrajectory, Audit, ReplayResult, RobotModel) and writes one
+PNG; none of them computes a figure of merit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+PHASE_COLOURS = {"prepare": "#dbe9f6", "swing": "#fde2c8", "continue": "#e2f3d9", "return": "#eadcf2"}
+KICK_STYLES = {"analytic": dict(color="#1f77b4", ls="-"), "foot-speed": dict(color="#d62728", ls="--"),
+               "ball-speed": dict(color="#2ca02c", ls=":")}
+DPI = 110
+
+
+def _shade_phases(ax, trajectory):
+    b = trajectory.phase_boundaries
+    for i, label in enumerate(trajectory.phase_labels):
+        if b[i + 1] > b[i]:
+            ax.axvspan(b[i], b[i + 1], color=PHASE_COLOURS.get(label, "#eeeeee"), alpha=0.8, lw=0)
+            ax.text(0.5 * (b[i] + b[i + 1]), 1.0, label[0].upper(), transform=ax.get_xaxis_transform(),
+                    ha="center", va="bottom", fontsize=9)
+
+
+def joint_trajectories(path, robot, kicks: dict):
+    """Hip (swing angle) and knee of every kick over time, analytic phases shaded (paper Fig. 3)."""
+    leg = robot.leg_model()
+    i_hip = leg.index(leg.hip_pitch)
+    i_knee = leg.index(leg.knee) if leg.knee else None
+    rows = 2 if i_knee is not None else 1
+    fig, axes = plt.subplots(rows, 1, figsize=(7.5, 2.6 * rows + 0.4), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    analytic = kicks.get("analytic")
+    for ax in axes:
+        if analytic is not None:
+            _shade_phases(ax, analytic)
+    for name, tr in kicks.items():
+        style = KICK_STYLES.get(name, {})
+        swing = (tr.q[:, i_hip] - leg.q_stance[i_hip]) * leg.hip_forward_sign
+        axes[0].plot(tr.t, swing, label=name, **style)
+        axes[0].axvline(tr.impact_time, color=style.get("color", "k"), lw=0.8, alpha=0.6)
+        if i_knee is not None:
+            axes[1].plot(tr.t, tr.q[:, i_knee], label=name, **style)
+    axes[0].set_ylabel("swing angle θ_l (rad)\n(hip pitch from stance)")
+    if i_knee is not None:
+        axes[1].set_ylabel(f"{leg.knee} (rad)")
+    axes[-1].set_xlabel("time (s)")
+    axes[0].legend(loc="best", fontsize=8)
+    fig.suptitle("Kicking-leg trajectories (phases of the analytic kick shaded; vertical lines: impact)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def torque_speed(path, robot, audits: dict):
+    """Each kicking-leg actuator's torque against its speed, with the envelope, for every kick."""
+    leg = robot.leg_model()
+    acts = [a for a in leg.actuators]
+    used = [k for k, a in enumerate(acts) if any(np.abs(au.actuators[k].torque).max() > 1e-6 for au in audits.values())]
+    used = used or list(range(len(acts)))
+    cols = min(3, len(used))
+    rows = math.ceil(len(used) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.0 * rows), squeeze=False)
+    for n, k in enumerate(used):
+        ax = axes[n // cols][n % cols]
+        a = acts[k]
+        w = np.linspace(-1.2 * a.no_load_speed, 1.2 * a.no_load_speed, 400)
+        lo, hi = a.torque_bounds(w)
+        ax.fill_between(w, lo, hi, color="#eeeeee", label="envelope")
+        ax.plot(w, hi, color="k", lw=0.8)
+        ax.plot(w, lo, color="k", lw=0.8)
+        for name, au in audits.items():
+            style = KICK_STYLES.get(name, {})
+            ax.plot(au.actuators[k].speed, au.actuators[k].torque, lw=1.0, label=name, **style)
+        ax.set_title(f"{a.name} ({a.motors} motors)", fontsize=9)
+        ax.set_xlabel("speed (rad/s)", fontsize=8)
+        ax.set_ylabel("torque (N m)", fontsize=8)
+        ax.tick_params(labelsize=7)
+    for n in range(len(used), rows * cols):
+        axes[n // cols][n % cols].axis("off")
+    axes[0][0].legend(fontsize=7, loc="best")
+    fig.suptitle("Actuator torque against speed, inside the torque–speed envelope (back-EMF)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def foot_speed(path, robot, kicks: dict):
+    """Speed of the toe's contact point along the kick direction over time, impact marked."""
+    import pinocchio as pin
+
+    leg = robot.leg_model()
+    model, data = leg.pin_model, leg.pin_model.createData()
+    C = leg.coupling
+    fig, ax = plt.subplots(figsize=(7.5, 3.2))
+    for name, tr in kicks.items():
+        style = KICK_STYLES.get(name, {})
+        speed = np.empty(len(tr.t))
+        for i in range(len(tr.t)):
+            J = pin.computeFrameJacobian(model, data, C @ tr.q[i], leg.contact_id, pin.LOCAL_WORLD_ALIGNED)
+            speed[i] = (J[:3] @ (C @ tr.v[i]))[0]
+        ax.plot(tr.t, speed, label=name, **style)
+        ax.plot([tr.impact_time], [tr.impact_foot_speed], "o", color=style.get("color", "k"))
+        ax.annotate(f"{tr.impact_foot_speed:.2f} m/s", (tr.impact_time, tr.impact_foot_speed), fontsize=8,
+                    xytext=(5, 5), textcoords="offset points")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("foot speed along the kick (m/s)")
+    ax.legend(fontsize=8)
+    ax.set_title("Contact-point speed (dots: impact)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def ball_paths(path, replays: dict):
+    """The ball's path seen from above for every replay, with the distances."""
+    fig, ax = plt.subplots(figsize=(7.5, 3.6))
+    for (kick, mode), r in replays.items():
+        style = dict(KICK_STYLES.get(kick, {}))
+        if mode == "standing":
+            style["ls"] = "-."
+        xy = r.ball_xy
+        ok = np.all(np.isfinite(xy), axis=1)
+        ax.plot(xy[ok, 0], xy[ok, 1], lw=1.2, label=f"{kick}, {mode}: {r.kick_distance_m:.2f} m"
+                + (" (capped)" if r.distance_capped else ""), **style)
+        ax.plot(r.ball_rest_position[0], r.ball_rest_position[1], "x", color=style.get("color", "k"))
+    ax.set_xlabel("x (m), kick direction")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title("Ball paths from above (x: where it came to rest)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)

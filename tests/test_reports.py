@@ -1,0 +1,130 @@
+"""The comparison report and the CI gate."""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import jsonschema
+import pytest
+
+from kickverify.reports import SCHEMA_FILE
+
+ROOT = Path(__file__).resolve().parents[1]
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def run(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "kickverify.cli", *map(str, args)], capture_output=True, text=True, **kw)
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rep") / "report"
+    r = run("report", "--out", out)
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+def test_report_files_and_schema(report):
+    data = json.loads((report / "results.json").read_text())
+    jsonschema.validate(data, json.loads(SCHEMA_FILE.read_text()))
+    for name in ("report.html", "report.md", "results.json"):
+        assert (report / name).stat().st_size > 1000
+    assert len(data["figures"]) >= 5
+    for rel in data["figures"]:
+        path = report / rel
+        blob = path.read_bytes()
+        assert blob[:8] == PNG and len(blob) > 5000, rel
+        from matplotlib import image
+
+        img = image.imread(path)
+        assert img.shape[0] > 100 and img.shape[1] > 100 and img.std() > 0.01, rel
+    names = " ".join(data["figures"])
+    for needed in ("joint_trajectories", "torque_speed", "foot_speed", "ball_paths", "filmstrip"):
+        assert needed in names
+
+
+def test_report_content(report):
+    data = json.loads((report / "results.json").read_text())
+    keys = {row["key"] for row in data["summary"]}
+    for k in ("impact_foot_speed", "ball_exit_speed", "kick_distance_fixed-trunk", "t_kick", "f_gait",
+              "max_torque_over_envelope", "feasible", "fell_standing"):
+        assert k in keys
+    assert set(data["ocp"]) == {"foot-speed", "ball-speed"}
+    assert {"analytic/fixed-trunk", "analytic/standing", "foot-speed/fixed-trunk", "ball-speed/standing"} <= set(data["replays"])
+    md = (report / "report.md").read_text()
+    assert "## Where the analytic design loses" in md and "Inertia approximation" in md
+    html = (report / "report.html").read_text()
+    assert html.count("<img src='data:image/png;base64,") == len(data["figures"])  # self-contained
+
+
+def test_report_is_deterministic(report, tmp_path):
+    """Same inputs, same results.json (apart from the wall-clock figures)."""
+    out = tmp_path / "again"
+    assert run("report", "--out", out, "--quiet").returncode == 0
+
+    def strip(d):
+        d = json.loads(d)
+        d.pop("timings_s")
+        for o in d["ocp"].values():
+            o.pop("solve_time_s"), o.pop("build_time_s")
+        return d
+
+    assert strip((out / "results.json").read_text()) == strip((report / "results.json").read_text())
+
+
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium is not installed (make test installs it)")
+def test_report_in_headless_chromium(report, tmp_path):
+    """Every image loads in a real browser and the summary table is there."""
+    shot = tmp_path / "screenshot.png"
+    dump = subprocess.run(["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=5000",
+                           "--run-all-compositor-stages-before-draw", "--dump-dom", (report / "report.html").as_uri()],
+                          capture_output=True, text=True, timeout=120)
+    dom = dump.stdout
+    assert "<table class=\"summary\">" in dom or "class=\"summary\"" in dom
+    # images decoded by the browser: a script run in the page reports naturalWidth of every <img>
+    probe = tmp_path / "probe.html"
+    page = (report / "report.html").read_text().replace(
+        "</body>", "<script>document.title = Array.from(document.images).map(i => i.complete && i.naturalWidth > 0)"
+        ".every(Boolean) ? 'IMAGES-OK ' + document.images.length : 'IMAGES-BROKEN';</script></body>")
+    probe.write_text(page)
+    res = subprocess.run(["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=5000",
+                          "--dump-dom", probe.as_uri()], capture_output=True, text=True, timeout=120)
+    assert "IMAGES-OK" in res.stdout
+    subprocess.run(["chromium", "--headless", "--no-sandbox", "--disable-gpu", f"--screenshot={shot}",
+                    "--window-size=1200,2000", (report / "report.html").as_uri()], capture_output=True, timeout=120)
+    assert shot.exists() and shot.read_bytes()[:8] == PNG
+
+
+def test_check_passes_on_a_feasible_spec(tmp_path):
+    junit = tmp_path / "check.xml"
+    r = run("check", "--spec", ROOT / "examples" / "op2x_feasible.toml", "--min-ratio", "0.8", "--junit", junit)
+    assert r.returncode == 0, r.stdout + r.stderr
+    suite = ET.parse(junit).getroot().find("testsuite")
+    cases = suite.findall("testcase")
+    assert len(cases) == int(suite.get("tests")) >= 10 and suite.get("failures") == "0"
+
+
+def test_check_fails_when_a_limit_breaks(tmp_path):
+    junit = tmp_path / "check.xml"
+    r = run("check", "--junit", junit)  # the default analytic kick drives the shank past its no-load speed
+    assert r.returncode == 1
+    assert "speed right_shank_pitch" in r.stdout
+    suite = ET.parse(junit).getroot().find("testsuite")
+    failed = [c.get("name") for c in suite.findall("testcase") if c.find("failure") is not None]
+    assert "speed right_shank_pitch" in failed and int(suite.get("failures")) == len(failed)
+    assert len(suite.findall("testcase")) == int(suite.get("tests"))
+
+
+def test_check_fails_on_ratio(tmp_path):
+    r = run("check", "--spec", ROOT / "examples" / "op2x_feasible.toml", "--min-ratio", "0.99")
+    assert r.returncode == 1 and "ratio to optimum" in r.stdout
+
+
+def test_check_bad_input():
+    r = run("check", "--min-ratio", "nan")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
