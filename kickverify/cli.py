@@ -67,9 +67,13 @@ def _spec_from_args(args):
                                inertia_leg=args.inertia, theta_ext=args.theta_ext)
 
 
+def _add_robot_spec(p) -> None:
+    p.add_argument("--robot", default="op2x", help="built-in name (op2x, the default) or robot TOML file")
+    p.add_argument("--spec", default=None, help="kick spec TOML ([kick] table; default: the robot's defaults)")
+
+
 def _add_spec_flags(p) -> None:
-    p.add_argument("--robot", default="op2x", help="built-in name (op2x) or robot TOML file")
-    p.add_argument("--spec", default=None, help="kick spec TOML ([kick] table)")
+    _add_robot_spec(p)
     p.add_argument("--ball-distance", type=float, help="x_b, m: toe contact point to ball centre")
     p.add_argument("--ball-radius", type=float, help="r_b, m")
     p.add_argument("--hip-height", type=float, help="z_h, m")
@@ -312,8 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
     ana.set_defaults(func=cmd_analytic)
 
     sol = sub.add_parser("solve", help="solve the kick OCP and compare it with the analytic kick")
-    sol.add_argument("--robot", default="op2x", help="built-in name (op2x) or robot TOML file")
-    sol.add_argument("--spec", default=None, help="kick spec TOML ([kick] table)")
+    _add_robot_spec(sol)
     sol.add_argument("--objective", default="foot-speed", choices=["foot-speed", "ball-speed", "min-time"])
     sol.add_argument("--knots", type=int, default=100, help="collocation intervals (default 100)")
     sol.add_argument("--out", default=None, help="write the optimal KickTrajectory (.npz)")
@@ -321,8 +324,7 @@ def build_parser() -> argparse.ArgumentParser:
     sol.set_defaults(func=cmd_solve)
 
     chk = sub.add_parser("check", help="CI gate: the analytic kick is feasible and close enough to the optimum")
-    chk.add_argument("--robot", default="op2x", help="built-in name (op2x) or robot TOML file")
-    chk.add_argument("--spec", default=None, help="kick spec TOML ([kick] table)")
+    _add_robot_spec(chk)
     chk.add_argument("--min-ratio", type=float, default=0.9,
                      help="least analytic/optimal impact foot speed (default 0.9)")
     chk.add_argument("--junit", default=None, help="write a JUnit XML file, one test case per check")
@@ -330,8 +332,7 @@ def build_parser() -> argparse.ArgumentParser:
     chk.set_defaults(func=cmd_check)
 
     rep = sub.add_parser("report", help="run the whole chain and write the comparison report")
-    rep.add_argument("--robot", default="op2x", help="built-in name or robot TOML (default op2x)")
-    rep.add_argument("--spec", default=None, help="kick spec TOML (default: the robot's defaults)")
+    _add_robot_spec(rep)
     rep.add_argument("--out", default="report", help="output directory (default ./report)")
     rep.add_argument("--quiet", action="store_true", help="no progress (shown when stderr is a terminal)")
     rep.set_defaults(func=cmd_report)

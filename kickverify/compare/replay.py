@@ -251,15 +251,7 @@ class Scene:
 
 
 def _robot_spec(robot) -> mujoco.MjSpec:
-    desc = robot.description
-    spec = mujoco.MjSpec.from_file(str(desc))
-    if desc.suffix.lower() == ".urdf":  # as kickverify.robot.loader builds it
-        spec.compiler.discardvisual = True
-        root = spec.worldbody.first_body()
-        if robot.floating and root is not None:
-            root.add_freejoint(name="root")
-        spec.worldbody.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05])
-    return spec
+    return robot.mj_spec()  # built as kickverify.robot built robot.mj_model
 
 
 def ball_start_position(robot, spec: KickSpec) -> np.ndarray:

@@ -181,10 +181,10 @@ def _load_engines(desc: Path, kind: str, floating: bool, frames: dict, site_name
             pm = pin.buildModelFromMJCF(str(desc))
             if not floating and pm.joints[1].shortname() == "JointModelFreeFlyer":
                 raise RobotFileError(f"{desc}: has a free joint but the TOML says base = 'fixed'")
-            spec = mujoco.MjSpec.from_file(str(desc))
         else:
             pm = pin.buildModelFromUrdf(str(desc), pin.JointModelFreeFlyer()) if floating else pin.buildModelFromUrdf(str(desc))
-            spec = _mujoco_spec_from_urdf(desc, floating, pm.names[1] if floating else None)
+        root_joint = pm.names[1] if floating else None
+        spec = _mujoco_base_spec(desc, kind, floating, root_joint)
     except RobotFileError:
         raise
     except Exception as exc:  # both parsers raise plain exceptions with long messages
@@ -194,20 +194,37 @@ def _load_engines(desc: Path, kind: str, floating: bool, frames: dict, site_name
     # frames the kick needs as MuJoCo sites: user frames, and [kick] frames MuJoCo lacks
     wanted = [n for n in dict.fromkeys(site_names) if pm.existFrame(n) and spec.site(n) is None]
     try:
+        sites = []
         for name, body, placement in _site_placements(pm, wanted):
-            target = spec.worldbody if body is None else spec.body(body)
-            if target is None:
+            if (spec.worldbody if body is None else spec.body(body)) is None:
                 raise RobotFileError(f"{desc}: frame {name} rides on body {body}, which MuJoCo does not have")
             quat = np.zeros(4)
             mujoco.mju_mat2Quat(quat, np.ascontiguousarray(placement.rotation).reshape(-1))
-            target.add_site(name=name, pos=np.array(placement.translation), quat=quat)
-        mm = spec.compile()
+            sites.append((name, body, np.array(placement.translation), quat))
+
+        def build_spec():
+            """A fresh MjSpec of the robot exactly as the RobotModel's MuJoCo model was built
+            (meshes resolved, free joint, floor, sites): for scenes that add to it."""
+            fresh = _mujoco_base_spec(desc, kind, floating, root_joint)
+            for name, body, pos, q in sites:
+                (fresh.worldbody if body is None else fresh.body(body)).add_site(name=name, pos=pos, quat=q)
+            return fresh
+
+        mm = build_spec().compile()
     except RobotFileError:
         raise
     except Exception as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise RobotFileError(f"{desc}: MuJoCo cannot compile it ({first})") from None
-    return pm, mm
+    return pm, mm, build_spec
+
+
+def _mujoco_base_spec(desc: Path, kind: str, floating: bool, root_joint):
+    import mujoco
+
+    if kind == "mjcf":
+        return mujoco.MjSpec.from_file(str(desc))
+    return _mujoco_spec_from_urdf(desc, floating, root_joint)
 
 
 def _mesh_file(uri: str, desc: Path) -> str:
@@ -264,7 +281,7 @@ def _build(path: Path, spec: dict) -> RobotModel:
     frames_table = spec.get("frames", {})
     site_names = list(frames_table) if isinstance(frames_table, dict) else []
     site_names += [str(kick_table[r]) for r in ("sole", "contact", "support") if r in kick_table]
-    pm, mm = _load_engines(desc, kind, floating, frames_table, site_names, path)
+    pm, mm, build_spec = _load_engines(desc, kind, floating, frames_table, site_names, path)
 
     import mujoco
 
@@ -402,7 +419,8 @@ def _build(path: Path, spec: dict) -> RobotModel:
     base_body = pm.frames[pm.getFrameId(pm.names[1])].name if floating else "universe"
     return RobotModel(name=name, source=path, description=desc, floating=floating, pin_model=pm, mj_model=mm,
                       joint_names=names, tree_joints=tree, coupling=C, lower=lower, upper=upper,
-                      velocity_limit=vel, actuators=actuators, kick=kick_leg, stance=stance, base_body=base_body)
+                      velocity_limit=vel, actuators=actuators, kick=kick_leg, stance=stance, base_body=base_body,
+                      mj_spec_builder=build_spec)
 
 
 def _check_chain(path, pm, tree, C, names, leg, frames):

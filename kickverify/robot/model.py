@@ -104,6 +104,13 @@ class RobotModel:
     stance: np.ndarray
     base_body: str
     notes: list[str] = field(default_factory=list)
+    mj_spec_builder: object = None  #: () -> a fresh mujoco.MjSpec of the robot as mj_model was built
+
+    def mj_spec(self):
+        """A fresh ``mujoco.MjSpec`` of the robot, built exactly as ``mj_model`` was (resolved
+        meshes, free joint, floor, frames as sites; armature is applied after compiling, from the
+        actuators), for scenes that add bodies to it."""
+        return self.mj_spec_builder()
 
     # ------------------------------------------------------------------ index maps
     def __post_init__(self):
