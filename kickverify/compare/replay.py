@@ -275,6 +275,7 @@ def build_scene(robot, mode: str, ball: BallParams, ball_pos, timestep: float | 
         root.pos = list(robot.stance_base_position())
         root.quat = [1.0, 0.0, 0.0, 0.0]
     add_ball(spec, ball, pos=ball_pos)
+    spec.compiler.fusestatic = False  # keep the (now jointless) trunk a body of its own in fixed-trunk mode
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     if timestep is not None:

@@ -188,6 +188,13 @@ def findings(chain: Chain) -> list[str]:
                    f"{st.kick_distance_m:.2f} m instead of {ft.kick_distance_m:.2f} m ({loss:+.0%} lost); the robot "
                    f"{'fell' if st.fell else 'did not fall'} (tilt up to {st.max_trunk_tilt_deg:.1f}°, support foot slip "
                    f"{st.support_slip_m * 1000:.1f} mm).")
+    for (kick, mode), r in chain.replays.items():
+        if r.ball_contacts == 0:
+            out.append(f"**Replay {kick}, {mode}.** The foot never touched the ball in MuJoCo (planned impact at "
+                       f"{r.trajectory_impact_time:.3f} s): check the robot's collision shapes at the contact frame.")
+        elif math.isfinite(r.impact_time) and r.impact_time < 0:
+            out.append(f"**Replay {kick}, {mode}.** The robot touched the ball {-r.impact_time:.3f} s before the kick "
+                       "started (while shifting its weight), so the kick's figures do not describe this replay.")
     ball = chain.solutions.get("ball-speed")
     if ball is not None:
         ia = chain.impacts["analytic"]
