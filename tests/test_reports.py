@@ -128,3 +128,18 @@ def test_check_fails_on_ratio(tmp_path):
 def test_check_bad_input():
     r = run("check", "--min-ratio", "nan")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_report_for_the_g1(tmp_path):
+    """A second robot end to end: the report is written, and a stage that cannot run for the
+    default spec (the analytic kick) is named with the reason."""
+    out = tmp_path / "g1"
+    r = run("report", "--robot", ROOT / "examples" / "g1.toml", "--out", out, "--quiet")
+    assert r.returncode == 0, r.stderr
+    data = json.loads((out / "results.json").read_text())
+    jsonschema.validate(data, json.loads(SCHEMA_FILE.read_text()))
+    assert data["robot"]["name"] == "g1"
+    assert "analytic" in data["skipped"] and "theta_pre" in data["skipped"]["analytic"]
+    assert set(data["ocp"]) == {"foot-speed", "ball-speed"}
+    assert "Stages not run" in (out / "report.md").read_text()

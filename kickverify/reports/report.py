@@ -141,10 +141,10 @@ def summary_rows(chain: Chain) -> list[dict]:
 
 def findings(chain: Chain) -> list[str]:
     """Where the analytic design loses to the optimum, named from the numbers."""
-    out = []
+    out = replay_notes(chain)
     a = chain.analytic
     if a is None:
-        return [f"The analytic kick could not be built for this spec: {chain.skipped.get('analytic')}"]
+        return [f"The analytic kick could not be built for this spec: {chain.skipped.get('analytic')}"] + out
     f = a.figures()
     au = chain.audits["analytic"]
     opt = chain.solutions.get("foot-speed")
@@ -188,13 +188,6 @@ def findings(chain: Chain) -> list[str]:
                    f"{st.kick_distance_m:.2f} m instead of {ft.kick_distance_m:.2f} m ({loss:+.0%} lost); the robot "
                    f"{'fell' if st.fell else 'did not fall'} (tilt up to {st.max_trunk_tilt_deg:.1f}°, support foot slip "
                    f"{st.support_slip_m * 1000:.1f} mm).")
-    for (kick, mode), r in chain.replays.items():
-        if r.ball_contacts == 0:
-            out.append(f"**Replay {kick}, {mode}.** The foot never touched the ball in MuJoCo (planned impact at "
-                       f"{r.trajectory_impact_time:.3f} s): check the robot's collision shapes at the contact frame.")
-        elif math.isfinite(r.impact_time) and r.impact_time < 0:
-            out.append(f"**Replay {kick}, {mode}.** The robot touched the ball {-r.impact_time:.3f} s before the kick "
-                       "started (while shifting its weight), so the kick's figures do not describe this replay.")
     ball = chain.solutions.get("ball-speed")
     if ball is not None:
         ia = chain.impacts["analytic"]
@@ -202,6 +195,22 @@ def findings(chain: Chain) -> list[str]:
                    f"the ball with M_eff = {ia.effective_mass:.2f} kg, the ball-speed optimum with "
                    f"{ball.effective_mass:.2f} kg; model exit speeds {ia.ball_exit_speed:.2f} against "
                    f"{ball.ball_exit_speed:.2f} m/s (ratio {ia.ball_exit_speed / ball.ball_exit_speed:.3f}).")
+    return out
+
+
+def replay_notes(chain: Chain) -> list[str]:
+    """Replays whose numbers do not describe the planned kick, and why."""
+    out = []
+    for (kick, mode), r in chain.replays.items():
+        if r.ball_contacts == 0:
+            out.append(f"**Replay {kick}, {mode}.** The foot never touched the ball in MuJoCo (planned impact at "
+                       f"{r.trajectory_impact_time:.3f} s): check the robot's collision shapes at the contact frame.")
+        elif math.isfinite(r.impact_time) and r.impact_time < 0:
+            out.append(f"**Replay {kick}, {mode}.** The robot touched the ball {-r.impact_time:.3f} s before the kick "
+                       "started (while shifting its weight), so the kick's figures do not describe this replay.")
+        if r.fell:
+            out.append(f"**Replay {kick}, {mode}.** The robot fell (lowest trunk height {r.min_trunk_height:.2f} m, "
+                       f"tilt up to {r.max_trunk_tilt_deg:.0f}°).")
     return out
 
 
