@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.kickverify-installed
 BRIDGE := CMakeLists.txt $(wildcard kickverify/ocp/bridge/*.cpp kickverify/ocp/bridge/*.hpp kickverify/ocp/bridge/*.h)
 PYTEST_ARGS ?=
 
-.PHONY: test report install clean bench
+.PHONY: test report install clean bench bench-crocoddyl
 
 install: $(STAMP)
 
@@ -44,7 +44,19 @@ report: $(STAMP)
 	$(BIN)/kickverify report --out report
 
 bench: $(STAMP)
-	for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+	for b in bench/bench_analytic.py bench/bench_ocp.py bench/bench_replay.py bench/bench_report.py; do \
+	  echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+# The peer benchmark: Crocoddyl 3.2.1 needs pin 4.0.0 (its binary's Pinocchio), so it gets a venv
+# of its own (bench/README.md).
+CROC_VENV := .venv-crocoddyl
+$(CROC_VENV)/.installed:
+	$(PYTHON) -m venv $(CROC_VENV)
+	$(CROC_VENV)/bin/python -m pip install --quiet pin==4.0.0 crocoddyl==3.2.1
+	touch $@
+
+bench-crocoddyl: $(STAMP) $(CROC_VENV)/.installed
+	$(BIN)/python bench/bench_crocoddyl.py --crocoddyl-python $(CROC_VENV)/bin/python --runs 5
 
 clean:
-	rm -rf $(VENV) build report
+	rm -rf $(VENV) $(CROC_VENV) build report
