@@ -301,12 +301,10 @@ class KickOCP:
         n, na, N = self.leg.nq, len(self.leg.actuators), self.N
         if trajectory is None:
             T1, T2 = 0.3, 0.4
-            t1 = np.linspace(0, T1, self.N1 + 1)
             q = np.tile(self.leg.q_stance, (N + 1, 1))
             v = np.zeros((N + 1, n))
             a = np.zeros((N + 1, n))
             tau = np.zeros((N + 1, n))
-            del t1
         else:
             T1 = float(trajectory.impact_time)
             T2 = float(trajectory.t[-1] - trajectory.impact_time)

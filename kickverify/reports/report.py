@@ -67,7 +67,7 @@ def _stage(chain: Chain, name: str, say, fn):
         chain.timings[name] = time.perf_counter() - t0
 
 
-def run_chain(robot, spec, say, render=True) -> Chain:
+def run_chain(robot, spec, say) -> Chain:
     from kickverify.analytic import generate
     from kickverify.compare.audit import audit
     from kickverify.compare.impact import impact_figures
@@ -156,10 +156,13 @@ def findings(chain: Chain) -> list[str]:
                    + ", ".join(c.name for c in fails) + f". Worst: {worst}.")
     else:
         out.append("**Feasibility.** The analytic kick stays within every torque, speed and joint limit.")
+    from kickverify.analytic.joint import hip_envelope
+
+    hip_torque_at_rest = hip_envelope(chain.robot.leg_model())[1](0.0)
     out.append(f"**Torque falling with speed.** The paper holds τ_h constant up to ω_k. On the envelope, "
                f"τ_h = {f['torque_hip']:.1f} N m is all the hip has left at ω_k = {f['omega_kick']:.2f} rad/s "
                f"({f['omega_kick'] / f['omega_max']:.0%} of the no-load speed {f['omega_max']:.2f} rad/s), although at rest it "
-               f"could give {sum(abs(x) for x in [f['torque_envelope_at_kick']]) / max(1e-9, 1 - f['omega_kick'] / f['omega_max']):.1f} N m. "
+               f"could give {hip_torque_at_rest:.1f} N m. "
                + (f"The optimum uses the whole envelope (peak {chain.audits['foot-speed'].max_usage:.0%} of what it allows) "
                   f"and reaches the ball in {opt.t_impact:.3f} s against the analytic {f['t_impact']:.3f} s."
                   if opt else ""))
@@ -420,7 +423,7 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
     model = load_robot(robot)  # bad input fails here, before any progress is printed
     spec_obj = load_spec(spec)
     say(f"robot {model.name} loaded")
-    chain = run_chain(model, spec_obj, say, render=render)
+    chain = run_chain(model, spec_obj, say)
     summary = model.summary()
     with staged_dir(out) as tmp:
         t0 = time.perf_counter()
