@@ -162,7 +162,7 @@ def print_solve(s: dict) -> None:
     print(f"  constraint violation {s['constraint_violation']:.1e}; numeric Pinocchio: dynamics defect "
           f"{s['max_dynamics_defect']:.1e} N m, interval forward-simulation defect {s['max_integration_defect']:.1e}")
     a = s.get("analytic")
-    rows = [("impact foot speed (m/s)", "impact_foot_speed"), ("ball exit speed (m/s)", "ball_exit_speed"),
+    rows = [("impact foot speed (m/s)", "impact_foot_speed"), ("ball exit speed, along the kick (m/s)", "ball_exit_speed"),
             ("effective mass (kg)", "effective_mass"), ("time to impact (s)", "t_impact"), ("kick time t_k (s)", "t_kick"),
             ("peak torque / envelope", "max_torque_over_envelope")]
     print(f"  {'':26s} {'optimal':>10s} {'analytic':>10s} {'analytic/optimal':>17s}")

@@ -4,7 +4,9 @@ effective mass there, and the ball's exit speed.
 Impact mechanics (FACTS.md): along the contact normal n (ball centre minus contact point), a foot
 moving at v_n with effective mass M_eff = 1 / (nᵀ J M⁻¹ Jᵀ n) (J the contact point's linear
 Jacobian, M the leg's joint-space inertia with the trunk fixed, reflected rotor inertia included)
-sends a ball of mass m_b off at v_b = v_n (1 + e) M_eff / (M_eff + m_b).
+sends a ball of mass m_b off along n at v_b = v_n (1 + e) M_eff / (M_eff + m_b). The figure
+reported as the exit speed is that velocity's component along the kick direction d, v_b (n·d): a
+kick is measured by how fast the ball goes where it is kicked, not by how hard it is scooped.
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ class ImpactFigures:
     foot_speed_kick: float        #: along the kick direction (x), m/s
     normal_speed: float           #: along the contact normal, m/s
     effective_mass: float         #: kg
-    ball_exit_speed: float        #: m/s
+    ball_exit_speed: float        #: m/s, along the kick direction: v_b (n·d)
+    ball_exit_speed_normal: float  #: m/s, along the contact normal: v_b
     gap: float                    #: distance of the contact point from the ball surface, m
 
 
@@ -68,7 +71,9 @@ def impact_figures(robot, trajectory, spec, q=None, v=None) -> ImpactFigures:
     vc = J @ v
     vn = float(n @ vc)
     m_eff = 1.0 / float(n @ J @ np.linalg.solve(M, J.T @ n))
-    vb = max(vn, 0.0) * (1 + spec.restitution) * m_eff / (m_eff + spec.ball_mass)
+    vb_normal = max(vn, 0.0) * (1 + spec.restitution) * m_eff / (m_eff + spec.ball_mass)
+    vb = vb_normal * float(n[0])  # the kick direction is +x
     return ImpactFigures(time=float(trajectory.impact_time), contact_point=p, normal=n, foot_velocity=vc,
                          foot_speed_kick=float(vc[0]), normal_speed=vn, effective_mass=m_eff, ball_exit_speed=vb,
+                         ball_exit_speed_normal=vb_normal,
                          gap=dist - spec.ball_radius)

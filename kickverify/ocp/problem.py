@@ -24,8 +24,9 @@ constraints, solver, checks.
   and contact frames never below the floor.
 - **Objectives**: ``foot-speed`` (max contact-point velocity along the kick direction at impact:
   the paper's goal), ``ball-speed`` (max ball exit speed from the leg's effective mass at the
-  contact point along the contact normal and the restitution: v_b = v_n (1 + e) M_eff /
-  (M_eff + m_b), M_eff = 1 / (nᵀ J M⁻¹ Jᵀ n)), ``min-time`` (shortest time to impact reaching the
+  contact point along the contact normal and the restitution: the ball leaves along n at
+  v_n (1 + e) M_eff / (M_eff + m_b), M_eff = 1 / (nᵀ J M⁻¹ Jᵀ n); the objective is that velocity's
+  component along the kick direction, n·d times it), ``min-time`` (shortest time to impact reaching the
   required foot speed). A small regulariser on the actuator rates keeps the solution smooth.
 - **Checks after the solve**: the dynamics residual recomputed with numeric Pinocchio at every
   knot (not the CasADi functions), and a forward simulation of every interval with numeric ABA and
@@ -48,6 +49,7 @@ VELOCITY_MARGIN = 0.98      #: ... and of the joint velocity limits
 RANGE_MARGIN = 0.01         #: rad kept clear of each joint limit
 TIME_PRICE = 0.05           #: (m/s)/s: a kick must gain 5 cm/s of foot speed per second it takes longer
 FOOT_CLEARANCE = 0.01       #: m, sole above the floor during the kick
+CONTACT_KNOTS = 4           #: intervals over the foot-ball contact after the impact
 RAMP_TIME = 0.1             #: s over which the clearance ramps up (quadratically) from the rest poses
 SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 REFINE_TOL = 0.01           #: relative interval defect above which the knots are doubled
@@ -105,9 +107,13 @@ class KickOCP:
         self.robot, self.spec, self.objective = robot, spec, objective
         self.leg = leg = robot.leg_model()
         self.dyn = CasadiDynamics(leg.pin_model)
+        from kickverify.compare.ball import BallParams
+
+        self.Nc = CONTACT_KNOTS
+        self.t_contact = BallParams().contact_duration  # the ball model's contact time (10 ms)
         self.N1 = max(4, int(round(knots * impact_fraction)))
-        self.N2 = max(4, knots - self.N1)
-        self.N = self.N1 + self.N2
+        self.N2 = max(4, knots - self.N1 - self.Nc)
+        self.N = self.N1 + self.Nc + self.N2
         self.t_bounds = t_bounds
         self.ipopt_options = ipopt_options or {}
         self.sagittal = sagittal
@@ -166,6 +172,18 @@ class KickOCP:
                 f"ball out of reach: its nearest point is {gap:.3f} m from the hip, the toe reaches {reach:.3f} m; "
                 "move the ball closer (smaller ball_distance)")
 
+    def _knot_time(self, k, T1, T2):
+        """Time of knot k (numbers or CasADi symbols): N1 intervals to the impact at T1, Nc
+        intervals of the fixed contact time, N2 intervals of the return."""
+        if k <= self.N1:
+            return k * T1 / self.N1
+        if k <= self.N1 + self.Nc:
+            return T1 + (k - self.N1) * self.t_contact / self.Nc
+        return T1 + self.t_contact + (k - self.N1 - self.Nc) * T2 / self.N2
+
+    def _knot_times(self, T1, T2) -> np.ndarray:
+        return np.array([float(self._knot_time(k, T1, T2)) for k in range(self.N + 1)])
+
     # ------------------------------------------------------------------------------ build
     def build(self):
         ca, leg, spec = self.ca, self.leg, self.spec
@@ -223,11 +241,11 @@ class KickOCP:
             ps, _ = place_sole(qt)
             # above the floor; the sole clears it by FOOT_CLEARANCE away from the rest poses (a foot
             # planned to skim the floor would scrape it in the replay), ramped over RAMP_TIME
-            t_k = k * T1 / self.N1 if k <= self.N1 else T1 + (k - self.N1) * T2 / self.N2
-            ramp = ca.fmin(1.0, (ca.fmin(t_k, T1 + T2 - t_k) / RAMP_TIME) ** 2)  # from rest: quadratic
+            t_k = self._knot_time(k, T1, T2)
+            ramp = ca.fmin(1.0, (ca.fmin(t_k, T1 + self.t_contact + T2 - t_k) / RAMP_TIME) ** 2)  # from rest
             add(ca.vertcat(p[2], ps[2] - FOOT_CLEARANCE * ramp) - self.floor, 0.0, ca.inf)
         for k in range(N):
-            h = T1 / self.N1 if k < self.N1 else T2 / self.N2
+            h = self._knot_time(k + 1, T1, T2) - self._knot_time(k, T1, T2)
             # envelope and speed at the interval midpoint too, on the collocation interpolants
             # (v quadratic, τ linear), so the resampled motion stays inside between the knots
             v_mid = (V[:, k] + V[:, k + 1]) / 2 + h * (Aacc[:, k] - Aacc[:, k + 1]) / 8
@@ -253,12 +271,14 @@ class KickOCP:
         M = C.T @ crba(qi) @ C
         inv_m = ca.dot(normal, J @ ca.solve(M, J.T @ normal))
         m_eff = 1.0 / inv_m
-        v_ball = v_n * (1 + spec.restitution) * m_eff / (m_eff + spec.ball_mass)
+        # the ball leaves along the normal; what a kick wants is its speed along the kick direction
+        # (maximising the speed alone scoops the ball upwards)
+        v_ball = v_n * (1 + spec.restitution) * m_eff / (m_eff + spec.ball_mass) * ca.dot(normal, ca.DM(self.direction))
         if self.objective == "min-time":
             add(v_dir, spec.target_speed, ca.inf)
         # follow-through: a later knot of the return phase has the contact point further forward
         if self.follow_through > 0:
-            k_ext = self.N1 + max(2, self.N2 // 4)
+            k_ext = self.N1 + self.Nc + max(2, self.N2 // 4)
             p_ext, _ = place(C @ Q[:, k_ext])
             add(ca.dot(p_ext - p_c, ca.DM(self.direction)), self.follow_through, ca.inf)
         # objective
@@ -267,6 +287,12 @@ class KickOCP:
         # a small price on time: among kicks of (nearly) equal speed prefer the shorter one, so the
         # free durations do not drift to their bounds where the objective is flat
         time_price = TIME_PRICE * (T1 + T2)
+        # contact: the ball stays on the foot for t_contact; the impulse needs the foot to keep
+        # its speed meanwhile (what the continue phase is for), so it may not brake before then
+        for k in range(ki + 1, ki + self.Nc + 1):
+            qk = C @ Q[:, k]
+            v_k = (jac(qk)[:3, :] @ C) @ V[:, k]
+            add(ca.dot(v_k, ca.DM(self.direction)) - v_dir, 0.0, ca.inf)
         if self.objective == "foot-speed":
             f = -v_dir + reg + time_price
         elif self.objective == "ball-speed":
@@ -307,8 +333,8 @@ class KickOCP:
             tau = np.zeros((N + 1, n))
         else:
             T1 = float(trajectory.impact_time)
-            T2 = float(trajectory.t[-1] - trajectory.impact_time)
-            times = np.concatenate([np.linspace(0, T1, self.N1 + 1), T1 + np.linspace(0, T2, self.N2 + 1)[1:]])
+            T2 = float(trajectory.t[-1] - trajectory.impact_time - self.t_contact)
+            times = self._knot_times(T1, max(T2, self.t_bounds[0]))
             interp = lambda Y: np.stack([np.interp(times, trajectory.t, Y[:, j]) for j in range(n)], axis=1)  # noqa: E731
             q, v, a, tau = (interp(Y) for Y in (trajectory.q, trajectory.v, trajectory.a, trajectory.tau))
         T1 = float(np.clip(T1, *self.t_bounds))
@@ -368,7 +394,7 @@ class KickOCP:
             o += nf * (N + 1)
             out.append(M)
         U = x[o:o + na * (N + 1)].reshape(N + 1, na)
-        t = np.concatenate([np.linspace(0, T1, self.N1 + 1), T1 + np.linspace(0, T2, self.N2 + 1)[1:]])
+        t = self._knot_times(T1, T2)
         return (T1, T2, t, *out, U)
 
     def _solution(self, x, status, st, solve_time, build_time, viol, fval) -> OcpSolution:
@@ -410,7 +436,7 @@ class KickOCP:
                             relative_integration_defect=rel_defect, knots=self.N)
         traj = self._resample(t, Q, V, Acc, tau_joint, T1, v_dir)
         return OcpSolution(objective=self.objective, trajectory=traj, stats=stats, t_impact=float(T1),
-                           t_kick=float(T1 + T2), impact_foot_speed=v_dir, ball_exit_speed=v_ball,
+                           t_kick=float(t[-1]), impact_foot_speed=v_dir, ball_exit_speed=v_ball,
                            effective_mass=m_eff,
                            knots=dict(t=t, q=Q, v=V, a=Acc, tau_act=tau_act))
 
@@ -432,13 +458,14 @@ class KickOCP:
         v = V[k] + Acc[k] * s + (Acc[k + 1] - Acc[k]) * s**2 / (2 * h)
         a = Acc[k] + (Acc[k + 1] - Acc[k]) * s / h
         tau = tau_joint[k] + (tau_joint[k + 1] - tau_joint[k]) * s / h
-        labels = ["swing", "return"]
-        phase = (tt >= T1).astype(int)
+        labels = ["swing", "contact", "return"]
+        phase = (tt >= T1).astype(int) + (tt >= T1 + self.t_contact).astype(int)
         params = dict(self.spec.to_dict())
         params.update(objective=self.objective, knots=self.N, ball_centre=self.ball_centre.tolist(),
                       sagittal=self.sagittal)
         return KickTrajectory(t=tt, joint_names=list(self.leg.joint_names), q=q, v=v, a=a, tau=tau, phase=phase,
-                              phase_labels=labels, phase_boundaries=[0.0, float(T1), float(t[-1])],
+                              phase_labels=labels,
+                              phase_boundaries=[0.0, float(T1), float(T1 + self.t_contact), float(t[-1])],
                               impact_time=float(T1), impact_foot_speed=float(v_dir), source="ocp",
                               robot=self.robot.name, parameters=params)
 

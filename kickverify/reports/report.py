@@ -118,7 +118,7 @@ def summary_rows(chain: Chain) -> list[dict]:
 
     imp = chain.impacts
     add("impact_foot_speed", "impact foot speed", "m/s", lambda k: chain.trajectories[k].impact_foot_speed, "foot-speed")
-    add("ball_exit_speed", "ball exit speed (impact model)", "m/s", lambda k: imp[k].ball_exit_speed, "ball-speed")
+    add("ball_exit_speed", "ball exit speed along the kick (impact model)", "m/s", lambda k: imp[k].ball_exit_speed, "ball-speed")
     add("effective_mass", "leg effective mass at the contact", "kg", lambda k: imp[k].effective_mass, "ball-speed")
     for mode in MODES:
         r = chain.replays
@@ -191,10 +191,19 @@ def findings(chain: Chain) -> list[str]:
                    f"{st.kick_distance_m:.2f} m instead of {ft.kick_distance_m:.2f} m ({loss:+.0%} lost); the robot "
                    f"{'fell' if st.fell else 'did not fall'} (tilt up to {st.max_trunk_tilt_deg:.1f}°, support foot slip "
                    f"{st.support_slip_m * 1000:.1f} mm).")
+    ra, rb = chain.replays.get(("analytic", "fixed-trunk")), chain.replays.get(("ball-speed", "fixed-trunk"))
+    if ra is not None and rb is not None and ra.kick_distance_m > rb.kick_distance_m:
+        out.append(f"**Model and simulation.** In MuJoCo the analytic kick sends the ball further than the ball-speed "
+                   f"optimum ({ra.kick_distance_m:.2f} against {rb.kick_distance_m:.2f} m, trunk fixed) although its "
+                   f"impact-model exit speed along the kick is lower: it strikes the ball lower (launch "
+                   f"{ra.ball_launch_elevation_deg:.0f}° up against {rb.ball_launch_elevation_deg:.0f}°) and a ball in "
+                   f"the air loses nothing to the turf; the replay also clips its over-envelope torques (an actuator "
+                   f"saturated {ra.max_saturation_fraction:.0%} of the kick). The OCP maximises the exit velocity along "
+                   f"the kick, not the distance.")
     ball = chain.solutions.get("ball-speed")
     if ball is not None:
         ia = chain.impacts["analytic"]
-        out.append(f"**Impulse, not foot speed.** The ball leaves at v_n (1+e) M_eff/(M_eff+m_b): the analytic kick meets "
+        out.append(f"**Impulse, not foot speed.** The ball leaves along the contact normal n at v_n (1+e) M_eff/(M_eff+m_b), of which n·d goes along the kick: the analytic kick meets "
                    f"the ball with M_eff = {ia.effective_mass:.2f} kg, the ball-speed optimum with "
                    f"{ball.effective_mass:.2f} kg; model exit speeds {ia.ball_exit_speed:.2f} against "
                    f"{ball.ball_exit_speed:.2f} m/s (ratio {ia.ball_exit_speed / ball.ball_exit_speed:.3f}).")
