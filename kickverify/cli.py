@@ -165,14 +165,14 @@ def print_solve(s: dict) -> None:
     rows = [("impact foot speed (m/s)", "impact_foot_speed"), ("ball exit speed, along the kick (m/s)", "ball_exit_speed"),
             ("effective mass (kg)", "effective_mass"), ("time to impact (s)", "t_impact"), ("kick time t_k (s)", "t_kick"),
             ("peak torque / envelope", "max_torque_over_envelope")]
-    print(f"  {'':26s} {'optimal':>10s} {'analytic':>10s} {'analytic/optimal':>17s}")
+    print(f"  {'':38s} {'optimal':>10s} {'analytic':>10s} {'analytic/optimal':>17s}")
     for label, key in rows:
         o = s[key]
         if a:
             r = a[key] / o if o else float("nan")
-            print(f"  {label:26s} {o:10.4f} {a[key]:10.4f} {r:17.3f}")
+            print(f"  {label:38s} {o:10.4f} {a[key]:10.4f} {r:17.3f}")
         else:
-            print(f"  {label:26s} {o:10.4f} {'-':>10s}")
+            print(f"  {label:38s} {o:10.4f} {'-':>10s}")
     print(f"  within every limit: optimal {'yes' if s['feasible'] else 'NO: ' + ', '.join(s['failed_checks'])}", end="")
     print(f"; analytic {'yes' if a['feasible'] else 'no: ' + ', '.join(a['failed_checks'])}" if a else "")
     if not a:
