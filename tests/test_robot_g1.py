@@ -16,9 +16,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from kickverify.compare.actuation import ActuatorController
 from kickverify.errors import RobotFileError, SpecError
 from kickverify.robot import load_robot
+from conftest import hold_stance
 
 ROOT = Path(__file__).resolve().parents[1]
 G1_TOML = ROOT / "examples" / "g1.toml"
@@ -119,27 +119,11 @@ def test_g1_kick_leg_and_frames(g1):
 
 
 def test_g1_stands_one_second_with_pd(g1):
-    robot = g1
-    m = robot.mj_model
-    d = mujoco.MjData(m)
-    base = robot.stance_base_position() + [0, 0, 0.002]
-    d.qpos[:] = robot.mj_qpos(robot.stance, base)
-    mujoco.mj_forward(m, d)
-    ctrl = ActuatorController(robot)
-    q_ref, dq_ref, _ = ctrl.to_actuator(robot.stance, np.zeros(robot.nq))
-    z0 = d.qpos[2]
-    worst_tilt = 0.0
-    saturated = 0
-    for _ in range(int(round(1.0 / m.opt.timestep))):
-        ctrl.apply(d, ctrl.command(d, q_ref, dq_ref))
-        saturated += int(ctrl.saturated.sum())
-        mujoco.mj_step(m, d)
-        up = d.xmat[1].reshape(3, 3)[:, 2]
-        worst_tilt = max(worst_tilt, np.degrees(np.arccos(np.clip(up[2], -1, 1))))
-    warnings = {mujoco.mjtWarning(i).name: int(d.warning[i].number) for i in range(len(d.warning)) if d.warning[i].number}
+    d, dz, worst_tilt, saturated, warnings = hold_stance(g1, 1.0)
+    m = g1.mj_model
     assert not warnings, warnings
     assert saturated == 0
-    assert abs(d.qpos[2] - z0) < 0.02, f"pelvis moved {d.qpos[2] - z0:+.4f} m"
+    assert abs(dz) < 0.02, f"pelvis moved {dz:+.4f} m"
     assert worst_tilt < 5.0, f"tilt {worst_tilt:.2f} deg"
     feet = [m.body(f"{s}_ankle_roll_link").id for s in ("left", "right")]
     on_floor = {m.geom_bodyid[c.geom2] if m.geom_bodyid[c.geom1] == 0 else m.geom_bodyid[c.geom1] for c in d.contact[:d.ncon]}
