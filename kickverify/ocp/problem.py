@@ -9,8 +9,9 @@ constraints, solver, checks.
   (u = τ_act/τ_s); joint torques τ = Aᵀ τ_act by virtual work.
 - **Dynamics**: implicit, by inverse dynamics from the Pinocchio→CasADi bridge:
   Cᵀ rnea(C q, C v, C a) = Aᵀ τ_act at every knot (C: couplings of the parallel leg).
-- **Transcription**: direct collocation, trapezoidal, in two phases with free durations:
-  start → impact (N₁ intervals of T₁/N₁) and impact → rest (N₂ intervals of T₂/N₂), with
+- **Transcription**: direct collocation, trapezoidal, in three phases: start → impact (N₁
+  intervals of T₁/N₁, T₁ free), the foot–ball contact (CONTACT_KNOTS intervals over the ball
+  model's 10 ms contact time) and the return to rest (N₂ intervals of T₂/N₂, T₂ free), with
   q_{k+1} = q_k + h (v_k + v_{k+1})/2 and v_{k+1} = v_k + h (a_k + a_{k+1})/2. Why collocation
   with implicit dynamics: every constraint involves only neighbouring knots (a banded, very sparse
   Jacobian), RNEA is the cheapest exact dynamics (O(n), no matrix inverse in the graph), the
@@ -20,8 +21,11 @@ constraints, solver, checks.
 - **Constraints**: each actuator's torque–speed envelope at every knot (τ ≤ τ_s (1 − ω/ω₀),
   τ ≥ −τ_s (1 + ω/ω₀), |τ| ≤ τ_s; with a margin so that the 1 kHz resampling stays inside), joint
   position and velocity limits, rest at the stance at start and end, at the impact knot the toe's
-  contact point on the ball's surface in the sagittal plane, moving into the ball, and the sole
-  and contact frames never below the floor.
+  contact point on the ball's surface in the sagittal plane, moving into the ball; no braking
+  along the kick during the contact; a follow-through of L θ_ext after it (the continue phase);
+  the contact frame above the floor and the sole FOOT_CLEARANCE above it away from the rest
+  poses; sagittal kicks (default) hold the out-of-plane joints at the stance. The durations carry
+  a small price (TIME_PRICE) so that they do not drift where the objective is flat.
 - **Objectives**: ``foot-speed`` (max contact-point velocity along the kick direction at impact:
   the paper's goal), ``ball-speed`` (max ball exit speed from the leg's effective mass at the
   contact point along the contact normal and the restitution: the ball leaves along n at
