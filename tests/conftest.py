@@ -1,4 +1,13 @@
+import os
+
 import pytest
+from hypothesis import settings
+
+# The same examples on every run: a property test that fails does so on every machine, and CI
+# cannot turn red on a draw. HYPOTHESIS_PROFILE=explore draws fresh random examples.
+settings.register_profile("deterministic", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 
 
 @pytest.fixture(scope="session")
