@@ -233,6 +233,7 @@ def results_json(chain: Chain, summary: dict) -> dict:
 
     data = dict(
         schema_version=SCHEMA_VERSION,
+        versions=_versions(),
         robot=summary,
         spec=chain.spec.to_dict(),
         skipped=dict(chain.skipped),
@@ -251,6 +252,19 @@ def results_json(chain: Chain, summary: dict) -> dict:
         findings=findings(chain),
     )
     return _clean(data)
+
+
+def _versions() -> dict:
+    """The versions that made the numbers (the bridge is compiled against pin and casadi)."""
+    import casadi
+    import mujoco
+    import numpy
+    import pinocchio
+
+    import kickverify
+
+    return dict(kickverify=kickverify.__version__, pinocchio=pinocchio.__version__, casadi=casadi.__version__,
+                mujoco=mujoco.__version__, numpy=numpy.__version__)
 
 
 def _clean(x):
@@ -336,10 +350,11 @@ def write_documents(tmp: Path, chain: Chain, data: dict, figures: list[tuple[str
     skipped = [f"{k}: {v}" for k, v in chain.skipped.items()]
     spec_line = (f"ball r = {spec.ball_radius} m, m = {spec.ball_mass} kg, {spec.ball_distance} m ahead of the toe; "
                  f"restitution {spec.restitution}")
+    ver = ", ".join(f"{k} {v}" for k, v in data["versions"].items())
     md = [f"# kickverify report: {s['name']}", "",
           "How close is the analytic maximum-impulse kick (Ficht & Behnke 2024) to the optimum of the same kick "
           "under the robot's full dynamics and actuator limits, and what does each do in MuJoCo?", "",
-          f"Spec: {spec_line}.", ""]
+          f"Spec: {spec_line}.", "", f"Made with {ver}.", ""]
     if skipped:
         md += ["**Stages not run:**", ""] + [f"- {x}" for x in skipped] + [""]
     md += ["## Summary", "", markdown_table(table), "",
@@ -358,7 +373,7 @@ def write_documents(tmp: Path, chain: Chain, data: dict, figures: list[tuple[str
     body = [f"<h1>kickverify report: {html.escape(s['name'])}</h1>",
             "<p>How close is the analytic maximum-impulse kick (Ficht &amp; Behnke 2024) to the optimum of the same kick "
             "under the robot's full dynamics and actuator limits, and what does each do in MuJoCo?</p>",
-            f"<p>Spec: {html.escape(spec_line)}.</p>"]
+            f"<p>Spec: {html.escape(spec_line)}.</p>", f"<p>Made with {html.escape(ver)}.</p>"]
     if skipped:
         body.append("<p><strong>Stages not run:</strong></p><ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in skipped) + "</ul>")
     body += ["<h2>Summary</h2>", html_table(table, "summary"),
