@@ -137,19 +137,6 @@ class LegKinematics:
         tau = self.pin.rnea(self.model, self.data, C @ q, C @ v, C @ a)
         return C.T @ tau
 
-    def inertia_about_hip(self, q, include_rotor=True) -> float:
-        pin = self.pin
-        arm = np.array(self.model.armature)
-        if not include_rotor:
-            self.model.armature[:] = 0.0
-        try:
-            M = pin.crba(self.model, self.data, self.leg.tree_q(q))
-        finally:
-            self.model.armature[:] = arm
-        M = np.triu(M) + np.triu(M, 1).T
-        i = self.leg.index(self.leg.hip_pitch)
-        return float((self.leg.coupling.T @ M @ self.leg.coupling)[i, i])
-
     def inertia_five_mass(self, q) -> float:
         """The leg as one point mass at its CoM (five-mass model: one mass per limb), about the
         hip pitch axis: m_leg · d², d the CoM's distance from the axis."""
@@ -157,9 +144,7 @@ class LegKinematics:
         leg = self.leg
         qt = leg.tree_q(q)
         pin.forwardKinematics(self.model, self.data, qt)
-        hip_tree = [r for r in range(self.model.nq) if leg.coupling[r, leg.index(leg.hip_pitch)] != 0]
-        first = min(hip_tree)
-        jid = first + 1  # revolute joints of the reduced model are joints 1..nq in q order
+        jid = leg.hip_joint_id
         axis_placement = self.data.oMi[jid]
         axis = axis_placement.rotation @ np.array(_joint_axis(self.model, jid), float)
         below = [j for j in range(1, self.model.njoints) if _is_descendant(self.model, j, jid)]
@@ -196,8 +181,8 @@ def hip_envelope(leg):
         raise SpecError(f"no actuator drives the hip pitch {leg.hip_pitch}; add one to the robot file")
     omega_max = min(a.no_load_speed / c for c, a in acts)
 
-    def torque(omega):
-        return sum(c * a.stall_torque * max(0.0, 1.0 - c * omega / a.no_load_speed) for c, a in acts)
+    def torque(omega):  # motoring torque each group still has at its speed c ω, by virtual work
+        return sum(c * max(0.0, float(a.torque_bounds(c * omega)[1])) for c, a in acts)
 
     return omega_max, torque
 
@@ -224,10 +209,8 @@ def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:
     q0 = leg.tree_q(leg.q_stance)
     pin.framesForwardKinematics(kin.model, kin.data, q0)
     floor = kin.data.oMf[kin.model.getFrameId(robot.kick.sole)].translation[2]
-    hip_rows = [r for r in range(kin.model.nq) if leg.coupling[r, leg.index(leg.hip_pitch)] != 0]
-    hip_joint = min(hip_rows) + 1
     pin.forwardKinematics(kin.model, kin.data, q0)
-    hip_axis_height = float(kin.data.oMi[hip_joint].translation[2] - floor)
+    hip_axis_height = float(kin.data.oMi[leg.hip_joint_id].translation[2] - floor)
     contact_height = float(kin.contact0[2] - floor)
     hip_height = spec.hip_height if spec.hip_height is not None else hip_axis_height
     if spec.hip_height is None:
@@ -257,8 +240,8 @@ def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:
         return sole0 + np.array([length * math.sin(theta), 0.0, length * (1.0 - math.cos(theta))])
 
     q_impact = kin.solve(sole_target(theta_k), leg.q_stance)
-    inertia_full = kin.inertia_about_hip(q_impact, include_rotor=True)
-    inertia_links = kin.inertia_about_hip(q_impact, include_rotor=False)
+    inertia_full = leg.inertia_about_hip(q_impact, include_rotor=True)
+    inertia_links = leg.inertia_about_hip(q_impact, include_rotor=False)
     inertia_five = kin.inertia_five_mass(q_impact)
     if spec.inertia_leg is not None:
         inertia = spec.inertia_leg

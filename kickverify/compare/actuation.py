@@ -22,6 +22,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from kickverify.robot.model import envelope_bounds, envelope_usage
+
 
 class ActuatorController:
     """PD + feedforward per actuator group, saturated by the torque-speed envelope.
@@ -73,10 +75,7 @@ class ActuatorController:
         return q @ self.A.T, dq @ self.A.T, tau_act
 
     def bounds(self, speed):
-        ratio = speed / self.no_load
-        upper = self.stall * np.minimum(1.0, 1.0 - ratio)
-        lower = -self.stall * np.minimum(1.0, 1.0 + ratio)
-        return lower, upper
+        return envelope_bounds(self.stall, self.no_load, speed)
 
     def command(self, data, q_ref_act, dq_ref_act, tau_ff_act=None):
         """Torques of the actuator groups for the MuJoCo state in ``data``, saturated."""
@@ -125,9 +124,4 @@ class ActuatorController:
     def usage(self, requested, speed):
         """|requested torque| over what the envelope allows in its direction, per sample and
         actuator (arrays (N, n)); inf where the envelope allows nothing in that direction."""
-        lower, upper = self.bounds(np.asarray(speed, float))
-        requested = np.asarray(requested, float)
-        allowed = np.where(requested >= 0, upper, -lower)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(allowed > 0, np.abs(requested) / np.where(allowed > 0, allowed, 1.0),
-                            np.where(np.abs(requested) > 0, np.inf, 0.0))
+        return envelope_usage(requested, *self.bounds(speed))

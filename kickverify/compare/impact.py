@@ -62,8 +62,7 @@ def impact_figures(robot, trajectory, spec, q=None, v=None) -> ImpactFigures:
     pin.framesForwardKinematics(model, data, qt)
     p = data.oMf[leg.contact_id].translation.copy()
     J = (pin.computeFrameJacobian(model, data, qt, leg.contact_id, pin.LOCAL_WORLD_ALIGNED) @ C)[:3]
-    M = pin.crba(model, data, qt)
-    M = C.T @ (np.triu(M) + np.triu(M, 1).T) @ C
+    M = leg.mass_matrix(q)
     c = ball_centre(robot, spec)
     rel = c - p
     dist = float(np.linalg.norm(rel))

@@ -256,9 +256,10 @@ def _robot_spec(robot) -> mujoco.MjSpec:
 
 def ball_start_position(robot, spec: KickSpec) -> np.ndarray:
     """Ball centre: toe contact point's stance position + (ball_distance, ball_lateral), at
-    height ball_radius."""
-    toe = robot.frame_position(robot.kick.contact, robot.stance_configuration())
-    return np.array([toe[0] + spec.ball_distance, toe[1] + spec.ball_lateral, spec.ball_radius])
+    height ball_radius (the point the analytic kick and the OCP aim at: impact.ball_centre)."""
+    from kickverify.compare.impact import ball_centre
+
+    return ball_centre(robot, spec)
 
 
 def build_scene(robot, mode: str, ball: BallParams, ball_pos, timestep: float | None = None) -> Scene:

@@ -153,13 +153,13 @@ class KickOCP:
         pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
         self.floor = float(data.oMf[leg.sole_id].translation[2])
         contact0 = data.oMf[leg.contact_id].translation.copy()
-        self.ball_centre = np.array([contact0[0] + spec.ball_distance, contact0[1] + spec.ball_lateral,
-                                     self.floor + spec.ball_radius])
+        from kickverify.compare.impact import ball_centre
+
+        self.ball_centre = ball_centre(self.robot, spec)
         self.direction = np.array([1.0, 0.0, 0.0])
         # reach: hip pivot to the ball's nearest point vs the longest reach of the contact point
-        hip_rows = [r for r in range(leg.pin_model.nq) if leg.coupling[r, leg.index(leg.hip_pitch)] != 0]
         pin.forwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
-        hip = data.oMi[min(hip_rows) + 1].translation
+        hip = data.oMi[leg.hip_joint_id].translation
         # follow-through (the analytic kick's continue phase, eq 6): after the impact the contact
         # point must go on forward by the arc the analytic kick keeps ω_k for, L θ_ext
         from kickverify.analytic.phases import DEFAULT_THETA_EXT
@@ -477,12 +477,13 @@ class KickOCP:
 def _rk4(model, data, C, state, taus, h):
     import pinocchio as pin
 
+    from kickverify.robot.model import joint_inertia
+
     n = C.shape[1]
 
     def f(x, tau):
         q, v = x[:n], x[n:]
-        M = pin.crba(model, data, C @ q)
-        M = np.triu(M) + np.triu(M, 1).T
+        M = joint_inertia(model, data, C @ q)
         b = pin.nonLinearEffects(model, data, C @ q, C @ v)
         a = np.linalg.solve(C.T @ M @ C, tau - C.T @ b)
         return np.concatenate([v, a])

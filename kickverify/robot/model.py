@@ -24,6 +24,31 @@ import numpy as np
 MOVING_REFERENCE = "LOCAL_WORLD_ALIGNED"
 
 
+def envelope_bounds(stall, no_load, speed):
+    """(lower, upper) torque of DC-motor groups (stall torque, no-load speed) at joint speed
+    ``speed``: [-τ_s·min(1, 1 + ω/ω_0), τ_s·min(1, 1 − ω/ω_0)]. Arrays broadcast."""
+    ratio = np.asarray(speed, float) / no_load
+    return -stall * np.minimum(1.0, 1.0 + ratio), stall * np.minimum(1.0, 1.0 - ratio)
+
+
+def envelope_usage(torque, lower, upper):
+    """|τ| over what the envelope [lower, upper] allows in the direction of τ (> 1: infeasible;
+    inf where it allows nothing in that direction)."""
+    torque = np.asarray(torque, float)
+    allowed = np.where(torque >= 0, upper, -lower)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(allowed > 0, np.abs(torque) / np.where(allowed > 0, allowed, 1.0),
+                        np.where(np.abs(torque) > 0, np.inf, 0.0))
+
+
+def joint_inertia(model, data, q_tree) -> np.ndarray:
+    """Pinocchio's joint-space inertia (crba fills the upper triangle), made symmetric."""
+    import pinocchio as pin
+
+    M = pin.crba(model, data, q_tree)
+    return np.triu(M) + np.triu(M, 1).T
+
+
 @dataclass(frozen=True)
 class Actuator:
     """A group of identical motors geared onto one tree joint.
@@ -54,21 +79,11 @@ class Actuator:
 
     def torque_bounds(self, speed):
         """(lower, upper) torque the group can produce at joint speed ``speed`` (arrays ok)."""
-        speed = np.asarray(speed, float)
-        ratio = speed / self.no_load_speed
-        upper = self.stall_torque * np.minimum(1.0, 1.0 - ratio)
-        lower = -self.stall_torque * np.minimum(1.0, 1.0 + ratio)
-        return lower, upper
+        return envelope_bounds(self.stall_torque, self.no_load_speed, speed)
 
     def envelope_usage(self, torque, speed):
         """|τ| over what the envelope allows in the direction of τ (> 1 means infeasible)."""
-        torque = np.asarray(torque, float)
-        lower, upper = self.torque_bounds(speed)
-        allowed = np.where(torque >= 0, upper, -lower)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            usage = np.where(allowed > 0, np.abs(torque) / np.where(allowed > 0, allowed, 1.0),
-                             np.where(np.abs(torque) > 0, np.inf, 0.0))
-        return usage
+        return envelope_usage(torque, *self.torque_bounds(speed))
 
 
 @dataclass(frozen=True)
@@ -216,30 +231,11 @@ class RobotModel:
     def stance_configuration(self) -> np.ndarray:
         return self.pin_configuration(self.stance, self.stance_base_position() if self.floating else (0, 0, 0))
 
-    def mass_matrix(self, q, dq=None, base=None) -> np.ndarray:
-        """Joint-space mass matrix in independent coordinates with the base fixed (links and
-        reflected rotor inertia)."""
-        pin = self._pin
-        qp = self.pin_configuration(q) if base is None else base
-        M = pin.crba(self.pin_model, self._pin_data, qp)
-        M = np.triu(M) + np.triu(M, 1).T
-        C = np.zeros((self.pin_model.nv, self.nq))
-        C[self.pin_v_index] = self.coupling
-        return C.T @ M @ C
-
     def leg_inertia_about_hip(self, q=None, include_rotor=False) -> float:
         """Inertia of the kicking leg about the hip pitch axis for a rotation of the hip pitch
         coordinate alone (the other joints held), trunk fixed: e_hipᵀ M e_hip."""
-        q = self.stance if q is None else q
-        armature = np.array(self.pin_model.armature)
-        if not include_rotor:
-            self.pin_model.armature[:] = 0.0
-        try:
-            M = self.mass_matrix(q)
-        finally:
-            self.pin_model.armature[:] = armature
-        i = self.index(self.kick.hip_pitch)
-        return float(M[i, i])
+        q = self.stance if q is None else np.asarray(q, float)
+        return self.leg_model().inertia_about_hip(q[[self.index(j) for j in self.kick.joints]], include_rotor)
 
     def frame_position(self, frame: str, q_pin) -> np.ndarray:
         pin = self._pin
@@ -345,6 +341,30 @@ class LegModel:
 
     def tree_q(self, q):
         return self.coupling @ np.asarray(q, float)
+
+    @property
+    def hip_joint_id(self) -> int:
+        """Pinocchio joint id of the first tree joint the hip pitch coordinate moves (its axis is
+        the hip pitch axis); the reduced model's revolute joints are 1..nq in q order."""
+        col = self.coupling[:, self.index(self.hip_pitch)]
+        return int(np.flatnonzero(col)[0]) + 1
+
+    def mass_matrix(self, q, include_rotor=True) -> np.ndarray:
+        """Joint-space inertia in the leg's coordinates, Cᵀ M_tree C (trunk fixed)."""
+        arm = np.array(self.pin_model.armature)
+        if not include_rotor:
+            self.pin_model.armature[:] = 0.0
+        try:
+            M = joint_inertia(self.pin_model, self.data, self.tree_q(q))
+        finally:
+            self.pin_model.armature[:] = arm
+        return self.coupling.T @ M @ self.coupling
+
+    def inertia_about_hip(self, q, include_rotor=True) -> float:
+        """e_hipᵀ M e_hip: the leg's inertia about the hip pitch axis for the hip pitch coordinate
+        alone, the other joints held."""
+        i = self.index(self.hip_pitch)
+        return float(self.mass_matrix(q, include_rotor)[i, i])
 
 
 def _leg_model(self: RobotModel) -> LegModel:
