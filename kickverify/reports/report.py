@@ -79,7 +79,11 @@ def run_chain(robot, spec, say) -> Chain:
     if chain.analytic is not None:
         chain.trajectories["analytic"] = chain.analytic.trajectory
     for objective in ("foot-speed", "ball-speed"):
-        sol = _stage(chain, f"ocp {objective}", say, lambda o=objective: solve(robot, spec, o, progress=say))
+        # ball-speed starts from the foot-speed optimum just solved (what ocp.solve would recompute)
+        foot = chain.solutions.get("foot-speed")
+        warm = foot.trajectory if objective == "ball-speed" and foot is not None else None
+        sol = _stage(chain, f"ocp {objective}", say,
+                     lambda o=objective, w=warm: solve(robot, spec, o, progress=say, warm=w))
         if sol is not None:
             chain.solutions[objective] = sol
             chain.trajectories[objective] = sol.trajectory
