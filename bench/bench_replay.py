@@ -13,7 +13,7 @@ import argparse
 import time
 
 from kickverify.analytic import generate
-from kickverify.compare.replay import replay
+from kickverify.sim.replay import replay
 from kickverify.robot import load_robot
 from kickverify.spec import KickSpec
 

@@ -126,8 +126,8 @@ def cmd_analytic(args) -> int:
 def solve_summary(robot, spec, objective, knots, progress=None) -> dict:
     """The OCP, the analytic kick of the same spec, their audits and the gap (analytic/optimal)."""
     from kickverify.analytic import generate
-    from kickverify.compare.audit import audit
-    from kickverify.compare.impact import impact_figures
+    from kickverify.evaluate.audit import audit
+    from kickverify.evaluate.impact import impact_figures
     from kickverify.errors import SpecError
     from kickverify.ocp import solve
 
@@ -252,10 +252,10 @@ def cmd_replay(args) -> int:
 
         check_writable_file(args.render)
         if "mujoco" not in sys.modules:  # MUJOCO_GL must be set before mujoco is imported
-            from kickverify.compare.render import prepare_environment
+            from kickverify.sim.render import prepare_environment
 
             prepare_environment()
-    from kickverify.compare.replay import replay
+    from kickverify.sim.replay import replay
     from kickverify.robot import load_robot
     from kickverify.trajectory import KickTrajectory
 
@@ -263,7 +263,7 @@ def cmd_replay(args) -> int:
     robot = load_robot(args.robot)
     result = replay(robot, trajectory, args.mode)
     if args.render:
-        from kickverify.compare.render import filmstrip
+        from kickverify.sim.render import filmstrip
 
         filmstrip(robot, result, args.render)
     metrics = result.to_dict()

@@ -24,7 +24,7 @@ def hold_stance(robot, seconds):
     import mujoco
     import numpy as np
 
-    from kickverify.compare.actuation import ActuatorController
+    from kickverify.sim.actuation import ActuatorController
 
     m = robot.mj_model
     d = mujoco.MjData(m)

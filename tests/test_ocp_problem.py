@@ -7,8 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from kickverify.compare.audit import audit
-from kickverify.compare.impact import impact_figures
+from kickverify.evaluate.audit import audit
+from kickverify.evaluate.impact import impact_figures
 from kickverify.errors import InfeasibleKickError
 from kickverify.ocp import solve
 from kickverify.ocp.problem import KickOCP

@@ -111,12 +111,12 @@ def test_check_passes_on_a_feasible_spec(tmp_path):
 
 def test_check_fails_when_a_limit_breaks(tmp_path):
     junit = tmp_path / "check.xml"
-    r = run("check", "--junit", junit)  # the default analytic kick drives the shank past its no-load speed
+    r = run("check", "--junit", junit)  # the default analytic kick asks the shank for motoring torque past its no-load speed
     assert r.returncode == 1
-    assert "speed right_shank_pitch" in r.stdout
+    assert "envelope right_shank_pitch" in r.stdout
     suite = ET.parse(junit).getroot().find("testsuite")
     failed = [c.get("name") for c in suite.findall("testcase") if c.find("failure") is not None]
-    assert "speed right_shank_pitch" in failed and int(suite.get("failures")) == len(failed)
+    assert "envelope right_shank_pitch" in failed and int(suite.get("failures")) == len(failed)
     assert len(suite.findall("testcase")) == int(suite.get("tests"))
 
 

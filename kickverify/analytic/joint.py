@@ -39,6 +39,7 @@ import numpy as np
 from kickverify.analytic.phases import PHASE_LABELS, PhasePlan, plan_phases
 from kickverify.errors import SpecError
 from kickverify.spec import KickSpec
+from kickverify.task.actuator import envelope_bounds
 from kickverify.trajectory import KickTrajectory
 
 IK_TOL = 1e-10
@@ -182,7 +183,7 @@ def hip_envelope(leg):
     omega_max = min(a.no_load_speed / c for c, a in acts)
 
     def torque(omega):  # motoring torque each group still has at its speed c ω, by virtual work
-        return sum(c * max(0.0, float(a.torque_bounds(c * omega)[1])) for c, a in acts)
+        return sum(c * max(0.0, float(envelope_bounds(a.stall_torque, a.no_load_speed, c * omega)[1])) for c, a in acts)
 
     return omega_max, torque
 

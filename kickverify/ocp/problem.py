@@ -111,7 +111,7 @@ class KickOCP:
         self.robot, self.spec, self.objective = robot, spec, objective
         self.leg = leg = robot.leg_model()
         self.dyn = CasadiDynamics(leg.pin_model)
-        from kickverify.compare.ball import BallParams
+        from kickverify.task.ball import BallParams
 
         self.Nc = CONTACT_KNOTS
         self.t_contact = BallParams().contact_duration  # the ball model's contact time (10 ms)
@@ -153,7 +153,7 @@ class KickOCP:
         pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
         self.floor = float(data.oMf[leg.sole_id].translation[2])
         contact0 = data.oMf[leg.contact_id].translation.copy()
-        from kickverify.compare.impact import ball_centre
+        from kickverify.evaluate.impact import ball_centre
 
         self.ball_centre = ball_centre(self.robot, spec)
         self.direction = np.array([1.0, 0.0, 0.0])
@@ -499,7 +499,7 @@ def solve_refined(robot, spec, objective="foot-speed", knots=100, warm=None, pro
     """Solve, then double the knots (warm-started from the last solution) while the relative
     forward-simulation defect exceeds REFINE_TOL or the 1 kHz motion leaves the limits between
     knots, up to MAX_KNOTS intervals."""
-    from kickverify.compare.audit import audit
+    from kickverify.evaluate.audit import audit
 
     refinements = 0
     while True:

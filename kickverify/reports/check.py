@@ -21,7 +21,7 @@ class GateCheck:
 
 def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100) -> tuple[list[GateCheck], dict]:
     from kickverify.analytic import generate
-    from kickverify.compare.audit import audit
+    from kickverify.evaluate.audit import audit
     from kickverify.ocp import solve
 
     kick = generate(robot, spec)

@@ -12,7 +12,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+
+from kickverify.task.actuator import envelope_bounds  # noqa: E402
 
 PHASE_COLOURS = {"prepare": "#dbe9f6", "swing": "#fde2c8", "continue": "#e2f3d9", "return": "#eadcf2"}
 KICK_STYLES = {"analytic": dict(color="#1f77b4", ls="-"), "foot-speed": dict(color="#d62728", ls="--"),
@@ -72,7 +74,7 @@ def torque_speed(path, robot, audits: dict):
         ax = axes[n // cols][n % cols]
         a = acts[k]
         w = np.linspace(-1.2 * a.no_load_speed, 1.2 * a.no_load_speed, 400)
-        lo, hi = a.torque_bounds(w)
+        lo, hi = envelope_bounds(a.stall_torque, a.no_load_speed, w)
         ax.fill_between(w, lo, hi, color="#eeeeee", label="envelope")
         ax.plot(w, hi, color="k", lw=0.8)
         ax.plot(w, lo, color="k", lw=0.8)

@@ -69,9 +69,9 @@ def _stage(chain: Chain, name: str, say, fn):
 
 def run_chain(robot, spec, say) -> Chain:
     from kickverify.analytic import generate
-    from kickverify.compare.audit import audit
-    from kickverify.compare.impact import impact_figures
-    from kickverify.compare.replay import replay
+    from kickverify.evaluate.audit import audit
+    from kickverify.evaluate.impact import impact_figures
+    from kickverify.sim.replay import replay
     from kickverify.ocp import solve
 
     chain = Chain(robot=robot, spec=spec)
@@ -423,7 +423,7 @@ def make_figures(tmp: Path, chain: Chain, say) -> list[tuple[str, str]]:
 
 
 def _filmstrips(d: Path, chain: Chain, say) -> list[tuple[str, str]]:
-    from kickverify.compare import render
+    from kickverify.sim import render
 
     if not render.osmesa_available():
         chain.skipped["filmstrips"] = "MuJoCo's offscreen renderer needs Debian's libosmesa6 (make test installs it)"
@@ -444,7 +444,7 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
     say = Progress(progress)
     check_writable_dir(out)  # fail before any work
     if render:
-        from kickverify.compare import render as render_mod
+        from kickverify.sim import render as render_mod
 
         if render_mod.osmesa_available():
             render_mod.prepare_environment()  # before mujoco is imported

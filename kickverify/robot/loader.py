@@ -404,8 +404,12 @@ def _build(path: Path, spec: dict) -> RobotModel:
     sign = _number(kick.get("hip_forward_sign", 1.0), path, "kick.hip_forward_sign")
     if sign not in (-1.0, 1.0):
         raise RobotFileError(f"{path}: kick.hip_forward_sign must be 1 or -1")
+    width = _number(kick.get("contact_width", 0.0), path, "kick.contact_width")
+    if not width >= 0.0:
+        raise RobotFileError(f"{path}: kick.contact_width = {width} m must be >= 0 (0: the contact frame is a point)")
     kick_leg = KickLeg(joints=tuple(leg), hip_pitch=hip, knee=None if knee is None else str(knee), hip_forward_sign=sign,
-                       foot=frames["foot"], sole=frames["sole"], contact=frames["contact"], support=frames["support"])
+                       foot=frames["foot"], sole=frames["sole"], contact=frames["contact"], support=frames["support"],
+                       contact_width=float(width))
 
     stance = np.zeros(len(names))
     for n, v in spec.get("stance", {}).items():

@@ -24,23 +24,6 @@ import numpy as np
 MOVING_REFERENCE = "LOCAL_WORLD_ALIGNED"
 
 
-def envelope_bounds(stall, no_load, speed):
-    """(lower, upper) torque of DC-motor groups (stall torque, no-load speed) at joint speed
-    ``speed``: [-τ_s·min(1, 1 + ω/ω_0), τ_s·min(1, 1 − ω/ω_0)]. Arrays broadcast."""
-    ratio = np.asarray(speed, float) / no_load
-    return -stall * np.minimum(1.0, 1.0 + ratio), stall * np.minimum(1.0, 1.0 - ratio)
-
-
-def envelope_usage(torque, lower, upper):
-    """|τ| over what the envelope [lower, upper] allows in the direction of τ (> 1: infeasible;
-    inf where it allows nothing in that direction)."""
-    torque = np.asarray(torque, float)
-    allowed = np.where(torque >= 0, upper, -lower)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(allowed > 0, np.abs(torque) / np.where(allowed > 0, allowed, 1.0),
-                        np.where(np.abs(torque) > 0, np.inf, 0.0))
-
-
 def joint_inertia(model, data, q_tree) -> np.ndarray:
     """Pinocchio's joint-space inertia (crba fills the upper triangle), made symmetric."""
     import pinocchio as pin
@@ -53,9 +36,8 @@ def joint_inertia(model, data, q_tree) -> np.ndarray:
 class Actuator:
     """A group of identical motors geared onto one tree joint.
 
-    Torque-speed envelope (DC motor with back-EMF, current limited at stall): at joint speed ω
-    the torque lies in [-τ_s·min(1, 1 + ω/ω_0), τ_s·min(1, 1 − ω/ω_0)], τ_s = motors × stall
-    torque, ω_0 the no-load speed. Motoring torque falls linearly from τ_s at rest to 0 at ω_0.
+    Its figures only; how it behaves (the torque-speed envelope, and past the no-load speed) is
+    :mod:`kickverify.task.actuator`, the one actuator model every layer uses.
     """
 
     name: str
@@ -77,14 +59,6 @@ class Actuator:
         """Reflected rotor inertia of the whole group (kg m²)."""
         return self.motors * self.rotor_inertia_per_motor
 
-    def torque_bounds(self, speed):
-        """(lower, upper) torque the group can produce at joint speed ``speed`` (arrays ok)."""
-        return envelope_bounds(self.stall_torque, self.no_load_speed, speed)
-
-    def envelope_usage(self, torque, speed):
-        """|τ| over what the envelope allows in the direction of τ (> 1 means infeasible)."""
-        return envelope_usage(torque, *self.torque_bounds(speed))
-
 
 @dataclass(frozen=True)
 class KickLeg:
@@ -98,6 +72,7 @@ class KickLeg:
     sole: str
     contact: str
     support: str
+    contact_width: float = 0.0  #: m: the striking edge through ``contact`` along the foot's lateral axis
 
 
 @dataclass

@@ -1,10 +1,11 @@
 """The replay's actuator model agrees with the robot's Actuator envelope (the same law is written
-three times: Actuator.torque_bounds, ActuatorController.bounds and its allocation-free compute)."""
+in task.actuator once; the controller has an allocation-free copy of its arithmetic, compute)."""
 
 import mujoco
 import numpy as np
 
-from kickverify.compare.actuation import ActuatorController
+from kickverify.sim.actuation import ActuatorController
+from kickverify.task.actuator import envelope_bounds, envelope_usage
 
 
 def test_controller_envelope_matches_actuator_envelope(op2x):
@@ -14,7 +15,7 @@ def test_controller_envelope_matches_actuator_envelope(op2x):
     for w in speeds:
         lower, upper = ctrl.bounds(w)
         for k, a in enumerate(op2x.actuators):
-            lo, hi = a.torque_bounds(w[k])
+            lo, hi = envelope_bounds(a.stall_torque, a.no_load_speed, w[k])
             assert lower[k] == lo and upper[k] == hi
 
 
@@ -32,8 +33,8 @@ def test_fast_path_saturates_like_the_envelope(op2x):
         dq = d.qvel[ctrl.dof]
         requested = ctrl.kp * (q_ref - d.qpos[ctrl.qpos]) + ctrl.kd * (dq_ref - dq) + ff
         for k, a in enumerate(op2x.actuators):
-            lo, hi = a.torque_bounds(dq[k])
+            lo, hi = envelope_bounds(a.stall_torque, a.no_load_speed, dq[k])
             assert abs(torque[k] - np.clip(requested[k], lo, hi)) <= 1e-12 * max(1.0, abs(requested[k]))
         usage = ctrl.usage(requested[None, :], dq[None, :])[0]
         for k, a in enumerate(op2x.actuators):
-            assert usage[k] == a.envelope_usage(requested[k], dq[k]) or (np.isinf(usage[k]) and np.isinf(a.envelope_usage(requested[k], dq[k])))
+            assert usage[k] == envelope_usage(requested[k], *envelope_bounds(a.stall_torque, a.no_load_speed, dq[k])) or (np.isinf(usage[k]) and np.isinf(envelope_usage(requested[k], *envelope_bounds(a.stall_torque, a.no_load_speed, dq[k]))))

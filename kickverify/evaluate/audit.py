@@ -1,5 +1,10 @@
-"""Feasibility audit of a KickTrajectory: torques and speeds against each actuator's envelope,
-joints against their limits, and whether the ball is reached.
+"""Feasibility audit of a KickTrajectory: torques against each actuator's torque-speed envelope
+(the one actuator model, :mod:`kickverify.task.actuator`), joints against their position limits,
+and whether the ball is reached.
+
+Speeds are not capped: past its no-load speed an actuator may be back-driven while it brakes
+(the envelope then allows braking torque only), as in the OCP and the MuJoCo replay. The peak
+actuator speeds and the robot file's joint velocity figures are reported, not checked.
 
 The trajectory's torques are inverse dynamics with the trunk fixed (``KickTrajectory.tau``, in the
 leg's independent coordinates). Actuator torques follow from virtual work, τ = Aᵀ τ_act, and
@@ -13,13 +18,13 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from kickverify.errors import TrajectoryFileError
+from kickverify.task.actuator import ActuatorModel, envelope_excess
 
 TOL = 1e-9
 #: An actuator is over its envelope when its torque exceeds what the envelope allows by more than
 #: this fraction of its stall torque (0.26 N m for a 4-motor XM540 group: below what the servo
-#: resolves); it is too fast when above its no-load speed by more than this fraction of it.
+#: resolves).
 ENVELOPE_TOL = 0.005
-SPEED_TOL = 0.005
 
 
 @dataclass
@@ -67,24 +72,21 @@ def audit(robot, trajectory) -> Audit:
     if list(trajectory.joint_names) != list(leg.joint_names):
         raise TrajectoryFileError(f"trajectory joints {trajectory.joint_names} are not robot {robot.name}'s kicking leg "
                                   f"{leg.joint_names}; give the --robot the trajectory was made for")
-    A = leg.actuation
-    tau_act = np.linalg.lstsq(A.T, trajectory.tau.T, rcond=None)[0].T  # (N, n_act)
-    speed_act = trajectory.v @ A.T
+    model = ActuatorModel.of(leg.actuators, leg.actuation)
+    tau_act = model.torques(trajectory.tau)  # (N, n_act)
+    speed_act = model.speeds(trajectory.v)
+    usage_all = model.usage(tau_act, speed_act)
     checks, acts = [], []
     for k, a in enumerate(leg.actuators):
-        usage = a.envelope_usage(tau_act[:, k], speed_act[:, k])
+        usage = usage_all[:, k]
         i = int(np.argmax(usage))
-        lower, upper = a.torque_bounds(speed_act[:, k])
-        excess = float(np.max(np.maximum(tau_act[:, k] - upper, lower - tau_act[:, k]))) / a.stall_torque
+        excess = envelope_excess(tau_act[:, k], a.stall_torque, a.no_load_speed, speed_act[:, k])
         acts.append(ActuatorAudit(a.name, float(usage[i]), float(np.abs(tau_act[:, k]).max()),
                                   float(np.abs(speed_act[:, k]).max()), float(trajectory.t[i]),
                                   tau_act[:, k], speed_act[:, k]))
         checks.append(Check(f"envelope {a.name}", bool(excess <= ENVELOPE_TOL), float(usage[i]), 1.0,
                             f"peak torque {tau_act[i, k]:+.2f} N m at {speed_act[i, k]:+.3f} rad/s (t = {trajectory.t[i]:.3f} s), "
                             f"{usage[i]:.3g} x the envelope; worst excess {max(excess, 0.0):.2%} of stall"))
-        peak = float(np.abs(speed_act[:, k]).max())
-        checks.append(Check(f"speed {a.name}", bool(peak <= a.no_load_speed * (1 + SPEED_TOL)), peak, a.no_load_speed,
-                            f"peak actuator speed {peak:.3f} rad/s, no-load speed {a.no_load_speed:.3f} rad/s"))
     for j, name in enumerate(leg.joint_names):
         q = trajectory.q[:, j]
         lo, hi = leg.lower[j], leg.upper[j]
@@ -92,9 +94,6 @@ def audit(robot, trajectory) -> Audit:
         checks.append(Check(f"range {name}", worst <= TOL, float(q.min() if lo - q.min() > q.max() - hi else q.max()),
                             float(lo if lo - q.min() > q.max() - hi else hi),
                             f"q in [{q.min():.3f}, {q.max():.3f}] rad, limits [{lo:.3f}, {hi:.3f}]"))
-        vmax = float(np.abs(trajectory.v[:, j]).max())
-        checks.append(Check(f"velocity {name}", bool(vmax <= leg.velocity_limit[j] + TOL), vmax, float(leg.velocity_limit[j]),
-                            f"peak {vmax:.3f} rad/s, limit {leg.velocity_limit[j]:.3f} rad/s"))
     reached = bool(trajectory.t[0] <= trajectory.impact_time <= trajectory.t[-1] and trajectory.impact_foot_speed > 0)
     checks.append(Check("ball reached", reached, float(trajectory.impact_foot_speed), 0.0,
                         f"impact at {trajectory.impact_time:.3f} s, foot speed {trajectory.impact_foot_speed:.3f} m/s"))

@@ -9,12 +9,12 @@ Modes
     stands on the floor (the stance puts its sole at z = 0), the floor is kept.
 ``standing``
     The whole robot free on the floor, with the balance controller of
-    :mod:`kickverify.compare.balance`: the centre of mass is shifted over the support foot before
+    :mod:`kickverify.sim.balance`: the centre of mass is shifted over the support foot before
     the kick, the kicking foot is lifted a little, and the support leg's roll and pitch joints
     get feedback on the trunk's attitude during the kick (that module's docstring says exactly
     what it does and with which gains).
 
-In both modes every actuator group is driven by :class:`~kickverify.compare.actuation.
+In both modes every actuator group is driven by :class:`~kickverify.sim.actuation.
 ActuatorController` at ``control_rate`` (default 1 kHz): joint PD with the robot description's
 gains plus the trajectory's feedforward torque (kicking leg) or gravity compensation at the
 reference pose (the other joints; fixed-trunk mode only, in standing mode the balance
@@ -23,11 +23,11 @@ rotor inertia is the MuJoCo joint armature (copied from the robot model by joint
 
 The ball
 --------
-A :class:`~kickverify.compare.ball.BallParams` ball (default: radius and mass from the KickSpec,
+A :class:`~kickverify.task.ball.BallParams` ball (default: radius and mass from the KickSpec,
 FIFA size 5, 0.11 m, 0.43 kg; restitution from the KickSpec), its centre at the stance position
 of the toe contact point plus ``ball_distance`` along x (the kick direction) and
 ``ball_lateral`` along y, at height ``ball_radius``. Contacts take the ball's parameters (the
-ball geom has priority); :class:`~kickverify.compare.ball.TurfResistance` is applied before every
+ball geom has priority); :class:`~kickverify.sim.ball.TurfResistance` is applied before every
 ``mj_step``. The scene uses the elliptic friction cone and the implicitfast integrator, the
 setting ball.py's restitution and roll-out figures were measured with.
 
@@ -87,8 +87,9 @@ from dataclasses import dataclass, field, fields
 import mujoco
 import numpy as np
 
-from kickverify.compare.actuation import ActuatorController
-from kickverify.compare.ball import BallParams, TurfResistance, add_ball, warning_counts
+from kickverify.sim.actuation import ActuatorController
+from kickverify.sim.ball import TurfResistance, add_ball, warning_counts
+from kickverify.task.ball import BallParams
 from kickverify.errors import SpecError, TrajectoryFileError
 from kickverify.spec import KickSpec
 
@@ -257,9 +258,9 @@ def _robot_spec(robot) -> mujoco.MjSpec:
 def ball_start_position(robot, spec: KickSpec) -> np.ndarray:
     """Ball centre: toe contact point's stance position + (ball_distance, ball_lateral), at
     height ball_radius (the point the analytic kick and the OCP aim at: impact.ball_centre)."""
-    from kickverify.compare.impact import ball_centre
+    from kickverify.task.scenario import Scenario
 
-    return ball_centre(robot, spec)
+    return Scenario.of(robot, spec).ball_centre
 
 
 def build_scene(robot, mode: str, ball: BallParams, ball_pos, timestep: float | None = None) -> Scene:
@@ -451,7 +452,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
            stop_speed: float = STOP_SPEED, max_time: float = MAX_TIME_S,
            continue_ball_alone: bool = True) -> ReplayResult:
     """Replay ``trajectory`` on ``robot`` in MuJoCo with a ball (module docstring)."""
-    from kickverify.compare import balance
+    from kickverify.sim import balance
 
     wall0 = time.perf_counter()
     _check(robot, trajectory)

@@ -11,8 +11,9 @@ import pytest
 
 from kickverify.analytic import generate
 from kickverify.cli import main
-from kickverify.compare.ball import BallParams, TurfResistance
-from kickverify.compare.replay import (FIELD_LENGTH_M, FastTurfResistance, ReplayResult, ball_start_position,
+from kickverify.sim.ball import TurfResistance
+from kickverify.task.ball import BallParams
+from kickverify.sim.replay import (FIELD_LENGTH_M, FastTurfResistance, ReplayResult, ball_start_position,
                                        build_scene, replay)
 from kickverify.errors import SpecError, TrajectoryFileError
 from kickverify.spec import KickSpec

@@ -42,7 +42,7 @@ def filmstrip(robot, result, path, width: int = FRAME_WIDTH, height: int = FRAME
     import mujoco
     from matplotlib import image as mpimg
 
-    from kickverify.compare.replay import build_scene
+    from kickverify.sim.replay import build_scene
     from kickverify.reports.output import check_writable_file, write_atomic
 
     check_writable_file(path)

@@ -2,14 +2,14 @@
 
 Each actuator group is driven by joint PD plus a feedforward torque, in the group's own
 coordinate (its tree joint), and the command is saturated by the group's torque-speed envelope
-(`Actuator.torque_bounds`: back-EMF makes the available motoring torque fall linearly from stall
+(:mod:`kickverify.task.actuator`, the one actuator model: back-EMF makes the available motoring torque fall linearly from stall
 at rest to zero at no-load speed, and lets the group brake with at most the stall torque).
 Reflected rotor inertia is in the MuJoCo model as joint armature (set by `kickverify.robot` from
 the robot TOML), not here.
 
 Gains. ``kp`` (N m/rad) and ``kd`` (N m s/rad) come from the robot TOML (for the OP2X: the team's
 Gazebo gains, ``controllers_nop2x.yaml``), scaled by ``kp_scale`` and ``kd_scale``. The replay
-(`kickverify.compare.replay`) uses them unscaled: with the trajectory's feedforward torque the
+(`kickverify.sim.replay`) uses them unscaled: with the trajectory's feedforward torque the
 PD only corrects the model error, and the measured impact foot speed stays within 10 % of the
 trajectory's (figures in the replay module's docstring).
 
@@ -22,7 +22,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from kickverify.robot.model import envelope_bounds, envelope_usage
+from kickverify.task.actuator import envelope_bounds, envelope_usage
 
 
 class ActuatorController:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from kickverify.analytic import generate
-from kickverify.compare.audit import audit
+from kickverify.evaluate.audit import audit
 from kickverify.spec import KickSpec
 from kickverify.trajectory import KickTrajectory
 

@@ -1,4 +1,4 @@
-"""Tests of kickverify.compare.ball: parameters, closed forms, and the ball in real MuJoCo physics."""
+"""Tests of kickverify.task.ball and kickverify.sim.ball: parameters, closed forms, and the ball in real MuJoCo physics."""
 
 import math
 
@@ -6,11 +6,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from kickverify.compare import ball as B
+from kickverify.sim import ball as B
+from kickverify.task import ball as T
 from kickverify.errors import SpecError
 
 TIMESTEPS = (0.001, 0.0005)
-PARAMS = B.BallParams()
+PARAMS = T.BallParams()
 
 
 # ------------------------------------------------------------------ parameters
@@ -22,11 +23,11 @@ def test_defaults_and_derived_values():
     # rolling torque length: mu_r = (1 + 2/3) * 0.6 * 0.11 / 9.81 = 0.11 / 9.81 = 0.0112130 m
     assert p.rolling_resistance_length == pytest.approx(0.11 / 9.81, rel=1e-12)
     # the damping ratio reproduces the target through the pushing-only relation ...
-    assert B.restitution_for_damping_ratio(p.damping_ratio) == pytest.approx(0.8, abs=1e-12)
+    assert T.restitution_for_damping_ratio(p.damping_ratio) == pytest.approx(0.8, abs=1e-12)
     # ... and is larger than the textbook one, exp(-zeta pi / sqrt(1 - zeta^2)) = 0.8 -> 0.07085
     zeta_textbook = -math.log(0.8) / math.sqrt(math.pi**2 + math.log(0.8) ** 2)
     assert zeta_textbook == pytest.approx(0.07085, abs=1e-5)
-    assert B.restitution_for_damping_ratio(zeta_textbook, tension=True) == pytest.approx(0.8)
+    assert T.restitution_for_damping_ratio(zeta_textbook, tension=True) == pytest.approx(0.8)
     assert p.damping_ratio == pytest.approx(0.07436, abs=1e-5)
     # solref direct form (-w0^2, -2 zeta w0); the contact lasts (pi - 2 phi)/wd = 10 ms
     zeta, w0 = p.damping_ratio, p.natural_frequency
@@ -53,7 +54,7 @@ def test_defaults_and_derived_values():
 )
 def test_bad_parameters_raise_spec_error_with_one_line(kwargs):
     with pytest.raises(SpecError) as info:
-        B.BallParams(**kwargs)
+        T.BallParams(**kwargs)
     assert "\n" not in str(info.value)
 
 
@@ -76,7 +77,7 @@ def test_slide_then_roll_matches_hand_computation_without_slide_torque():
     #   v1  = (3/5) v0 = 1.8 m/s
     #   x_s = v0 t_s - mu g t_s^2 / 2 = 0.733945 - 2.4525 * 0.0598527 = 0.587156 m
     #   t_r = v1 / a = 1.8 / 0.6 = 3.0 s,  x_r = v1^2 / (2 a) = 3.24 / 1.2 = 2.7 m
-    s = B.slide_then_roll(3.0, PARAMS, 0.5, 0.6, 9.81, resist_while_sliding=False)
+    s = T.slide_then_roll(3.0, PARAMS, 0.5, 0.6, 9.81, resist_while_sliding=False)
     assert s.slide_time == pytest.approx(0.244648, abs=1e-6)
     assert s.roll_speed == pytest.approx(1.8, abs=1e-12)
     assert s.slide_distance == pytest.approx(0.587156, abs=1e-6)
@@ -93,20 +94,20 @@ def test_slide_then_roll_matches_hand_computation_with_slide_torque():
     #   x_s = 3 * 0.278746 - 2.4525 * 0.077699 = 0.836237 - 0.190557 = 0.645680 m
     #   x_r = 1.632753^2 / 1.2 = 2.665882 / 1.2 = 2.221568 m;  total 2.867247 m
     #   stop time t_s + v1/a = 3.000 s = L0 / (mu_r m g) = v0 / ((1 + kappa) a) = 3 / 1.0
-    s = B.slide_then_roll(3.0, PARAMS, 0.5, 0.6, 9.81)
+    s = T.slide_then_roll(3.0, PARAMS, 0.5, 0.6, 9.81)
     assert s.slide_time == pytest.approx(0.278746, abs=1e-6)
     assert s.roll_speed == pytest.approx(1.632753, abs=1e-6)
     assert s.slide_distance == pytest.approx(0.645680, abs=1e-6)
     assert s.roll_distance == pytest.approx(2.221568, abs=1e-6)
     assert s.stop_time == pytest.approx(3.0, abs=1e-12)
-    assert B.stopping_distance(3.0, PARAMS, 0.5, 0.6) == pytest.approx(2.867247, abs=1e-6)
+    assert T.stopping_distance(3.0, PARAMS, 0.5, 0.6) == pytest.approx(2.867247, abs=1e-6)
 
 
 def test_closed_form_rejects_bad_input():
     with pytest.raises(SpecError):
-        B.slide_then_roll(-1.0, PARAMS)
+        T.slide_then_roll(-1.0, PARAMS)
     with pytest.raises(SpecError):
-        B.slide_then_roll(3.0, PARAMS, mu_slide=0.1, decel_roll=0.6)  # 0.6 > 0.1 g / (5/3)
+        T.slide_then_roll(3.0, PARAMS, mu_slide=0.1, decel_roll=0.6)  # 0.6 > 0.1 g / (5/3)
 
 
 # ------------------------------------------------------------------ MJCF and MjSpec
@@ -185,7 +186,7 @@ def launches():
 @pytest.mark.parametrize("timestep", TIMESTEPS)
 def test_launch_stops_where_the_closed_form_says(launches, timestep):
     run = launches[timestep]
-    closed = B.slide_then_roll(3.0, PARAMS)
+    closed = T.slide_then_roll(3.0, PARAMS)
     assert run.warnings == {}
     assert run.distance == pytest.approx(closed.stopping_distance, rel=0.05)
     assert run.roll_speed == pytest.approx(closed.roll_speed, rel=0.02)
@@ -196,7 +197,7 @@ def test_launch_stops_where_the_closed_form_says(launches, timestep):
 def test_launch_with_pyramidal_cone():
     run = B.measure_roll(PARAMS, v0=3.0, timestep=0.001, cone="pyramidal")
     assert run.warnings == {}
-    assert run.distance == pytest.approx(B.stopping_distance(3.0, PARAMS), rel=0.05)
+    assert run.distance == pytest.approx(T.stopping_distance(3.0, PARAMS), rel=0.05)
 
 
 @pytest.mark.parametrize("timestep", TIMESTEPS)

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kickverify.task.scenario import Scenario
+
 
 @dataclass
 class ImpactFigures:
@@ -31,16 +33,12 @@ class ImpactFigures:
 
 
 def ball_centre(robot, spec) -> np.ndarray:
-    """Ball centre in the fixed-trunk leg frame: ball_distance ahead of the toe's contact point
-    in the stance, ball_lateral to its left, resting on the floor (the support sole's height)."""
-    import pinocchio as pin
+    """Ball centre in the fixed-trunk leg frame (:class:`kickverify.task.Scenario`)."""
+    return Scenario.of(robot, spec).ball_centre
 
-    leg = robot.leg_model()
-    data = leg.pin_model.createData()
-    pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
-    floor = data.oMf[leg.sole_id].translation[2]
-    c0 = data.oMf[leg.contact_id].translation
-    return np.array([c0[0] + spec.ball_distance, c0[1] + spec.ball_lateral, floor + spec.ball_radius])
+
+def skew(r) -> np.ndarray:
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
 
 
 def state_at(trajectory, t):
@@ -50,9 +48,13 @@ def state_at(trajectory, t):
     return q, v
 
 
-def impact_figures(robot, trajectory, spec, q=None, v=None) -> ImpactFigures:
+def impact_figures(robot, trajectory, spec, q=None, v=None, scenario=None) -> ImpactFigures:
+    """The impact at the trajectory's impact time (or at (q, v)): the edge point that meets the
+    ball (the scenario's contact geometry), its velocity, the leg's effective mass along the real
+    normal on the sphere, and the ball's exit speed."""
     import pinocchio as pin
 
+    scenario = scenario or Scenario.of(robot, spec)
     leg = robot.leg_model()
     model, data = leg.pin_model, leg.pin_model.createData()
     if q is None:
@@ -60,10 +62,13 @@ def impact_figures(robot, trajectory, spec, q=None, v=None) -> ImpactFigures:
     C = leg.coupling
     qt = C @ q
     pin.framesForwardKinematics(model, data, qt)
-    p = data.oMf[leg.contact_id].translation.copy()
-    J = (pin.computeFrameJacobian(model, data, qt, leg.contact_id, pin.LOCAL_WORLD_ALIGNED) @ C)[:3]
+    toe = data.oMf[leg.contact_id]
+    p = scenario.contact_point(toe.translation, toe.rotation[:, 1])
+    r = p - toe.translation
+    J6 = pin.computeFrameJacobian(model, data, qt, leg.contact_id, pin.LOCAL_WORLD_ALIGNED) @ C
+    J = J6[:3] - skew(r) @ J6[3:]
     M = leg.mass_matrix(q)
-    c = ball_centre(robot, spec)
+    c = scenario.ball_centre
     rel = c - p
     dist = float(np.linalg.norm(rel))
     n = rel / dist
@@ -71,8 +76,7 @@ def impact_figures(robot, trajectory, spec, q=None, v=None) -> ImpactFigures:
     vn = float(n @ vc)
     m_eff = 1.0 / float(n @ J @ np.linalg.solve(M, J.T @ n))
     vb_normal = max(vn, 0.0) * (1 + spec.restitution) * m_eff / (m_eff + spec.ball_mass)
-    vb = vb_normal * float(n[0])  # the kick direction is +x
+    vb = vb_normal * float(n @ scenario.direction)
     return ImpactFigures(time=float(trajectory.impact_time), contact_point=p, normal=n, foot_velocity=vc,
-                         foot_speed_kick=float(vc[0]), normal_speed=vn, effective_mass=m_eff, ball_exit_speed=vb,
-                         ball_exit_speed_normal=vb_normal,
-                         gap=dist - spec.ball_radius)
+                         foot_speed_kick=float(vc @ scenario.direction), normal_speed=vn, effective_mass=m_eff,
+                         ball_exit_speed=vb, ball_exit_speed_normal=vb_normal, gap=dist - spec.ball_radius)

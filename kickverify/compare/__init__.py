@@ -1,1 +1,0 @@
-"""Comparison: the feasibility audit and the MuJoCo replay with a ball."""

@@ -1,0 +1,1 @@
+"""Judging kicks: the feasibility audit, the impact model, the upper-bound figures."""

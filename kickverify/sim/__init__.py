@@ -1,0 +1,1 @@
+"""MuJoCo: the replay's scene, the ball and turf, the controllers, the step loop, rendering."""
