@@ -7,12 +7,13 @@ import sys
 import numpy as np
 import pytest
 
-from kickverify.evaluate.audit import audit
+from kickverify.evaluate.audit import ENVELOPE_TOL, audit
 from kickverify.evaluate.impact import impact_figures
 from kickverify.errors import InfeasibleKickError
 from kickverify.ocp import solve
 from kickverify.ocp.problem import KickOCP
 from kickverify.spec import KickSpec
+from kickverify.task.actuator import envelope_excess
 
 KNOTS = 60
 
@@ -38,7 +39,12 @@ def test_solves_with_small_defects(foot):
 def test_solution_within_every_limit(op2x, foot):
     a = audit(op2x, foot.trajectory)
     assert a.feasible, [c.detail for c in a.failed()]
-    assert a.max_usage <= 1.0
+    # the knots ride the whole envelope (ENVELOPE_MARGIN = 1): between knots the 1 kHz motion may
+    # leave it by the curvature of v only, a small fraction of stall (the audit's tolerance)
+    leg = op2x.leg_model()
+    for k, act in enumerate(leg.actuators):
+        excess = envelope_excess(a.actuators[k].torque, act.stall_torque, act.no_load_speed, a.actuators[k].speed)
+        assert excess <= ENVELOPE_TOL, act.name
 
 
 def test_rest_at_stance_and_ball_contact(op2x, foot):

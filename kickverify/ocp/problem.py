@@ -46,18 +46,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kickverify.errors import InfeasibleKickError, SpecError
+from kickverify.task.ball import launch_distance
+from kickverify.task.scenario import Scenario
 
-OBJECTIVES = ("foot-speed", "ball-speed", "min-time")
-ENVELOPE_MARGIN = 0.98      #: the OCP uses 98 % of the envelope, so resampled motion stays inside
-VELOCITY_MARGIN = 0.98      #: ... and of the joint velocity limits
+OBJECTIVES = ("foot-speed", "ball-speed", "distance", "min-time")
+ENVELOPE_MARGIN = 1.0       #: the whole envelope (task.actuator): the optimum is an upper bound
+VELOCITY_BOX = 3.0          #: |v| ≤ 3 × the joint's velocity figure: a numerical box, never active
 RANGE_MARGIN = 0.01         #: rad kept clear of each joint limit
 TIME_PRICE = 0.05           #: (m/s)/s: a kick must gain 5 cm/s of foot speed per second it takes longer
-FOOT_CLEARANCE = 0.01       #: m, sole above the floor during the kick
+FOOT_CLEARANCE = 0.0        #: m, sole above the floor during the kick (0: not through it, as in the replay)
 CONTACT_KNOTS = 4           #: intervals over the foot-ball contact after the impact
 RAMP_TIME = 0.1             #: s over which the clearance ramps up (quadratically) from the rest poses
 SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 REFINE_TOL = 0.01           #: relative interval defect above which the knots are doubled
-MAX_KNOTS = 400
+MAX_KNOTS = 400             #: most collocation intervals (memory: ~1 GB at 400)
+DISTANCE_SCALE = 2.0        #: m; the distance objective in units of a typical kick's (IPOPT scaling)
 
 
 @dataclass
@@ -89,6 +92,10 @@ class OcpSolution:
     impact_foot_speed: float      #: m/s along the kick direction
     ball_exit_speed: float        #: m/s
     effective_mass: float         #: kg, leg at the contact along the contact normal
+    distance: float = float("nan")  #: m, the closed form of the ball's travel from its launch (task.ball)
+    launch_velocity: np.ndarray = None  #: (3,) m/s, the ball's launch velocity (impact model)
+    edge_offset: float = 0.0      #: m, where on the striking edge the ball is met
+    starts: list = field(default_factory=list)  #: multi-start record: (start, status, objective figure)
     knots: dict = field(default_factory=dict)  #: the collocation solution (t, q, v, a, tau_act)
 
 
@@ -96,30 +103,33 @@ class KickOCP:
     """The kick trajectory optimisation for one robot, spec and objective."""
 
     def __init__(self, robot, spec, objective="foot-speed", knots=100, impact_fraction=0.5,
-                 t_bounds=(0.05, 1.0), sagittal=True, ipopt_options=None):
+                 t_bounds=(0.05, 1.0), sagittal=None, ipopt_options=None):
         import casadi as ca
 
         from kickverify.ocp.bridge import CasadiDynamics
 
         if objective not in OBJECTIVES:
             raise SpecError(f"objective {objective!r} is not one of {', '.join(OBJECTIVES)}")
-        if not isinstance(knots, int) or knots < 10:
-            raise SpecError(f"knots = {knots!r}: give an integer of at least 10")
+        if not isinstance(knots, int) or not 10 <= knots <= MAX_KNOTS:
+            raise SpecError(f"knots = {knots!r}: give an integer from 10 to {MAX_KNOTS}")
         if objective == "min-time" and spec.target_speed is None:
             raise SpecError("objective min-time needs the required impact foot speed: set target_speed in the spec")
         self.ca = ca
         self.robot, self.spec, self.objective = robot, spec, objective
         self.leg = leg = robot.leg_model()
         self.dyn = CasadiDynamics(leg.pin_model)
-        from kickverify.task.ball import BallParams
-
+        self.scenario = Scenario.of(robot, spec)
         self.Nc = CONTACT_KNOTS
-        self.t_contact = BallParams().contact_duration  # the ball model's contact time (10 ms)
+        self.t_contact = self.scenario.ball.contact_duration  # the ball model's contact time (10 ms)
         self.N1 = max(4, int(round(knots * impact_fraction)))
         self.N2 = max(4, knots - self.N1 - self.Nc)
         self.N = self.N1 + self.Nc + self.N2
         self.t_bounds = t_bounds
         self.ipopt_options = ipopt_options or {}
+        # sagittal (default when the striking edge reaches the ball): the out-of-plane joints hold
+        # the stance; a ball beyond the edge's end needs them
+        if sagittal is None:
+            sagittal = not self.scenario.needs_out_of_plane()
         self.sagittal = sagittal
         self.frozen = self._out_of_plane_joints() if sagittal else []
         self._geometry()
@@ -148,28 +158,25 @@ class KickOCP:
     def _geometry(self):
         import pinocchio as pin
 
-        leg, spec = self.leg, self.spec
+        leg, spec, sc = self.leg, self.spec, self.scenario
+        self.floor = sc.floor
+        self.ball_centre = sc.ball_centre
+        self.direction = sc.direction
         data = leg.pin_model.createData()
-        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
-        self.floor = float(data.oMf[leg.sole_id].translation[2])
-        contact0 = data.oMf[leg.contact_id].translation.copy()
-        from kickverify.evaluate.impact import ball_centre
-
-        self.ball_centre = ball_centre(self.robot, spec)
-        self.direction = np.array([1.0, 0.0, 0.0])
-        # reach: hip pivot to the ball's nearest point vs the longest reach of the contact point
         pin.forwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
-        hip = data.oMi[leg.hip_joint_id].translation
         # follow-through (the analytic kick's continue phase, eq 6): after the impact the contact
         # point must go on forward by the arc the analytic kick keeps ω_k for, L θ_ext
         from kickverify.analytic.phases import DEFAULT_THETA_EXT
 
+        hip = sc.hip_pivot
         z_h = spec.hip_height if spec.hip_height is not None else float(hip[2] - self.floor)
         theta_ext = spec.theta_ext if spec.theta_ext is not None else DEFAULT_THETA_EXT
         if spec.t_ext is not None:
             theta_ext = 0.0 if spec.omega_kick is None else spec.omega_kick * spec.t_ext
         self.follow_through = max(0.0, (z_h - spec.ball_radius) * theta_ext)
-        reach = np.linalg.norm(contact0 - hip) + 0.05
+        # reach: hip pivot to the ball's nearest point vs the longest reach of the striking edge
+        edge = sc.half_width
+        reach = math.hypot(np.linalg.norm(sc.contact_stance - hip), edge) + 0.05
         gap = np.linalg.norm(self.ball_centre - hip) - spec.ball_radius
         if gap > reach:
             raise InfeasibleKickError(
@@ -190,12 +197,12 @@ class KickOCP:
 
     # ------------------------------------------------------------------------------ build
     def build(self):
-        ca, leg, spec = self.ca, self.leg, self.spec
+        ca, leg, spec, sc = self.ca, self.leg, self.spec, self.scenario
         n, na, N = leg.nq, len(leg.actuators), self.N
         C = ca.DM(leg.coupling)
-        A = np.array(leg.actuation)
-        stall = np.array([a.stall_torque for a in leg.actuators])
-        no_load = np.array([a.no_load_speed for a in leg.actuators])
+        act = sc.actuators
+        A = act.actuation
+        stall, no_load = act.stall, act.no_load
         rnea = self.dyn.rnea()
         place = self.dyn.frame_placement(leg.contact)
         place_sole = self.dyn.frame_placement(leg.sole)
@@ -204,6 +211,7 @@ class KickOCP:
 
         T1 = ca.SX.sym("T1")
         T2 = ca.SX.sym("T2")
+        S = ca.SX.sym("s")  # where on the striking edge the ball is met (m from the contact frame)
         free = self.free = [i for i in range(n) if i not in self.frozen]
         nf = len(free)
         Qf = ca.SX.sym("q", nf, N + 1)
@@ -230,17 +238,23 @@ class KickOCP:
             lbg.extend(np.broadcast_to(lo, size).tolist() if np.ndim(lo) else [lo] * size)
             ubg.extend(np.broadcast_to(hi, size).tolist() if np.ndim(hi) else [hi] * size)
 
+        def edge_point(qt, k_offset=S):
+            """The striking point (toe + s e_y), its linear Jacobian and the foot's rotation."""
+            p, R = place(qt)
+            r = k_offset * R[:, 1]
+            J6 = jac(qt) @ C
+            J = J6[:3, :] - ca.skew(r) @ J6[3:, :]  # v_p = v_toe + ω × r
+            return p + r, J, R
+
         tau_scale = np.maximum(np.abs(A.T) @ stall, 1.0)
+        m = ENVELOPE_MARGIN
         for k in range(N + 1):
             qt, vt, at = C @ Q[:, k], C @ V[:, k], C @ Aacc[:, k]
             tau = C.T @ rnea(qt, vt, at)
             tau_act = stall * U[:, k]
             add((tau - ca.DM(A.T) @ tau_act) / tau_scale, 0.0, 0.0)  # implicit dynamics, scaled
             w = ca.DM(A) @ V[:, k] / no_load                          # actuator speed / no-load
-            m = ENVELOPE_MARGIN
-            add(U[:, k] + m * w, -ca.inf, m)                          # τ ≤ m τ_s (1 − ω/ω₀)
-            add(U[:, k] + m * w, -m, ca.inf)                          # τ ≥ −m τ_s (1 + ω/ω₀)
-            add(w, -VELOCITY_MARGIN, VELOCITY_MARGIN)                 # |ω| below the no-load speed
+            add(*act.casadi_rows(U[:, k], w, m))                      # the torque-speed envelope
             p, _ = place(qt)
             ps, _ = place_sole(qt)
             # above the floor; the sole clears it by FOOT_CLEARANCE away from the rest poses (a foot
@@ -250,41 +264,44 @@ class KickOCP:
             add(ca.vertcat(p[2], ps[2] - FOOT_CLEARANCE * ramp) - self.floor, 0.0, ca.inf)
         for k in range(N):
             h = self._knot_time(k + 1, T1, T2) - self._knot_time(k, T1, T2)
-            # envelope and speed at the interval midpoint too, on the collocation interpolants
-            # (v quadratic, τ linear), so the resampled motion stays inside between the knots
+            # envelope at the interval midpoint too, on the collocation interpolants (v quadratic,
+            # τ linear), so the resampled motion stays inside between the knots
             v_mid = (V[:, k] + V[:, k + 1]) / 2 + h * (Aacc[:, k] - Aacc[:, k + 1]) / 8
             w_mid = ca.DM(A) @ v_mid / no_load
             u_mid = (U[:, k] + U[:, k + 1]) / 2
-            add(u_mid + ENVELOPE_MARGIN * w_mid, -ENVELOPE_MARGIN, ENVELOPE_MARGIN)
-            add(w_mid, -VELOCITY_MARGIN, VELOCITY_MARGIN)
+            add(*act.casadi_rows(u_mid, w_mid, m))
             add(Qf[:, k + 1] - Qf[:, k] - h / 2 * (Vf[:, k] + Vf[:, k + 1]), 0.0, 0.0)
             add(Vf[:, k + 1] - Vf[:, k] - h / 2 * (Af[:, k] + Af[:, k + 1]), 0.0, 0.0)
-        # impact
+        # impact: the striking edge meets the ball's surface, the normal is the real one on the sphere
         ki = self.N1
-        qi, vi = C @ Q[:, ki], C @ V[:, ki]
-        p_c, _ = place(qi)
-        J = jac(qi)[:3, :] @ C
+        qi = C @ Q[:, ki]
+        p_c, J, R_i = edge_point(qi)
         v_c = J @ V[:, ki]
         rel = self.ball_centre - p_c
         add(ca.sumsqr(rel) - spec.ball_radius ** 2, 0.0, 0.0)           # on the ball's surface
-        add(rel[1], 0.0, 0.0)                                          # in the sagittal plane
+        if sc.contact_width > 0 or not self.sagittal:
+            add(ca.dot(rel, R_i[:, 1]), 0.0, 0.0)                      # perpendicular to the edge
         normal = rel / spec.ball_radius
         v_n = ca.dot(v_c, normal)
         add(v_n, 0.0, ca.inf)                                          # moving into the ball
-        v_dir = ca.dot(v_c, ca.DM(self.direction))
+        d = ca.DM(self.direction)
+        v_dir = ca.dot(v_c, d)
         M = C.T @ crba(qi) @ C
         inv_m = ca.dot(normal, J @ ca.solve(M, J.T @ normal))
         m_eff = 1.0 / inv_m
-        # the ball leaves along the normal; what a kick wants is its speed along the kick direction
-        # (maximising the speed alone scoops the ball upwards)
-        v_ball = v_n * (1 + spec.restitution) * m_eff / (m_eff + spec.ball_mass) * ca.dot(normal, ca.DM(self.direction))
+        # the ball leaves along the normal (impact model, evaluate.impact); a kick wants its speed
+        # along the kick direction (maximising the speed alone scoops the ball upwards)
+        launch = v_n * (1 + spec.restitution) * m_eff / (m_eff + spec.ball_mass) * normal
+        v_ball = ca.dot(launch, d)
+        v_h = ca.sqrt(launch[0] ** 2 + launch[1] ** 2 + 1e-12)
+        distance = launch_distance(v_h, launch[2], sc.ball, xp=ca) * v_ball / v_h  # closed form, along d
         if self.objective == "min-time":
             add(v_dir, spec.target_speed, ca.inf)
         # follow-through: a later knot of the return phase has the contact point further forward
         if self.follow_through > 0:
             k_ext = self.N1 + self.Nc + max(2, self.N2 // 4)
-            p_ext, _ = place(C @ Q[:, k_ext])
-            add(ca.dot(p_ext - p_c, ca.DM(self.direction)), self.follow_through, ca.inf)
+            p_ext, _, _ = edge_point(C @ Q[:, k_ext])
+            add(ca.dot(p_ext - p_c, d), self.follow_through, ca.inf)
         # objective
         dU = U[:, 1:] - U[:, :-1]
         reg = 1e-4 * ca.sumsqr(dU) / N
@@ -294,21 +311,22 @@ class KickOCP:
         # contact: the ball stays on the foot for t_contact; the impulse needs the foot to keep
         # its speed meanwhile (what the continue phase is for), so it may not brake before then
         for k in range(ki + 1, ki + self.Nc + 1):
-            qk = C @ Q[:, k]
-            v_k = (jac(qk)[:3, :] @ C) @ V[:, k]
-            add(ca.dot(v_k, ca.DM(self.direction)) - v_dir, 0.0, ca.inf)
+            _, J_k, _ = edge_point(C @ Q[:, k])
+            add(ca.dot(J_k @ V[:, k], d) - v_dir, 0.0, ca.inf)
         if self.objective == "foot-speed":
             f = -v_dir + reg + time_price
         elif self.objective == "ball-speed":
             f = -v_ball + reg + time_price
+        elif self.objective == "distance":
+            f = -distance / DISTANCE_SCALE + reg + time_price
         else:
             f = T1 + reg
-        x = ca.vertcat(T1, T2, ca.vec(Qf), ca.vec(Vf), ca.vec(Af), ca.vec(U))
+        x = ca.vertcat(T1, T2, S, ca.vec(Qf), ca.vec(Vf), ca.vec(Af), ca.vec(U))
         # bounds
         lo_q = np.where(np.isfinite(leg.lower), leg.lower + RANGE_MARGIN, -10.0)
         hi_q = np.where(np.isfinite(leg.upper), leg.upper - RANGE_MARGIN, 10.0)
         lo_q, hi_q = np.minimum(lo_q, leg.q_stance), np.maximum(hi_q, leg.q_stance)
-        vl = np.where(np.isfinite(leg.velocity_limit), VELOCITY_MARGIN * leg.velocity_limit, 50.0)
+        vl = np.where(np.isfinite(leg.velocity_limit), VELOCITY_BOX * leg.velocity_limit, 50.0)
         lbq, ubq = np.tile(lo_q[:, None], (1, N + 1)), np.tile(hi_q[:, None], (1, N + 1))
         lbv, ubv = np.tile(-vl[:, None], (1, N + 1)), np.tile(vl[:, None], (1, N + 1))
         lbq, ubq, lbv, ubv = lbq[free], ubq[free], lbv[free], ubv[free]
@@ -316,13 +334,14 @@ class KickOCP:
             lbq[:, k] = ubq[:, k] = leg.q_stance[free]
             lbv[:, k] = ubv[:, k] = 0.0
         a_big = 1e3
-        lbx = np.concatenate([[self.t_bounds[0]] * 2, lbq.ravel("F"), lbv.ravel("F"), [-a_big] * nf * (N + 1),
-                              [-ENVELOPE_MARGIN] * na * (N + 1)])
-        ubx = np.concatenate([[self.t_bounds[1]] * 2, ubq.ravel("F"), ubv.ravel("F"), [a_big] * nf * (N + 1),
-                              [ENVELOPE_MARGIN] * na * (N + 1)])
+        hw = sc.half_width
+        lbx = np.concatenate([[self.t_bounds[0]] * 2, [-hw], lbq.ravel("F"), lbv.ravel("F"), [-a_big] * nf * (N + 1),
+                              [-m] * na * (N + 1)])
+        ubx = np.concatenate([[self.t_bounds[1]] * 2, [hw], ubq.ravel("F"), ubv.ravel("F"), [a_big] * nf * (N + 1),
+                              [m] * na * (N + 1)])
         self.nlp = dict(x=x, f=f, g=ca.vertcat(*g))
         self.bounds = dict(lbx=lbx, ubx=ubx, lbg=np.array(lbg), ubg=np.array(ubg))
-        self.outputs = ca.Function("outputs", [x], [v_dir, v_ball, m_eff, v_n])
+        self.outputs = ca.Function("outputs", [x], [v_dir, v_ball, m_eff, v_n, distance, launch, S])
         self.shapes = dict(n=n, na=na, stall=stall)
 
     # ------------------------------------------------------------------------------ warm start
@@ -352,7 +371,9 @@ class KickOCP:
         vl = np.where(np.isfinite(self.leg.velocity_limit), self.leg.velocity_limit, 50.0)
         v = np.clip(v, -vl, vl)
         f = self.free
-        return np.concatenate([[T1, T2], q[:, f].T.ravel("F"), v[:, f].T.ravel("F"), a[:, f].T.ravel("F"),
+        sc = self.scenario
+        s0 = float(np.clip(np.dot(sc.ball_centre - sc.contact_stance, sc.lateral_axis_stance), -sc.half_width, sc.half_width))
+        return np.concatenate([[T1, T2, s0], q[:, f].T.ravel("F"), v[:, f].T.ravel("F"), a[:, f].T.ravel("F"),
                                u.T.ravel("F")])
 
     # ------------------------------------------------------------------------------ solve
@@ -390,7 +411,7 @@ class KickOCP:
         n, na, N = self.leg.nq, len(self.leg.actuators), self.N
         f, nf = self.free, len(self.free)
         T1, T2 = x[0], x[1]
-        o = 2
+        o = 3
         out = []
         for const in (self.leg.q_stance, np.zeros(n), np.zeros(n)):
             M = np.tile(const, (N + 1, 1))
@@ -433,15 +454,19 @@ class KickOCP:
         rel_defect = 0.0
         for k in range(len(t) - 1):
             rel_defect = max(rel_defect, float((self._interval_defects[k] / scale).max()))
-        v_dir, v_ball, m_eff, _ = (float(y) for y in self.outputs(x))
+        out = self.outputs(x)
+        v_dir, v_ball, m_eff, _, distance = (float(y) for y in out[:5])
+        launch = np.array(out[5]).ravel()
+        edge_offset = float(out[6])
         stats = SolverStats(status=status, success=True, iterations=int(st.get("iter_count", -1)),
                             solve_time_s=solve_time, build_time_s=build_time, constraint_violation=viol,
                             objective=fval, max_dynamics_defect=dyn_defect, max_integration_defect=int_defect,
                             relative_integration_defect=rel_defect, knots=self.N)
+        self._edge_offset = edge_offset
         traj = self._resample(t, Q, V, Acc, tau_joint, T1, v_dir)
         return OcpSolution(objective=self.objective, trajectory=traj, stats=stats, t_impact=float(T1),
                            t_kick=float(t[-1]), impact_foot_speed=v_dir, ball_exit_speed=v_ball,
-                           effective_mass=m_eff,
+                           effective_mass=m_eff, distance=distance, launch_velocity=launch, edge_offset=edge_offset,
                            knots=dict(t=t, q=Q, v=V, a=Acc, tau_act=tau_act))
 
     def _resample(self, t, Q, V, Acc, tau_joint, T1, v_dir):
@@ -466,7 +491,7 @@ class KickOCP:
         phase = (tt >= T1).astype(int) + (tt >= T1 + self.t_contact).astype(int)
         params = dict(self.spec.to_dict())
         params.update(objective=self.objective, knots=self.N, ball_centre=self.ball_centre.tolist(),
-                      sagittal=self.sagittal)
+                      sagittal=self.sagittal, edge_offset=float(self._edge_offset))
         return KickTrajectory(t=tt, joint_names=list(self.leg.joint_names), q=q, v=v, a=a, tau=tau, phase=phase,
                               phase_labels=labels,
                               phase_boundaries=[0.0, float(T1), float(T1 + self.t_contact), float(t[-1])],

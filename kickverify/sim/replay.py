@@ -493,7 +493,15 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     Q[:, cols] = _interp_columns(t_rel, trajectory.t, trajectory.q)
     inside = (t_rel >= t_traj0) & (t_rel <= t_traj1)
     V[:, cols] = _interp_columns(t_rel, trajectory.t, trajectory.v) * inside[:, None]
-    T[:, cols] = _interp_columns(t_rel, trajectory.t, trajectory.tau)  # held at the ends (static)
+    T[:, cols] = _interp_columns(t_rel, trajectory.t, trajectory.tau)
+    # before and after the trajectory the pose is held: the feedforward is the static torque of
+    # that pose, not the trajectory's first or last torque (which may accelerate or brake the leg)
+    for mask, k_end in ((t_rel < t_traj0, 0), (t_rel > t_traj1, -1)):
+        if mask.any():
+            q_hold = robot.stance.copy()
+            q_hold[cols] = trajectory.q[k_end]
+            T[mask, :] = 0.0
+            T[np.ix_(mask, cols)] = gravity_torque(robot, q_hold)[cols]
     others = [i for i in range(robot.nq) if i not in cols]
     if plan is None:
         T[:, others] = gravity_torque(robot, robot.stance)[others]

@@ -324,7 +324,7 @@ def model_xml() -> str:
     <default class="collision">
       <geom contype="2" conaffinity="1" condim="3" friction="1.0 0.005 0.0001" rgba="0.3 0.4 0.8 1" group="0"/>
     </default>
-    <equality solref="0.002 1"/>
+    <equality solref="0.002 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
   </default>
   <worldbody>
     <light name="sun" pos="0 0 4" dir="0 0 -1" directional="true"/>
