@@ -10,6 +10,7 @@ import json
 import sys
 
 from kickverify.errors import KickverifyError
+from kickverify.ocp import STARTS
 
 EXIT_USAGE = 2
 
@@ -123,21 +124,25 @@ def cmd_analytic(args) -> int:
     return 0
 
 
-def solve_summary(robot, spec, objective, knots, progress=None) -> dict:
-    """The OCP, the analytic kick of the same spec, their audits and the gap (analytic/optimal)."""
+def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS) -> dict:
+    """The OCP (best of its starts), the analytic kick of the same spec, their audits and the gap
+    (analytic/optimal)."""
     from kickverify.analytic import generate
     from kickverify.evaluate.audit import audit
     from kickverify.evaluate.impact import impact_figures
     from kickverify.errors import SpecError
     from kickverify.ocp import solve
 
-    sol = solve(robot, spec, objective, knots=knots, progress=progress)
+    sol = solve(robot, spec, objective, knots=knots, progress=progress, starts=starts)
     opt_audit = audit(robot, sol.trajectory)
     opt_imp = impact_figures(robot, sol.trajectory, spec)
     out = dict(sol.stats.to_dict(), objective=objective, impact_foot_speed=sol.impact_foot_speed,
-               ball_exit_speed=sol.ball_exit_speed, effective_mass=sol.effective_mass, t_impact=sol.t_impact,
+               ball_exit_speed=sol.ball_exit_speed, distance=sol.distance,
+               launch_velocity=[float(x) for x in sol.launch_velocity], edge_offset=sol.edge_offset,
+               effective_mass=sol.effective_mass, t_impact=sol.t_impact,
                t_kick=sol.t_kick, max_torque_over_envelope=opt_audit.max_usage, feasible=opt_audit.feasible,
-               failed_checks=[c.name for c in opt_audit.failed()], ball_exit_speed_numeric=opt_imp.ball_exit_speed)
+               failed_checks=[c.name for c in opt_audit.failed()], ball_exit_speed_numeric=opt_imp.ball_exit_speed,
+               starts=sol.starts, starts_agreed=sum(bool(s["agreed"]) for s in sol.starts))
     try:
         kick = generate(robot, spec)
     except SpecError as exc:
@@ -148,10 +153,12 @@ def solve_summary(robot, spec, objective, knots, progress=None) -> dict:
     a_audit = audit(robot, kick.trajectory)
     a_imp = impact_figures(robot, kick.trajectory, spec)
     out["analytic"] = dict(impact_foot_speed=kick.trajectory.impact_foot_speed, ball_exit_speed=a_imp.ball_exit_speed,
+                           distance=a_imp.distance,
                            effective_mass=a_imp.effective_mass, t_impact=kick.plan.t_impact, t_kick=kick.plan.t_kick,
                            max_torque_over_envelope=a_audit.max_usage, feasible=a_audit.feasible,
                            failed_checks=[c.name for c in a_audit.failed()])
-    key = {"foot-speed": "impact_foot_speed", "ball-speed": "ball_exit_speed", "min-time": "t_impact"}[objective]
+    key = {"foot-speed": "impact_foot_speed", "ball-speed": "ball_exit_speed", "distance": "distance",
+           "min-time": "t_impact"}[objective]
     out["ratio"] = out["analytic"][key] / out[key] if out[key] else None
     return out, sol
 
@@ -163,6 +170,7 @@ def print_solve(s: dict) -> None:
           f"{s['max_dynamics_defect']:.1e} N m, interval forward-simulation defect {s['max_integration_defect']:.1e}")
     a = s.get("analytic")
     rows = [("impact foot speed (m/s)", "impact_foot_speed"), ("ball exit speed, along the kick (m/s)", "ball_exit_speed"),
+            ("ball distance, closed form (m)", "distance"),
             ("effective mass (kg)", "effective_mass"), ("time to impact (s)", "t_impact"), ("kick time t_k (s)", "t_kick"),
             ("peak torque / envelope", "max_torque_over_envelope")]
     print(f"  {'':38s} {'optimal':>10s} {'analytic':>10s} {'analytic/optimal':>17s}")
@@ -179,6 +187,9 @@ def print_solve(s: dict) -> None:
         print(f"  analytic kick: {s['analytic_error']}")
     if s.get("ratio") is not None:
         print(f"  ratio for the objective (analytic/optimal): {s['ratio']:.3f}")
+    starts = ", ".join(f"{r['start']} {'%.4f' % r['figure'] if r['figure'] is not None else 'failed'}"
+                       for r in s["starts"])
+    print(f"  starts: {starts}; {s['starts_agreed']} of {len(s['starts'])} agree within 0.5 % of the best")
 
 
 def cmd_solve(args) -> int:
@@ -187,16 +198,24 @@ def cmd_solve(args) -> int:
 
     if args.out:
         check_writable_file(args.out)
-    if args.knots < 10:
+    from kickverify.ocp.problem import MAX_KNOTS
+
+    if not 10 <= args.knots <= MAX_KNOTS:
         from kickverify.errors import SpecError
 
-        raise SpecError(f"--knots {args.knots}: give at least 10 intervals")
+        raise SpecError(f"--knots {args.knots}: give from 10 to {MAX_KNOTS} intervals")
     robot = load_robot(args.robot)
     from kickverify.spec import load_spec
 
     spec = load_spec(args.spec)
     progress = (lambda m: print(m, file=sys.stderr, flush=True)) if sys.stderr.isatty() and not args.json else None
-    summary, sol = solve_summary(robot, spec, args.objective, args.knots, progress)
+    starts = tuple(x.strip() for x in args.starts.split(",") if x.strip())
+    bad = [x for x in starts if x not in STARTS]
+    if bad or not starts:
+        from kickverify.errors import SpecError
+
+        raise SpecError(f"--starts {args.starts!r}: give a comma-separated list of {', '.join(STARTS)}")
+    summary, sol = solve_summary(robot, spec, args.objective, args.knots, progress, starts)
     if args.out:
         sol.trajectory.save(args.out)
     if args.json:
@@ -317,7 +336,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     sol = sub.add_parser("solve", help="solve the kick OCP and compare it with the analytic kick")
     _add_robot_spec(sol)
-    sol.add_argument("--objective", default="foot-speed", choices=["foot-speed", "ball-speed", "min-time"])
+    sol.add_argument("--objective", default="foot-speed", choices=["foot-speed", "ball-speed", "distance", "min-time"],
+                     help="what the optimum maximises (distance: the ball's travel, closed form of flight, bounces and roll)")
+    sol.add_argument("--starts", default=",".join(STARTS),
+                     help=f"comma-separated initial guesses, best kept (default {','.join(STARTS)})")
     sol.add_argument("--knots", type=int, default=100, help="collocation intervals (default 100)")
     sol.add_argument("--out", default=None, help="write the optimal KickTrajectory (.npz)")
     sol.add_argument("--json", action="store_true", help="machine-readable output")

@@ -20,6 +20,12 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 
+RATE_MIN_HZ = 100.0
+"""Hz; below this the 1 kHz replay would interpolate a kick from too few samples."""
+RATE_MAX_HZ = 10000.0
+"""Hz; above this a trajectory file gets large (10 kHz: 8,500 samples per second of kick) for no gain."""
+
+
 @dataclass(frozen=True)
 class KickSpec:
     ball_radius: float = 0.11        #: r_b, m (FIFA size 5)
@@ -60,6 +66,9 @@ class KickSpec:
         if self.ball_distance <= self.ball_radius:
             raise SpecError(f"ball_distance = {self.ball_distance:g} m must exceed ball_radius = {self.ball_radius:g} m: "
                             "the ball would overlap the foot or lie behind it; place it ahead of the toe")
+        if not RATE_MIN_HZ <= self.rate_hz <= RATE_MAX_HZ:
+            raise SpecError(f"rate_hz = {self.rate_hz:g} Hz is outside {RATE_MIN_HZ:g}-{RATE_MAX_HZ:g} Hz; "
+                            "give a sample rate in that range (1000 is the default)")
         if not 0.0 < self.envelope_fraction < 1.0:
             raise SpecError(f"envelope_fraction = {self.envelope_fraction:g} must lie strictly between 0 and 1")
         if not 0.0 <= self.restitution <= 1.0:

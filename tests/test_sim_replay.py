@@ -177,3 +177,48 @@ def test_cli_render_filmstrip(kick_file, tmp_path):
     img = mpimg.imread(target)
     assert img.shape[0] == 240 and img.shape[1] >= 4 * 320
     assert img[..., :3].std() > 0.05  # not a blank frame
+
+
+def test_open_loop_mujoco_follows_the_rigid_body_kick(op2x, kick):
+    """The fixed-trunk scene driven open loop by the analytic kick's inverse-dynamics torques (no
+    PD, no envelope) follows the rigid-body trajectory: the MuJoCo parallelogram is rigid. With
+    MuJoCo's default equality impedance (0.9-0.95) the hip pitch was 59 mrad ahead after 0.25 s."""
+    from kickverify.sim.replay import gravity_torque
+
+    cols = [op2x.index(j) for j in kick.joint_names]
+    others = [i for i in range(op2x.nq) if i not in cols]
+    hold = gravity_torque(op2x, op2x.stance)
+    sc = build_scene(op2x, "fixed-trunk", BallParams(), (5.0, 0.0, 0.11))  # the ball out of the way
+    m, d = sc.model, mujoco.MjData(sc.model)
+    q = op2x.stance.copy()
+    q[cols] = kick.q[0]
+    d.qpos[sc.joint_qpos] = op2x.coupling @ q
+    mujoco.mj_forward(m, d)
+    dof = np.array([sc.joint_dof[op2x.tree_joints.index(a.joint)] for a in op2x.actuators])
+    to_act = np.linalg.pinv(op2x.actuation.T)
+    worst = 0.0
+    for _ in range(int(round(0.4 / m.opt.timestep))):
+        tau = hold.copy()
+        tau[cols] = [np.interp(d.time, kick.t, kick.tau[:, j]) for j in range(len(cols))]
+        tau[others] = hold[others]
+        d.qfrc_applied[:] = 0.0
+        d.qfrc_applied[dof] = to_act @ tau
+        mujoco.mj_step(m, d)
+        q_mj = np.linalg.lstsq(op2x.coupling, d.qpos[sc.joint_qpos], rcond=None)[0][cols]
+        q_plan = [np.interp(d.time, kick.t, kick.q[:, j]) for j in range(len(cols))]
+        worst = max(worst, float(np.abs(q_mj - q_plan).max()))
+    assert worst < 0.005, f"open-loop MuJoCo left the rigid-body kick by {worst:.4f} rad"
+
+
+def test_replay_of_the_optimum_matches_its_plan(op2x):
+    """Plan and replay agree for the OCP's optimum (it rides the actuator envelope): impact time
+    within 3 ms, impact foot speed within 1 %. Before the replay held the static torque of the
+    first pose during its lead-in it held the trajectory's first (accelerating) torque and met the
+    ball 30-60 ms late."""
+    from kickverify.ocp import solve
+
+    sol = solve(op2x, KickSpec(), "foot-speed", starts=("analytic",))
+    r = replay(op2x, sol.trajectory, "fixed-trunk")
+    assert abs(r.impact_time - sol.t_impact) < 0.003
+    assert r.impact_foot_speed == pytest.approx(sol.impact_foot_speed, rel=0.01)
+    assert r.to_dict()["tracking_max_rad"] < 0.05

@@ -27,6 +27,26 @@ I_l is the kicking leg's inertia about the hip pitch axis from the full rigid-bo
 impact pose (the IK solution at θ_k), including the actuators' reflected rotor inertia, which the
 hip torque must accelerate too. It is reported beside the links-only value and the paper's
 five-mass approximation (one point mass per limb and one for the trunk, [9] of the paper).
+
+IK and the reach of the eq-(10) circle
+--------------------------------------
+``LegKinematics.solve`` runs plain Gauss-Newton first (its solution is unchanged wherever it
+converges inside the joint limits) and falls back to damped least squares (Levenberg-Marquardt,
+steps of at most IK_MAX_STEP, projected onto the joint limits). Eq (10) moves the sole on a circle
+of radius L = z_h − r_b about a point L above its stance position. With the trunk fixed and the
+sole keeping its stance orientation the leg can follow that circle only as far as its reach and
+joint limits allow. On the OP2X the parallel leg keeps the foot parallel to the pelvis, so the sole
+moves like the tip of two 0.26 m bars whose effective base lies h_B = 0.497 m above the stance
+sole. That base sits below the hip pitch axis (z_h = 0.676 m) by the 0.1045 m knee link plus the
+0.0746 m ankle height. The sole is then
+√(L² + (L − h_B)² − 2 L (L − h_B) cos θ_l) from that base, which grows with |θ_l| because L > h_B,
+and the knee is straight (its lower limit 0 rad) once that reaches 0.52 m. For r_b = 0.07–0.12 m
+this happens at |θ_l| = 0.61–0.88 rad, while θ_post = θ_k + θ_ext + θ_sw (eq 7) reaches 0.43–0.90 rad.
+So the kick fails on the leg's reach, not on the IK. ``generate`` therefore follows the circle
+over the swing angles the plan visits (θ_pre or 0 to θ_post) before sampling the trajectory, and
+raises a one-line SpecError naming the reach or the joint limit, the first swing angle that fails,
+the shortfall and the fix. :func:`circle_within_reach` gives the same verdict without building the
+kick.
 """
 
 from __future__ import annotations
@@ -44,6 +64,11 @@ from kickverify.trajectory import KickTrajectory
 
 IK_TOL = 1e-10
 IK_MAX_ITER = 50
+IK_DAMPED_MAX_ITER = 500   #: Levenberg-Marquardt iterations of the fallback / closest-pose solve
+IK_MAX_STEP = 0.2          #: rad: largest change of one leg coordinate in one damped step
+LIMIT_TOL = 1e-9           #: rad: tolerance of the joint-limit checks
+REACH_STEP = 0.01          #: rad: step of θ_l in the reach sweep along the eq-(10) circle
+REACH_THETA_TOL = 1e-6     #: rad: resolution of the first out-of-reach swing angle
 
 
 @dataclass
@@ -99,21 +124,118 @@ class LegKinematics:
         return J @ self.leg.coupling
 
     def solve(self, position, q_guess):
-        """Leg coordinates putting the sole frame at ``position`` with its stance orientation."""
+        """Leg coordinates putting the sole frame at ``position`` with its stance orientation.
+
+        First the plain Gauss-Newton iteration from ``q_guess`` (it converges quadratically inside
+        the workspace, and its solution is kept bit for bit wherever it converges inside the joint
+        limits). If it does not converge, or converges outside the joint limits, a damped
+        least-squares (Levenberg-Marquardt) iteration with step limiting and projection onto the
+        joint limits takes over from ``q_guess``. If that cannot reach the target either, SpecError
+        names how far the target lies beyond the leg's reach (or which joint limit stops it).
+        """
+        status, q, residual = self.solve_status(position, q_guess)
+        if status != "reach":
+            return q  # "joint limit": a solution outside the limits; the caller's limit check names the joint
+        raise SpecError(f"reach: the sole target {np.round(position, 4).tolist()} m lies "
+                        f"{np.linalg.norm(residual[:3]):.4g} m beyond the leg's reach with the stance orientation "
+                        f"({self.describe_limits(q)}): lower theta_ext or move the ball closer")
+
+    def solve_status(self, position, q_guess):
+        """(status, q, e) of the IK for ``position``: status "ok" (q within the joint limits, e = 0),
+        "joint limit" (the target is reachable only outside the limits: q is that solution) or
+        "reach" (no pose within the limits reaches it: q is the closest one, e the error left)."""
+        q = self._solve_gauss_newton(position, q_guess)
+        if q is not None and self.within_limits(q):
+            return "ok", q, np.zeros(6)
+        q_damped, residual = self.solve_closest(position, q_guess)
+        if np.linalg.norm(residual) < IK_TOL:
+            return "ok", q_damped, residual
+        if q is not None:
+            return "joint limit", q, residual
+        return "reach", q_damped, residual
+
+    def _sole_error(self, position, q):
+        """(tree q, 6-vector error): sole position error (m) and orientation error log3 (rad)."""
         pin = self.pin
+        qt = self.leg.tree_q(q)
+        pin.framesForwardKinematics(self.model, self.data, qt)
+        oMf = self.data.oMf[self.leg.sole_id]
+        err = np.concatenate([position - oMf.translation, pin.log3(self.sole0.rotation @ oMf.rotation.T)])
+        return qt, err
+
+    def _solve_gauss_newton(self, position, q_guess):
+        """Undamped Gauss-Newton, q ← q + J⁺ e; None if it does not converge in IK_MAX_ITER steps."""
         q = np.array(q_guess, float)
-        target_rot = self.sole0.rotation
         for _ in range(IK_MAX_ITER):
-            qt = self.leg.tree_q(q)
-            pin.framesForwardKinematics(self.model, self.data, qt)
-            oMf = self.data.oMf[self.leg.sole_id]
-            err = np.concatenate([position - oMf.translation, pin.log3(target_rot @ oMf.rotation.T)])
+            qt, err = self._sole_error(position, q)
+            if not np.all(np.isfinite(err)):
+                return None
             if np.linalg.norm(err) < IK_TOL:
                 return q
             J = self._jac(self.leg.sole_id, qt)
             q = q + np.linalg.lstsq(J, err, rcond=None)[0]
-        raise SpecError(f"inverse kinematics did not converge for the foot at {np.round(position, 4).tolist()} m: "
-                        "the foot offsets leave the leg's workspace; lower theta_ext or move the ball closer")
+        return None
+
+    def within_limits(self, q, tol=LIMIT_TOL) -> bool:
+        return bool(np.all(q >= self.leg.lower - tol) and np.all(q <= self.leg.upper + tol))
+
+    def solve_closest(self, position, q_guess):
+        """(q, e): the leg coordinates within the joint limits that bring the sole closest to
+        ``position`` with its stance orientation (least squares of the 6-vector error e, metres and
+        radians), and the error left there (zero up to IK_TOL if the target is reachable).
+
+        Levenberg-Marquardt: Δq = (J_fᵀ J_f + λ diag(J_fᵀ J_f) + λ ε I)⁻¹ J_fᵀ e over the free joints f
+        (a joint at a limit with the gradient pushing it outward is held), each step scaled to
+        at most IK_MAX_STEP rad per joint and projected onto [lower, upper]; λ shrinks on success
+        and grows on failure.
+        """
+        lower, upper = self.leg.lower, self.leg.upper
+        q = np.clip(np.array(q_guess, float), lower, upper)
+        qt, err = self._sole_error(position, q)
+        cost = float(err @ err)
+        damping = 1e-3
+        for _ in range(IK_DAMPED_MAX_ITER):
+            if math.sqrt(cost) < IK_TOL:
+                break
+            J = self._jac(self.leg.sole_id, qt)
+            gradient = J.T @ err  # the cost decreases along +gradient
+            held = ((q <= lower + LIMIT_TOL) & (gradient < 0)) | ((q >= upper - LIMIT_TOL) & (gradient > 0))
+            free = ~held
+            if not np.any(free):
+                break
+            Jf = J[:, free]
+            H = Jf.T @ Jf
+            improved = False
+            while damping < 1e12:
+                A = H + damping * (np.diag(np.diag(H)) + 1e-9 * np.eye(len(H)))
+                step = np.zeros_like(q)
+                step[free] = np.linalg.solve(A, Jf.T @ err)
+                biggest = np.abs(step).max()
+                if biggest > IK_MAX_STEP:
+                    step *= IK_MAX_STEP / biggest
+                q_new = np.clip(q + step, lower, upper)
+                qt_new, err_new = self._sole_error(position, q_new)
+                cost_new = float(err_new @ err_new)
+                if cost_new < cost:
+                    improved = True
+                    change = cost - cost_new
+                    q, qt, err, cost = q_new, qt_new, err_new, cost_new
+                    damping = max(damping / 3.0, 1e-12)
+                    break
+                damping *= 4.0
+            if not improved or change <= 1e-16 * max(cost, 1e-30) or np.abs(step).max() < 1e-14:
+                break
+        return q, err
+
+    def describe_limits(self, q) -> str:
+        """The joints of ``q`` at (or beyond) a limit, e.g. "right_knee_pitch at its lower limit 0 rad"."""
+        parts = []
+        for i, name in enumerate(self.leg.joint_names):
+            if q[i] <= self.leg.lower[i] + 1e-6:
+                parts.append(f"{name} at its lower limit {self.leg.lower[i]:.4g} rad")
+            elif q[i] >= self.leg.upper[i] - 1e-6:
+                parts.append(f"{name} at its upper limit {self.leg.upper[i]:.4g} rad")
+        return ", ".join(parts) if parts else "no joint at a limit: the leg's reach with the sole's orientation"
 
     def rates(self, q, xdot, xddot):
         """(v, a) of the leg coordinates for sole linear velocity/acceleration, orientation fixed."""
@@ -198,9 +320,38 @@ def swing_range(leg):
 
 
 # ------------------------------------------------------------------------------------ generate
-def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:
-    """The analytic kick of ``spec`` on ``robot`` as a KickTrajectory (plus plan and figures)."""
-    spec = spec or KickSpec()
+@dataclass
+class _Setup:
+    """Everything ``generate`` derives from robot and spec before the trajectory."""
+
+    leg: object
+    kin: LegKinematics
+    used: dict
+    hip_height: float            #: z_h, m
+    contact_height: float        #: h_c, m
+    omega_max: float
+    torque_env: object
+    length: float                #: L = z_h − r_b, m (eq 10)
+    sole_target: object          #: θ_l ↦ sole position on the eq-(10) circle
+    q_impact: np.ndarray
+    inertia_full: float
+    inertia_links: float
+    inertia_five: float
+    plan: PhasePlan
+
+
+@dataclass
+class _CircleFailure:
+    """Where the eq-(10) circle leaves what the leg can do (see :func:`_sweep_circle`)."""
+
+    kind: str                    #: "reach" or "joint limit"
+    theta_first: float           #: rad: first swing angle θ_l (from 0) the leg cannot follow
+    theta_worst: float           #: rad: the visited θ_l with the largest shortfall
+    shortfall: float             #: m beyond the reach ("reach") or rad beyond the limit ("joint limit")
+    detail: str                  #: the joints at their limits, or the joint beyond its limit
+
+
+def _setup(robot, spec: KickSpec) -> _Setup:
     leg = robot.leg_model()
     kin = LegKinematics(leg)
     used = {}
@@ -240,7 +391,12 @@ def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:
     def sole_target(theta):
         return sole0 + np.array([length * math.sin(theta), 0.0, length * (1.0 - math.cos(theta))])
 
-    q_impact = kin.solve(sole_target(theta_k), leg.q_stance)
+    status, q_impact, _ = kin.solve_status(sole_target(theta_k), leg.q_stance)
+    if status != "ok":
+        # the stance is a poor start there: follow the circle from θ_l = 0 to θ_k instead
+        failure, q_impact = _sweep_circle(kin, sole_target, theta_k)
+        if failure is not None:
+            raise SpecError(_failure_message(failure, spec, length, contact_height, theta_k=theta_k))
     inertia_full = leg.inertia_about_hip(q_impact, include_rotor=True)
     inertia_links = leg.inertia_about_hip(q_impact, include_rotor=False)
     inertia_five = kin.inertia_five_mass(q_impact)
@@ -249,14 +405,198 @@ def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:
     else:
         inertia = inertia_full
         used["inertia_leg"] = "full model at the impact pose, with reflected rotor inertia"
-    plan = plan_phases(spec.ball_radius, spec.ball_distance, hip_height, omega_k, tau_h, inertia,
-                       theta_ext=spec.theta_ext, t_ext=spec.t_ext, on_the_way=spec.on_the_way,
-                       contact_height=contact_height, theta_range=swing_range(leg))
-    traj = _joint_trajectory(robot, leg, kin, plan, spec, sole_target, length)
-    return AnalyticKick(plan=plan, trajectory=traj, spec=spec, inertia_full=inertia_full,
-                        inertia_links=inertia_links, inertia_five_mass=inertia_five, omega_max=omega_max,
-                        torque_envelope_at_kick=torque_env(omega_k), hip_height=hip_height,
-                        contact_height=contact_height, defaults_used=used)
+    theta_range = swing_range(leg)
+    try:
+        plan = plan_phases(spec.ball_radius, spec.ball_distance, hip_height, omega_k, tau_h, inertia,
+                           theta_ext=spec.theta_ext, t_ext=spec.t_ext, on_the_way=spec.on_the_way,
+                           contact_height=contact_height, theta_range=theta_range)
+    except SpecError as exc:
+        if "outside theta_range" not in str(exc):
+            raise
+        i = leg.index(leg.hip_pitch)
+        raise SpecError(f"joint limit: {leg.hip_pitch} range [{leg.lower[i]:.4g}, {leg.upper[i]:.4g}] rad about its "
+                        f"stance {leg.q_stance[i]:.4g} rad allows theta_l in [{theta_range[0]:.4g}, "
+                        f"{theta_range[1]:.4g}] rad; {exc}") from None
+    return _Setup(leg=leg, kin=kin, used=used, hip_height=hip_height, contact_height=contact_height,
+                  omega_max=omega_max, torque_env=torque_env, length=length, sole_target=sole_target,
+                  q_impact=q_impact, inertia_full=inertia_full, inertia_links=inertia_links,
+                  inertia_five=inertia_five, plan=plan)
+
+
+def visited_swing_range(plan: PhasePlan) -> tuple[float, float]:
+    """(θ_lo, θ_hi), rad: the swing angles the plan passes through. θ_hi = θ_post (eq 7); θ_lo = θ_pre
+    (eq 3) if the leg swings back first ("swing-up"), else 0 (the swing starts at θ_l = 0)."""
+    return (min(0.0, plan.theta_pre) if plan.prepare_case == "swing-up" else 0.0, plan.theta_post)
+
+
+def _sweep_circle(kin: LegKinematics, sole_target, theta_end: float):
+    """Follow the eq-(10) circle from θ_l = 0 (the stance) to ``theta_end`` by continuation (steps of
+    at most REACH_STEP, each IK warm-started from the previous pose). Returns (failure, q): failure
+    None and q the pose at ``theta_end`` if the sole stays inside the leg's reach and joint limits;
+    otherwise a _CircleFailure with the first θ_l that fails (bisected to REACH_THETA_TOL) and the
+    largest shortfall over the rest of the arc, and q the last pose that was reached."""
+    n = max(1, math.ceil(abs(theta_end) / REACH_STEP))
+    thetas = np.linspace(0.0, theta_end, n + 1)
+    q_ok, theta_ok = kin.leg.q_stance.copy(), 0.0
+    for k in range(1, len(thetas)):
+        status, q, _ = kin.solve_status(sole_target(thetas[k]), q_ok)
+        if status == "ok":
+            q_ok, theta_ok = q, float(thetas[k])
+            continue
+        # bisect the first failing angle between the last good one and this one
+        theta_bad = float(thetas[k])
+        while abs(theta_bad - theta_ok) > REACH_THETA_TOL:
+            mid = 0.5 * (theta_ok + theta_bad)
+            status_mid, q_mid, _ = kin.solve_status(sole_target(mid), q_ok)
+            if status_mid == "ok":
+                q_ok, theta_ok = q_mid, mid
+            else:
+                theta_bad = mid
+        # the largest shortfall over the rest of the visited arc
+        worst = None
+        q_warm = q_ok
+        for theta in [theta_bad, *thetas[k:]]:
+            status, q, residual = kin.solve_status(sole_target(theta), q_warm)
+            if status == "ok":
+                q_warm = q
+                continue
+            if status == "reach":
+                shortfall, detail = float(np.linalg.norm(residual[:3])), kin.describe_limits(q)
+            else:
+                shortfall, detail = _limit_excess(kin.leg, q)
+            q_warm = q
+            rank = (status == "reach", shortfall)  # a reach shortfall outranks a joint limit
+            if worst is None or rank > (worst[0] == "reach", worst[1]):
+                worst = (status, shortfall, float(theta), detail)
+        kind, shortfall, theta_worst, detail = worst
+        return _CircleFailure(kind=kind, theta_first=theta_bad, theta_worst=theta_worst,
+                              shortfall=shortfall, detail=detail), q_ok
+    return None, q_ok
+
+
+def _limit_excess(leg, q) -> tuple[float, str]:
+    """(rad, text): the joint of ``q`` furthest beyond its limit."""
+    excess = np.maximum(leg.lower - q, q - leg.upper)
+    i = int(np.argmax(excess))
+    side, bound = ("lower", leg.lower[i]) if q[i] < leg.lower[i] else ("upper", leg.upper[i])
+    return float(excess[i]), (f"{leg.joint_names[i]} would need {q[i]:.4f} rad, {excess[i]:.4g} rad beyond its "
+                              f"{side} limit {bound:.4g} rad")
+
+
+def _ball_distance_for_contact(theta, spec: KickSpec, length, contact_height) -> float | None:
+    """x_b at which the toe's contact point, on the eq-(10) circle, first touches the ball at swing
+    angle θ (the inverse of ``theta_kick_contact``); None if no ball position gives that θ_k."""
+    r_b = spec.ball_radius
+    px = length * math.sin(theta)
+    pz = contact_height + length * (1.0 - math.cos(theta))
+    dz = pz - r_b
+    if theta <= 0.0 or abs(dz) > r_b:
+        return None
+    return px + math.sqrt(r_b * r_b - dz * dz)
+
+
+def _failure_message(failure: _CircleFailure, spec: KickSpec, length, contact_height,
+                     theta_k: float, plan: PhasePlan | None = None) -> str:
+    """One line: what stops the eq-(10) circle (reach or a joint limit), at which θ_l, by how much, the fix."""
+    f = failure
+    where = f"theta_l = {f.theta_worst:.4f} rad"
+    if plan is not None and f.theta_worst == plan.theta_post:
+        where = f"theta_post = {f.theta_worst:.4f} rad"
+    elif plan is not None and f.theta_worst == plan.theta_pre:
+        where = f"theta_pre = {f.theta_worst:.4f} rad"
+    elif plan is None and f.theta_worst == theta_k:
+        where = f"theta_k = {f.theta_worst:.4f} rad"
+    if f.kind == "reach":
+        what = (f"reach: the eq-(10) foot circle (L = z_h - r_b = {length:.4g} m) takes the sole out of the "
+                f"leg's reach from theta_l = {f.theta_first:.4f} rad; at {where} it is "
+                f"{f.shortfall:.4g} m beyond it ({f.detail})")
+    else:
+        what = (f"joint limit: the eq-(10) foot circle (L = z_h - r_b = {length:.4g} m) leaves the leg's joint "
+                f"limits from theta_l = {f.theta_first:.4f} rad; at {where} {f.detail}")
+    budget = f.theta_first
+    fixes = []
+    if budget > 0.0:
+        if plan is None:  # the impact angle θ_k itself is out of reach
+            x_b = _ball_distance_for_contact(budget - 1e-4, spec, length, contact_height)
+            fixes.append(f"move the ball closer: theta_k = {theta_k:.4f} rad must stay below {budget:.4f} rad"
+                         + (f" (ball_distance < {x_b:.4g} m)" if x_b else "")
+                         + ", and theta_post = theta_k + theta_ext + theta_swing below it too")
+        else:
+            # θ_post = θ_k + θ_ext + θ_sw (eqs 6-7) must stay below the first failing angle
+            ext_max = budget - plan.theta_kick - plan.theta_swing
+            if ext_max > 0.0:
+                if plan.continue_by == "time":
+                    fixes.append(f"lower t_ext to < {ext_max / plan.omega_kick:.4g} s")
+                else:
+                    fixes.append(f"lower theta_ext to < {ext_max:.4g} rad")
+            theta_k_max = budget - plan.theta_ext - plan.theta_swing
+            x_b = _ball_distance_for_contact(theta_k_max, spec, length, contact_height) if theta_k_max > 0 else None
+            if x_b is not None and x_b > spec.ball_radius:
+                fixes.append(f"move the ball closer (ball_distance < about {x_b:.4g} m)")
+            if not fixes:
+                fixes.append(f"lower omega_kick or raise torque_hip (theta_swing = {plan.theta_swing:.4g} rad; "
+                             f"theta_post = {plan.theta_post:.4g} rad must stay below {budget:.4f} rad)")
+    else:  # the backswing to θ_pre = θ_k − θ_sw (eq 3)
+        fixes.append(f"lower omega_kick or raise torque_hip (smaller theta_swing), or move the ball further "
+                     f"away, so that theta_pre stays above {budget:.4f} rad")
+    return f"{what}: {' or '.join(fixes)}"
+
+
+def _check_circle(setup: _Setup, spec: KickSpec) -> str | None:
+    """None if the eq-(10) circle keeps the sole within reach and joint limits over the swing
+    angles the plan visits (θ_pre or 0 to θ_post), else the one-line reason."""
+    lo, hi = visited_swing_range(setup.plan)
+    for end in (hi, lo):
+        if end == 0.0:
+            continue
+        failure, _ = _sweep_circle(setup.kin, setup.sole_target, end)
+        if failure is not None:
+            return _failure_message(failure, spec, setup.length, setup.contact_height,
+                                    theta_k=setup.plan.theta_kick, plan=setup.plan)
+    return None
+
+
+def circle_within_reach(robot, spec: KickSpec | None = None) -> tuple[bool, str]:
+    """Whether the paper's design can be built for ``spec`` on ``robot``: (True, summary) if the
+    eq-(10) circle (x_o = L sin θ_l, z_o = L (1 − cos θ_l), L = z_h − r_b) keeps the kicking sole,
+    with its stance orientation and the trunk fixed, inside the leg's reach and joint limits over
+    every swing angle the plan visits (θ_pre, or 0, to θ_post; eqs 3, 7), else (False, reason).
+
+    The reason is the one-line SpecError ``generate`` raises: the reach ("reach: ...", how far
+    beyond it the sole would have to go) or the joint limit ("joint limit: ..."), the first swing
+    angle θ_l that fails, and the fix; or the planning error (e.g. θ_post outside the hip range).
+    The knee modifier (§II-E) is not part of the circle; ``generate`` checks it separately.
+    """
+    spec = spec or KickSpec()
+    try:
+        setup = _setup(robot, spec)
+        reason = _check_circle(setup, spec)
+    except SpecError as exc:
+        return False, str(exc)
+    if reason is not None:
+        return False, reason
+    lo, hi = visited_swing_range(setup.plan)
+    return True, (f"in reach: the eq-(10) circle (L = {setup.length:.4g} m) keeps the sole inside the leg's reach "
+                  f"and joint limits for theta_l in [{lo:.4f}, {hi:.4f}] rad")
+
+
+def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:
+    """The analytic kick of ``spec`` on ``robot`` as a KickTrajectory (plus plan and figures).
+
+    SpecError (one line) if the spec is invalid or the paper's design cannot be built on the robot:
+    :func:`circle_within_reach` names the reach or joint limit, the swing angle and the fix."""
+    spec = spec or KickSpec()
+    setup = _setup(robot, spec)
+    reason = _check_circle(setup, spec)
+    if reason is not None:
+        raise SpecError(reason)
+    plan = setup.plan
+    traj = _joint_trajectory(robot, setup.leg, setup.kin, plan, spec, setup.sole_target, setup.length)
+    return AnalyticKick(plan=plan, trajectory=traj, spec=spec, inertia_full=setup.inertia_full,
+                        inertia_links=setup.inertia_links, inertia_five_mass=setup.inertia_five,
+                        omega_max=setup.omega_max, torque_envelope_at_kick=setup.torque_env(plan.omega_kick),
+                        hip_height=setup.hip_height, contact_height=setup.contact_height,
+                        defaults_used=setup.used)
 
 
 def _knee_terms(plan, spec, theta, omega, alpha):
@@ -291,7 +631,10 @@ def _joint_trajectory(robot, leg, kin, plan, spec, sole_target, length) -> KickT
         pos = sole_target(th)
         xdot = np.array([length * c * om, 0.0, length * s * om])
         xddot = np.array([length * (c * al - s * om * om), 0.0, length * (s * al + c * om * om)])
-        q = kin.solve(pos, q)
+        try:
+            q = kin.solve(pos, q)
+        except SpecError as exc:
+            raise SpecError(f"at theta_l = {th:.4f} rad (t = {t[k]:.3f} s) {exc}") from None
         v, a = kin.rates(q, xdot, xddot)
         if i_knee is not None and spec.knee_flex != 0.0:
             # leg contraction: knee flexes by Δ, hip compensates by −Δ/2 (foot pulled towards the hip)

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kickverify.task.ball import launch_distance
 from kickverify.task.scenario import Scenario
 
 
@@ -30,6 +31,12 @@ class ImpactFigures:
     ball_exit_speed: float        #: m/s, along the kick direction: v_b (n·d)
     ball_exit_speed_normal: float  #: m/s, along the contact normal: v_b
     gap: float                    #: distance of the contact point from the ball surface, m
+    distance: float = float("nan")  #: m, along the kick direction: closed form from the launch (task.ball)
+
+    @property
+    def launch_velocity(self) -> np.ndarray:
+        """m/s, the ball's velocity as it leaves the foot (impact model): v_b n."""
+        return self.ball_exit_speed_normal * self.normal
 
 
 def ball_centre(robot, spec) -> np.ndarray:
@@ -77,6 +84,18 @@ def impact_figures(robot, trajectory, spec, q=None, v=None, scenario=None) -> Im
     m_eff = 1.0 / float(n @ J @ np.linalg.solve(M, J.T @ n))
     vb_normal = max(vn, 0.0) * (1 + spec.restitution) * m_eff / (m_eff + spec.ball_mass)
     vb = vb_normal * float(n @ scenario.direction)
+    distance = launch_distance_along(vb_normal * n, scenario)
     return ImpactFigures(time=float(trajectory.impact_time), contact_point=p, normal=n, foot_velocity=vc,
                          foot_speed_kick=float(vc @ scenario.direction), normal_speed=vn, effective_mass=m_eff,
-                         ball_exit_speed=vb, ball_exit_speed_normal=vb_normal, gap=dist - spec.ball_radius)
+                         ball_exit_speed=vb, ball_exit_speed_normal=vb_normal, gap=dist - spec.ball_radius,
+                         distance=distance)
+
+
+def launch_distance_along(launch, scenario) -> float:
+    """m; the closed-form travel of a ball launched at ``launch`` (3-D, m/s), along the kick
+    direction (the same expression the OCP's distance objective maximises)."""
+    v_h = float(np.hypot(launch[0], launch[1]))
+    if v_h <= 0.0:
+        return 0.0
+    along = float(np.dot(launch, scenario.direction)) / v_h
+    return float(launch_distance(v_h, float(launch[2]), scenario.ball)) * along

@@ -4,31 +4,93 @@ the transcription, the kick problems and the solve.
 Kept free of imports so that ``import kickverify.ocp.<module>`` loads only what it needs.
 """
 
+STARTS = ("analytic", "rest", "foot-speed")
+"""Initial guesses the optimum is sought from: the analytic kick of the spec, the robot at rest in
+the stance, and (objectives other than foot-speed) the foot-speed optimum."""
 
-def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, progress=None, warm=None):
-    """Solve the kick OCP (see :mod:`kickverify.ocp.problem`); warm-started from the analytic kick
-    (``ball-speed``: from the ``foot-speed`` optimum), or from ``warm`` (a KickTrajectory) if given
-    — a caller that has the foot-speed optimum already passes it for ``ball-speed``.
+AGREE = 0.005
+"""Starts whose optimum is within this fraction of the best count as having agreed."""
 
-    The knots are doubled while the solution's relative forward-simulation defect exceeds 1 %
-    or its 1 kHz resampling leaves a limit (``problem.solve_refined``).
-    Returns an :class:`~kickverify.ocp.problem.OcpSolution` (KickTrajectory + SolverStats). Raises
-    InfeasibleKickError when IPOPT finds no feasible kick (its status is in the message).
+
+def figure_of(solution, objective) -> float:
+    """The figure an objective maximises (min-time: minus the time to impact)."""
+    return {"foot-speed": solution.impact_foot_speed, "ball-speed": solution.ball_exit_speed,
+            "distance": solution.distance, "min-time": -solution.t_impact}[objective]
+
+
+def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, progress=None, warm=None,
+          starts=STARTS):
+    """Solve the kick OCP (see :mod:`kickverify.ocp.problem`) from several starts and keep the best.
+
+    ``starts``: names from :data:`STARTS`, tried in that order; each is solved to convergence
+    (``problem.solve_refined``: knots doubled while the forward-simulation defect exceeds 1 % or
+    the 1 kHz motion leaves a limit). A start that cannot be made (no analytic kick for this spec)
+    or does not converge is recorded and skipped. ``warm`` (a KickTrajectory) replaces the starts
+    by that one guess (a caller that has the foot-speed optimum already passes it for another
+    objective); ``warm_start=False`` is the rest start alone.
+
+    Returns the best :class:`~kickverify.ocp.problem.OcpSolution`; its ``starts`` lists every
+    start as dict(start, status, figure, iterations, solve_time_s, agreed). Raises
+    InfeasibleKickError when no start converges (each start's IPOPT status is in the message).
     """
+    import time
+
+    from kickverify.errors import InfeasibleKickError, SpecError
     from kickverify.ocp.problem import solve_refined
     from kickverify.spec import KickSpec
 
     spec = spec or KickSpec()
-    if warm is None and warm_start:
-        from kickverify.analytic import generate
-        from kickverify.errors import SpecError
+    unknown = [s for s in starts if s not in STARTS]
+    if unknown or not starts:
+        raise SpecError(f"start {unknown[0] if unknown else '(none)'!r}: give starts from {', '.join(STARTS)}")
+    if warm is not None:
+        plan = [("given", lambda: warm)]
+    elif not warm_start:
+        plan = [("rest", lambda: None)]
+    else:
+        plan = []
+        for name in starts:
+            if name == "analytic":
+                def make(robot=robot, spec=spec):
+                    from kickverify.analytic import generate
 
+                    return generate(robot, spec).trajectory
+                plan.append(("analytic", make))
+            elif name == "rest":
+                plan.append(("rest", lambda: None))
+            elif objective != "foot-speed":
+                def make_foot():
+                    best_foot = solve(robot, spec, "foot-speed", knots=knots, progress=progress,
+                                      starts=tuple(s for s in starts if s != "foot-speed") or ("rest",))
+                    return best_foot.trajectory
+                plan.append(("foot-speed", make_foot))
+    records, solutions = [], []
+    for name, make in plan:
+        t0 = time.perf_counter()
         try:
-            warm = generate(robot, spec).trajectory
-        except SpecError:
-            warm = None  # the analytic kick cannot be built for this spec: start from rest
-        if objective == "ball-speed":
-            # the exit speed couples foot speed and effective mass and has poor local optima (a slow
-            # kick with the leg stretched): start from the fastest kick instead of the analytic one
-            warm = solve_refined(robot, spec, "foot-speed", knots=knots, warm=warm, progress=progress).trajectory
-    return solve_refined(robot, spec, objective, knots=knots, warm=warm, progress=progress)
+            guess = make()
+        except (SpecError, InfeasibleKickError) as exc:
+            records.append(dict(start=name, status=f"no start: {exc}", figure=None, iterations=None,
+                                solve_time_s=time.perf_counter() - t0, agreed=False))
+            continue
+        if progress:
+            progress(f"OCP {objective} from the {name} start")
+        try:
+            sol = solve_refined(robot, spec, objective, knots=knots, warm=guess, progress=progress)
+        except InfeasibleKickError as exc:
+            records.append(dict(start=name, status=str(exc), figure=None, iterations=None,
+                                solve_time_s=time.perf_counter() - t0, agreed=False))
+            continue
+        solutions.append(sol)
+        records.append(dict(start=name, status=sol.stats.status, figure=figure_of(sol, objective),
+                            iterations=sol.stats.iterations, solve_time_s=time.perf_counter() - t0, agreed=False))
+    if not solutions:
+        why = "; ".join(f"{r['start']}: {r['status']}" for r in records)
+        raise InfeasibleKickError(f"the kick OCP ({objective}) converged from no start ({why})")
+    best = max(solutions, key=lambda s: figure_of(s, objective))
+    top = figure_of(best, objective)
+    for r in records:
+        if r["figure"] is not None:
+            r["agreed"] = bool(abs(r["figure"] - top) <= AGREE * max(abs(top), 1e-9))
+    best.starts = records
+    return best

@@ -174,14 +174,48 @@ class KickOCP:
         if spec.t_ext is not None:
             theta_ext = 0.0 if spec.omega_kick is None else spec.omega_kick * spec.t_ext
         self.follow_through = max(0.0, (z_h - spec.ball_radius) * theta_ext)
-        # reach: hip pivot to the ball's nearest point vs the longest reach of the striking edge
-        edge = sc.half_width
-        reach = math.hypot(np.linalg.norm(sc.contact_stance - hip), edge) + 0.05
-        gap = np.linalg.norm(self.ball_centre - hip) - spec.ball_radius
-        if gap > reach:
+        self._check_reach()
+
+    def _check_reach(self):
+        """Name a ball the striking edge cannot touch at all: over a grid of the sagittal joints
+        (hip pitch, knee) with the sole above the floor, the edge point behind the ball comes no
+        closer to its surface than the grid's resolution. (A ball beyond the edge's end: the
+        distance from the hip against the longest hip-to-toe distance of the grid.)"""
+        import pinocchio as pin
+
+        leg, sc, r = self.leg, self.scenario, self.spec.ball_radius
+        data = leg.pin_model.createData()
+        idx = [leg.index(leg.hip_pitch)] + ([leg.index(leg.knee)] if leg.knee else [])
+        grids = [np.linspace(leg.lower[i] if np.isfinite(leg.lower[i]) else -np.pi,
+                             leg.upper[i] if np.isfinite(leg.upper[i]) else np.pi, n)
+                 for i, n in zip(idx, (121, 61))]
+        mesh = np.meshgrid(*grids, indexing="ij")
+        closest, reach = np.inf, 0.0
+        hip, c = sc.hip_pivot, sc.ball_centre
+        step = 0.0
+        for values in zip(*(m.ravel() for m in mesh)):
+            q = leg.q_stance.copy()
+            q[idx] = values
+            pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(q))
+            if data.oMf[leg.sole_id].translation[2] < self.floor - 1e-9:
+                continue
+            toe = data.oMf[leg.contact_id]
+            p = sc.contact_point(toe.translation, toe.rotation[:, 1])
+            reach = max(reach, float(np.linalg.norm(toe.translation - hip)))
+            closest = min(closest, float(np.linalg.norm(p - c)) - r)
+        # grid resolution: the toe moves at most (reach) x (angle step) between neighbours
+        step = reach * max(float(np.diff(g).max()) for g in grids if len(g) > 1)
+        if sc.needs_out_of_plane():
+            gap = float(np.linalg.norm(c - hip)) - r
+            if gap > math.hypot(reach, sc.half_width) + step:
+                raise InfeasibleKickError(
+                    f"ball out of reach: its nearest point is {gap:.3f} m from the hip, the toe reaches "
+                    f"{reach:.3f} m; move the ball closer (smaller ball_distance)")
+        elif closest > step:
             raise InfeasibleKickError(
-                f"ball out of reach: its nearest point is {gap:.3f} m from the hip, the toe reaches {reach:.3f} m; "
-                "move the ball closer (smaller ball_distance)")
+                f"ball out of reach: with the hip pitch and knee anywhere in their ranges and the sole above the "
+                f"floor, the toe's edge comes no closer than {closest:.3f} m to the ball (longest hip-to-toe "
+                f"distance {reach:.3f} m); move the ball closer (smaller ball_distance)")
 
     def _knot_time(self, k, T1, T2):
         """Time of knot k (numbers or CasADi symbols): N1 intervals to the impact at T1, Nc
@@ -383,7 +417,10 @@ class KickOCP:
         self.build()
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": 3000, "ipopt.tol": 1e-8,
                 "ipopt.acceptable_tol": 1e-6, "ipopt.max_cpu_time": 120.0,
-                "ipopt.sb": "yes"}
+                "ipopt.sb": "yes",
+                # adaptive barrier update: on the kick it needs 3-7x fewer iterations than the
+                # monotone default where the sole grazes the floor (563 -> 83 on one spec), same optimum
+                "ipopt.mu_strategy": "adaptive"}
         opts.update(self.ipopt_options)
         solver = ca.nlpsol("kick", "ipopt", self.nlp, opts)
         build_time = time.perf_counter() - t0

@@ -87,12 +87,70 @@ then the ball rolls out at a_roll: t_r = v1/a_roll, x_r = v1^2 / (2 a_roll).
 Without rolling torque while sliding (mu_r -> 0 in that stage) angular momentum about the contact
 point is conserved, m r v0 = (m r^2 + I) v1/r, so v1 = v0/(1 + kappa) = (3/5) v0 for the hollow
 sphere and t_s = (2/5) v0/(mu g). With it, v1 = 0.544 v0 for the defaults.
+
+Flight, bounces, slide and roll (closed form)
+---------------------------------------------
+:func:`launch_distance` (and :func:`launch_stages`, the same numbers split into stages): the
+horizontal distance from launch to rest of the resting ball launched with horizontal speed
+v_h >= 0, vertical speed v_z (either sign) and spin w0_spin >= 0 in the rolling sense
+(w0_spin r <= v_h), on the turf of :mod:`kickverify.sim.ball`. Assumptions: no air drag, no spin
+from the foot unless given, flat floor, motion in one vertical plane, MuJoCo's soft contacts as
+configured above (their friction is what sets the bounce stage).
+
+Impulse clock. Let P(t) = (1/m) int N dt, the floor's normal impulse per unit mass. Vertical
+momentum gives exactly P = v_z(t) - v_z(0) + g t; the ball leaves at once for v_z > 0 and lands
+at t1 = 2 max(v_z, 0)/g (x1 = v_h t1) with speed w0 = |v_z| (v_z < 0: at once), so after the
+landing P = w0 + g tau + v_z(tau), tau = t - t1. Over every flight between bounces v_z is
+linear with mean zero and P is constant, so anything linear in P has the same time integral
+over a flight as on the averaged clock P = w0 + g tau: a jump of w0 at landing, then g per
+second, whatever the restitution and the number of bounces.
+
+Two variables. Every floor force is proportional to N: friction F (at the contact point) and
+the rolling torque mu_r N. With the slip s = v - w r and u = (v + kappa w r)/(1 + kappa)
+(angular momentum about the contact point over m r (1 + kappa)), friction has no moment about
+the contact point, so u changes only by the rolling torque, whatever the friction law:
+du/dP = -(mu_r/r)/(1 + kappa) = -a_roll/g, and v = u + beta s with beta = kappa/(1 + kappa).
+The distance after landing is therefore
+  int v dt = u_L^2/(2 a_roll) + beta S,   u_L = max(0, u0 - (a_roll/g) w0),
+u0 = (v_h + kappa w0_spin r)/(1 + kappa), S = int s dt from the landing on (the slip integral).
+Only S depends on the friction law; with both stages linear in P the u term is exact.
+
+Coulomb slide (the plan, and the ground slide). Slipping forward, dv/dP = -mu and
+d(w r)/dP = (mu - mu_r/r)/kappa, so ds/dP = -k_s, k_s = mu + (mu - mu_r/r)/kappa
+= (1 + kappa)(mu - a_roll/g)/kappa: linear in P, so S_C = s_L^2/(2 k_s g) with
+s_L = max(0, s0 - k_s w0), s0 = v_h - w0_spin r. At v_z = 0 this is :func:`slide_then_roll`
+exactly (u0 - a_roll t_s = v1). Measured against MuJoCo this alone underestimates bouncing
+launches by 6 % at 20 deg and 14 % at 35 deg elevation.
+
+Impacts in MuJoCo: rate-limited friction. MuJoCo's friction rows drive the contact point's slip
+velocity towards a_ref = -B s with B = c/imp (45 1/s; no position term for friction). On the
+ground (N = m g) the cone binds (k_s g < B s for s > 0.24 m/s) and the slide is Coulomb. In an
+impact N/m peaks near w0 times 300 1/s, the cone is wide enough for most of the T_c = 10 ms, so
+each impact leaves the slip at q = exp(-B T_c) = 0.637 of its value (measured 0.632-0.643; at
+the first landing dv/dP = -0.27, not -mu = -0.5), as long as
+s/w < k_s (1 + e)/(1 - q) = 5.4 (about 10 deg without spin); both s and w then shrink by q and e
+per bounce, so it stays so. The slip after landing n is s0 q^(n+1), the flight after it lasts
+2 e^(n+1) w0/g, and  S_imp = (2 s0 w0/g) e q/(1 - e q)  (flights only: the impacts' own slip
+integral, s0/B in all, is left out; it is about as large as what the lower COR of a sliding ball,
+0.776 measured against e = 0.8, takes off the flights, and leaving it out keeps v_z = 0 exact).
+Each regime leaves at least as much slip as the other would (both impact maps are increasing
+in s), so  S = max(S_C, S_imp)  and
+  distance = v_h t1 + u_L^2/(2 a_roll) + beta max(S_C, S_imp).
+Against MuJoCo (tests/test_task_ball.py: 1 ms with the replay's 4x shorter steps around
+impacts): within -1.2 %..+0.9 % for 1.5-4 m/s at -5..35 deg; 6 m/s at 45 deg +2.3 %; weakest
+for slow, steep launches (0.5 m/s at 20 deg -3 %, 1 m/s at 60 deg -6 %: tiny bounces where the
+cone binds at the pulse's edges and the contact ends soft). Without the shorter steps MuJoCo's
+late-detected impacts add slip loss: up to -3.3 % (1.5 m/s, 10 deg).
+Kinks (fmin/fmax): v_z = 0, S_C = S_imp, s_L = 0, u_L = 0. Only ``+ - * /``, ``fmin`` and
+``fmax`` act on the inputs: ``xp=numpy`` for numbers and arrays, ``xp=casadi`` for SX/MX.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from kickverify.errors import SpecError
 
@@ -304,3 +362,164 @@ def stopping_distance(v0: float, params: BallParams, mu_slide: float | None = No
     """m; total slide-plus-roll distance of :func:`slide_then_roll`."""
     return slide_then_roll(v0, params, mu_slide, decel_roll, g,
                            resist_while_sliding).stopping_distance
+
+
+# -------------------------------------------------------------------- launch: flight, bounces, roll
+def _is_numeric(value) -> bool:
+    return isinstance(value, (int, float, np.number, np.ndarray)) and not isinstance(value, bool)
+
+
+def _check_launch(v_h, v_z, spin, radius: float, g) -> None:
+    """SpecError for numeric launch inputs the closed form does not cover; symbols pass."""
+    if not (isinstance(g, (int, float)) and math.isfinite(g) and g > 0.0):
+        raise SpecError(f"launch g = {g!r} m/s^2: must be a positive finite number")
+    for label, value, unit in (("v_h", v_h, "m/s"), ("v_z", v_z, "m/s"), ("spin", spin, "rad/s")):
+        if _is_numeric(value) and not np.all(np.isfinite(value)):
+            raise SpecError(f"launch {label} = {value!r} {unit}: must be finite")
+    if _is_numeric(v_h) and np.any(np.asarray(v_h) < 0.0):
+        raise SpecError(f"launch v_h = {v_h!r} m/s: the horizontal speed must be >= 0 (give the "
+                        "speed along the launch direction)")
+    if _is_numeric(spin) and np.any(np.asarray(spin) < 0.0):
+        raise SpecError(f"launch spin = {spin!r} rad/s: only spin in the rolling sense (>= 0) is "
+                        "covered by the closed form")
+    if _is_numeric(v_h) and _is_numeric(spin) and np.any(np.asarray(spin) * radius
+                                                         > np.asarray(v_h) * (1 + 1e-12)):
+        raise SpecError(f"launch spin = {spin!r} rad/s with v_h = {v_h!r} m/s: spin*r above v_h "
+                        "(the ball would slip backwards) is not covered by the closed form")
+
+
+def _launch_terms(v_h, v_z, params: BallParams, spin, g, xp) -> dict:
+    """The launch closed form's pieces as expressions of ``xp`` (module docstring, "Flight,
+    bounces, slide and roll").
+
+    Only ``+ - * /`` and ``xp.fmin``/``xp.fmax`` act on the inputs, so the same code evaluates on
+    floats, numpy arrays and CasADi SX/MX.
+    """
+    mu, a_roll, kappa, r = params.mu_slide, params.decel_roll, params.kappa, params.radius
+    k_s = (1.0 + kappa) * (mu - a_roll / g) / kappa     # -ds/dP while slipping (Coulomb)
+    beta = kappa / (1.0 + kappa)                         # v = u + beta s
+    q = impact_slip_ratio(params)                        # s after / s before one impact
+    e = params.restitution
+    series = 2.0 * e * q / (g * (1.0 - e * q))           # sum over flights, per (s0 w0)
+    up = xp.fmax(v_z, 0.0)
+    w0 = xp.fmax(v_z, -v_z)                              # |v_z|: landing speed
+    flight_time = 2.0 * up / g
+    flight_distance = v_h * flight_time
+    slip0 = xp.fmax(v_h - spin * r, 0.0)                 # s0 (clamped for symbols)
+    u_landed = xp.fmax((v_h + kappa * spin * r) / (1.0 + kappa) - (a_roll / g) * w0, 0.0)
+    slip_landed = xp.fmax(slip0 - k_s * w0, 0.0)         # Coulomb: s after the landing jump
+    slip_coulomb = slip_landed * slip_landed / (2.0 * k_s * g)
+    slip_impacts = series * slip0 * w0
+    slip_integral = xp.fmax(slip_coulomb, slip_impacts)
+    rolling_distance = u_landed * u_landed / (2.0 * a_roll)
+    return dict(flight_time=flight_time, flight_distance=flight_distance, landing_speed=w0,
+                u_landed=u_landed, slip_landed=slip_landed, slip_coulomb=slip_coulomb,
+                slip_impacts=slip_impacts, slip_integral=slip_integral,
+                distance=flight_distance + rolling_distance + beta * slip_integral,
+                k_s=k_s)
+
+
+def impact_slip_ratio(params: BallParams) -> float:
+    """q = exp(-B T_c), B = c / imp: the share of the slip s = v - w r a MuJoCo impact leaves.
+
+    MuJoCo's friction rows drive the contact point's slip towards a_ref = -B s; during an impact
+    the friction cone is wide enough for that, so the slip decays exponentially over the contact
+    duration T_c instead of by mu (1 + e) w k_s (module docstring). 0.637 for the defaults.
+    """
+    return math.exp(-params.contact_damping / params.impedance * params.contact_duration)
+
+
+def launch_distance(v_h, v_z, params: BallParams, xp=np, *, spin=0.0, g: float = GRAVITY):
+    """m; horizontal distance from launch to rest: flight, bounces, slide, roll (module docstring,
+    "Flight, bounces, slide and roll (closed form)").
+
+    ``v_h`` >= 0 horizontal and ``v_z`` (either sign) vertical launch speed in m/s of the ball
+    resting on the floor, ``spin`` omega0 in rad/s in the rolling sense (0 <= omega0 r <= v_h).
+    ``xp`` supplies ``fmin``/``fmax``: ``numpy`` (default; floats and arrays, element-wise) or
+    ``casadi`` (SX/MX/DM: the expression for an OCP). Numeric inputs outside the model raise
+    :class:`~kickverify.errors.SpecError`; symbolic ones are not checked. The function is
+    continuous, piecewise smooth, with kinks at v_z = 0, at |v_z| = P_s and where the roll-out
+    speed reaches zero.
+    """
+    _check_launch(v_h, v_z, spin, params.radius, g)
+    return _launch_terms(v_h, v_z, params, spin, g, xp)["distance"]
+
+
+@dataclass(frozen=True)
+class LaunchStages:
+    """Stages of a launch from the floor (closed form of :func:`launch_stages`). SI units.
+
+    Times after the landing run on the averaged impulse clock P = w0 + g tau (module docstring):
+    exact for the distance, not the instants of particular bounces.
+    """
+
+    v_h: float
+    """m/s, horizontal launch speed."""
+    v_z: float
+    """m/s, vertical launch speed (negative: into the floor)."""
+    spin: float
+    """rad/s, launch spin in the rolling sense."""
+    flight_time: float
+    """s, t1 = 2 max(v_z, 0) / g, launch to first landing."""
+    flight_distance: float
+    """m, x1 = v_h t1."""
+    landing_speed: float
+    """m/s, w0 = |v_z|: vertical speed at the first landing."""
+    bounce_time: float
+    """s, 2 e w0 / (g (1 - e)): how long the ball keeps bouncing after the first landing."""
+    impact_limited: bool
+    """True if MuJoCo's rate-limited impact friction sets the slip (S_imp > S_C), False if the
+    Coulomb slide does."""
+    slip_integral: float
+    """m, S = integral of the slip s = v - w r from the landing on; the slip adds beta S."""
+    slide_time: float
+    """s, tau_s from the landing until the slip is gone: s_L / (k_s g) (Coulomb), the bounce time
+    (impact-limited: the slip decays with the bounces)."""
+    slide_distance: float
+    """m, from the landing to the start of pure rolling (bounces and slide)."""
+    roll_speed: float
+    """m/s, v_r = max(0, u_L - a_roll tau_s): speed when pure rolling starts."""
+    roll_time: float
+    """s, v_r / a_roll."""
+    roll_distance: float
+    """m, x_r = v_r^2 / (2 a_roll)."""
+
+    @property
+    def stop_time(self) -> float:
+        """s, launch to rest."""
+        return self.flight_time + self.slide_time + self.roll_time
+
+    @property
+    def distance(self) -> float:
+        """m, horizontal launch-to-rest distance (= :func:`launch_distance`)."""
+        return self.flight_distance + self.slide_distance + self.roll_distance
+
+
+def launch_stages(v_h: float, v_z: float, params: BallParams, *, spin: float = 0.0,
+                  g: float = GRAVITY) -> LaunchStages:
+    """Stage breakdown of :func:`launch_distance` for numbers (same closed form).
+
+    The distance is the closed form's; the split between slide and roll follows the regime that
+    sets the slip integral. At v_z = 0 it is :func:`slide_then_roll`'s.
+    """
+    for label, value in (("v_h", v_h), ("v_z", v_z), ("spin", spin)):
+        if not (isinstance(value, (int, float, np.floating, np.integer))
+                and not isinstance(value, bool)):
+            raise SpecError(f"launch_stages {label} = {value!r}: give a number (launch_distance "
+                            "takes arrays and CasADi symbols)")
+    _check_launch(v_h, v_z, spin, params.radius, g)
+    s = {k: float(v) for k, v in
+         _launch_terms(float(v_h), float(v_z), params, float(spin), g, np).items()}
+    e, a_roll = params.restitution, params.decel_roll
+    bounce_time = 2.0 * e * s["landing_speed"] / (g * (1.0 - e))
+    impact_limited = s["slip_impacts"] > s["slip_coulomb"]
+    slide_time = bounce_time if impact_limited else s["slip_landed"] / (s["k_s"] * g)
+    roll_speed = max(0.0, s["u_landed"] - a_roll * slide_time)
+    roll_distance = roll_speed * roll_speed / (2.0 * a_roll)
+    return LaunchStages(
+        v_h=float(v_h), v_z=float(v_z), spin=float(spin), flight_time=s["flight_time"],
+        flight_distance=s["flight_distance"], landing_speed=s["landing_speed"],
+        bounce_time=bounce_time, impact_limited=impact_limited,
+        slip_integral=s["slip_integral"], slide_time=slide_time,
+        slide_distance=s["distance"] - s["flight_distance"] - roll_distance,
+        roll_speed=roll_speed, roll_time=roll_speed / a_roll, roll_distance=roll_distance)
