@@ -20,6 +20,7 @@ def files(tmp):
     (tmp / "garbage.npz").write_bytes(b"not a trajectory at all")
     (tmp / "robot_malformed.toml").write_text("[robot]\nname = 'x'\ndescription = ")
     (tmp / "a_file").write_text("x")
+    (tmp / "fast_rate.toml").write_text("[kick]\nrate_hz = 1e7\n")
 
 
 CASES = [
@@ -44,6 +45,10 @@ CASES = [
     (["analytic", "--robot", "{tmp}/missing.toml"], None),
     (["solve", "--knots", "5", "--out", "{tmp}/o.npz"], "o.npz"),
     (["solve", "--objective", "max-fun"], None),
+    (["solve", "--knots", "100000000", "--out", "{tmp}/o.npz"], "o.npz"),
+    (["solve", "--starts", "moon", "--out", "{tmp}/o.npz"], "o.npz"),
+    (["solve", "--spec", "{tmp}/fast_rate.toml", "--out", "{tmp}/o.npz"], "o.npz"),
+    (["analytic", "--spec", "{tmp}/fast_rate.toml", "--out", "{tmp}/o.npz"], "o.npz"),
     (["solve", "--objective", "min-time", "--out", "{tmp}/o.npz"], "o.npz"),
     (["solve", "--spec", "{tmp}/far.toml", "--out", "{tmp}/o.npz"], "o.npz"),
     (["solve", "--spec", "{tmp}/zero_torque.toml", "--out", "{tmp}/o.npz"], "o.npz"),

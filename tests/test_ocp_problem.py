@@ -146,3 +146,48 @@ def test_ocp_solves_on_g1():
     i = int(np.argmin(np.abs(k["t"] - sol.t_impact)))
     imp = impact_figures(robot, sol.trajectory, spec, q=k["q"][i], v=k["v"][i])
     assert abs(imp.gap) < 1e-6
+
+
+@pytest.mark.parametrize("lateral", [0.03, -0.03, 0.05])
+def test_ball_off_the_foot_line(op2x, lateral):
+    """A ball beside the foot's line is met by the striking edge behind its centre: the OCP solves
+    and the real normal on the sphere lies in the sagittal plane (the impact point is at the
+    ball's lateral offset on the edge)."""
+    spec = KickSpec(ball_lateral=lateral)
+    sol = solve(op2x, spec, "foot-speed", knots=KNOTS, starts=("analytic", "rest"))
+    assert sol.edge_offset == pytest.approx(lateral, abs=1e-6)
+    k = sol.knots
+    i = int(np.argmin(np.abs(k["t"] - sol.t_impact)))
+    imp = impact_figures(op2x, sol.trajectory, spec, q=k["q"][i], v=k["v"][i])
+    assert abs(imp.gap) < 1e-6 and abs(imp.normal[1]) < 1e-6
+    assert sol.impact_foot_speed > 1.5
+
+
+def test_ball_the_paper_cannot_reach_is_solved(op2x):
+    """A spec the analytic kick cannot build (the eq-(10) circle leaves the leg's reach) is solved."""
+    spec = KickSpec(ball_distance=0.2806, ball_radius=0.0854, theta_ext=0.1372)
+    sol = solve(op2x, spec, "foot-speed", knots=KNOTS)
+    assert [s["start"] for s in sol.starts] == ["analytic", "rest"]
+    assert sol.starts[0]["figure"] is None and "reach" in sol.starts[0]["status"]
+    assert sol.starts[1]["agreed"] and sol.impact_foot_speed > 1.5
+
+
+def test_distance_objective_symbolic_and_numeric(op2x):
+    """The CasADi distance (the objective) equals the numeric closed form at the optimum's impact,
+    and the distance optimum's distance is at least every other optimum's."""
+    dist = solve(op2x, KickSpec(), "distance", knots=KNOTS, starts=("analytic",))
+    k = dist.knots
+    i = int(np.argmin(np.abs(k["t"] - dist.t_impact)))
+    imp = impact_figures(op2x, dist.trajectory, KickSpec(), q=k["q"][i], v=k["v"][i])
+    assert imp.distance == pytest.approx(dist.distance, rel=1e-9)
+    assert imp.launch_velocity == pytest.approx(dist.launch_velocity, rel=1e-9)
+    foot = solve(op2x, KickSpec(), "foot-speed", knots=KNOTS, starts=("analytic",))
+    assert dist.distance >= foot.distance - 1e-3
+
+
+def test_starts_are_recorded_and_agree(op2x):
+    sol = solve(op2x, KickSpec(), "ball-speed", knots=KNOTS)
+    assert [s["start"] for s in sol.starts] == ["analytic", "rest", "foot-speed"]
+    best = max(s["figure"] for s in sol.starts)
+    assert sol.ball_exit_speed == pytest.approx(best)
+    assert sum(s["agreed"] for s in sol.starts) >= 2

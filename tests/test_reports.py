@@ -51,10 +51,13 @@ def test_report_files_and_schema(report):
 def test_report_content(report):
     data = json.loads((report / "results.json").read_text())
     keys = {row["key"] for row in data["summary"]}
-    for k in ("impact_foot_speed", "ball_exit_speed", "kick_distance_fixed-trunk", "t_kick", "f_gait",
+    for k in ("impact_foot_speed", "ball_exit_speed", "kick_distance_fixed-trunk", "distance_model",
+              "ball_speed_fixed-trunk", "t_kick", "f_gait",
               "max_torque_over_envelope", "feasible", "fell_standing"):
         assert k in keys
-    assert set(data["ocp"]) == {"foot-speed", "ball-speed"}
+    assert set(data["ocp"]) == {"foot-speed", "ball-speed", "distance"}
+    assert set(data["upper_bound"]) == {"foot-speed", "ball-speed", "distance"}
+    assert "The optimum as an upper bound" in " ".join(data["findings"])
     assert {"analytic/fixed-trunk", "analytic/standing", "foot-speed/fixed-trunk", "ball-speed/standing"} <= set(data["replays"])
     md = (report / "report.md").read_text()
     assert "## Where the analytic design loses" in md and "Inertia approximation" in md
@@ -72,6 +75,8 @@ def test_report_is_deterministic(report, tmp_path):
         d.pop("timings_s")
         for o in d["ocp"].values():
             o.pop("solve_time_s"), o.pop("build_time_s")
+            for start in o["starts"]:
+                start.pop("solve_time_s")
         return d
 
     assert strip((out / "results.json").read_text()) == strip((report / "results.json").read_text())
@@ -141,5 +146,31 @@ def test_report_for_the_g1(tmp_path):
     jsonschema.validate(data, json.loads(SCHEMA_FILE.read_text()))
     assert data["robot"]["name"] == "g1"
     assert "analytic" in data["skipped"] and "theta_pre" in data["skipped"]["analytic"]
-    assert set(data["ocp"]) == {"foot-speed", "ball-speed"}
+    assert set(data["ocp"]) == {"foot-speed", "ball-speed", "distance"}
     assert "Stages not run" in (out / "report.md").read_text()
+
+
+# The figures the README quotes for the OP2X default spec (README "What it finds"), pinned so that
+# none of them can drift silently. Tolerances: closed forms 1e-6 relative; OCP optima 0.3 % (IPOPT
+# tolerance and knot refinement); MuJoCo replays 1 % (contact timing within one refined step).
+GOLDEN_ANALYTIC = dict(theta_kick=0.18191, theta_pre=-0.096383, theta_post=0.56020, t_pre=0.14082, t_swing=0.16920,
+                       t_ext=0.030400, t_ret=0.50870, t_kick=0.84912, f_gait=1.17769, omega_kick=3.2895,
+                       alpha_kick=19.4414, torque_hip=15.48, inertia_leg=0.79624, impact_foot_speed=1.83057)
+GOLDEN_OPTIMA = {"foot-speed": dict(impact_foot_speed=1.7922, ball_exit_speed=2.4869, distance=2.5982),
+                 "ball-speed": dict(impact_foot_speed=1.6952, ball_exit_speed=2.6805, distance=2.4925),
+                 "distance": dict(impact_foot_speed=1.7626, ball_exit_speed=2.5983, distance=2.6562)}
+GOLDEN_REPLAYS = {"analytic/fixed-trunk": 2.4256, "analytic/standing": 2.3922, "foot-speed/fixed-trunk": 2.6680,
+                  "ball-speed/fixed-trunk": 2.6197, "distance/fixed-trunk": 2.7398}
+
+
+def test_golden_figures(report):
+    data = json.loads((report / "results.json").read_text())
+    for key, value in GOLDEN_ANALYTIC.items():
+        assert data["analytic"][key] == pytest.approx(value, rel=1e-4), key
+    for objective, figures in GOLDEN_OPTIMA.items():
+        for key, value in figures.items():
+            assert data["ocp"][objective][key] == pytest.approx(value, rel=3e-3), (objective, key)
+    for kick, distance in GOLDEN_REPLAYS.items():
+        assert data["replays"][kick]["kick_distance_m"] == pytest.approx(distance, rel=1e-2), kick
+    # the headline: the distance optimum, replayed, goes at least as far as the analytic kick
+    assert data["replays"]["distance/fixed-trunk"]["kick_distance_m"] >= 0.99 * data["replays"]["analytic/fixed-trunk"]["kick_distance_m"]

@@ -19,7 +19,7 @@ def figure_of(solution, objective) -> float:
 
 
 def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, progress=None, warm=None,
-          starts=STARTS):
+          starts=STARTS, known=None):
     """Solve the kick OCP (see :mod:`kickverify.ocp.problem`) from several starts and keep the best.
 
     ``starts``: names from :data:`STARTS`, tried in that order; each is solved to convergence
@@ -27,7 +27,9 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
     the 1 kHz motion leaves a limit). A start that cannot be made (no analytic kick for this spec)
     or does not converge is recorded and skipped. ``warm`` (a KickTrajectory) replaces the starts
     by that one guess (a caller that has the foot-speed optimum already passes it for another
-    objective); ``warm_start=False`` is the rest start alone.
+    objective); ``warm_start=False`` is the rest start alone. ``known``: start name -> a
+    KickTrajectory the caller already has for it (the report's foot-speed optimum), used instead of
+    making that start again.
 
     Returns the best :class:`~kickverify.ocp.problem.OcpSolution`; its ``starts`` lists every
     start as dict(start, status, figure, iterations, solve_time_s, agreed). Raises
@@ -49,8 +51,11 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
         plan = [("rest", lambda: None)]
     else:
         plan = []
+        known = known or {}
         for name in starts:
-            if name == "analytic":
+            if name in known:
+                plan.append((name, lambda t=known[name]: t))
+            elif name == "analytic":
                 def make(robot=robot, spec=spec):
                     from kickverify.analytic import generate
 

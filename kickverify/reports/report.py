@@ -22,9 +22,10 @@ from pathlib import Path
 from kickverify.errors import KickverifyError
 from kickverify.reports.output import check_writable_dir, staged_dir
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 SCHEMA_FILE = Path(__file__).resolve().parent / "results.schema.json"
-KICKS = ("analytic", "foot-speed", "ball-speed")
+KICKS = ("analytic", "foot-speed", "ball-speed", "distance")
+OBJECTIVES = ("foot-speed", "ball-speed", "distance")
 MODES = ("fixed-trunk", "standing")
 
 
@@ -50,6 +51,7 @@ class Chain:
     audits: dict = field(default_factory=dict)
     impacts: dict = field(default_factory=dict)
     replays: dict = field(default_factory=dict)     # (kick, mode) -> ReplayResult
+    bound: dict = field(default_factory=dict)       # evaluate.bound.margins of the analytic kick (fixed trunk)
     skipped: dict = field(default_factory=dict)     # stage -> reason
     timings: dict = field(default_factory=dict)     # stage -> s
 
@@ -78,12 +80,12 @@ def run_chain(robot, spec, say) -> Chain:
     chain.analytic = _stage(chain, "analytic", say, lambda: generate(robot, spec))
     if chain.analytic is not None:
         chain.trajectories["analytic"] = chain.analytic.trajectory
-    for objective in ("foot-speed", "ball-speed"):
-        # ball-speed starts from the foot-speed optimum just solved (what ocp.solve would recompute)
+    for objective in OBJECTIVES:
+        # every start (ocp.STARTS); the foot-speed optimum just solved is the third start of the others
         foot = chain.solutions.get("foot-speed")
-        warm = foot.trajectory if objective == "ball-speed" and foot is not None else None
+        known = {"foot-speed": foot.trajectory} if foot is not None else {}
         sol = _stage(chain, f"ocp {objective}", say,
-                     lambda o=objective, w=warm: solve(robot, spec, o, progress=say, warm=w))
+                     lambda o=objective, k=known: solve(robot, spec, o, progress=say, known=k))
         if sol is not None:
             chain.solutions[objective] = sol
             chain.trajectories[objective] = sol.trajectory
@@ -98,6 +100,12 @@ def run_chain(robot, spec, say) -> Chain:
             r = _stage(chain, f"replay {kick} {mode}", say, lambda t=tr, m=mode: replay(robot, t, m, spec=spec))
             if r is not None:
                 chain.replays[(kick, mode)] = r
+    from kickverify.evaluate.bound import margins
+
+    optima = {o: s for o, s in chain.solutions.items() if (o, "fixed-trunk") in chain.replays}
+    if ("analytic", "fixed-trunk") in chain.replays and optima:
+        chain.bound = margins(optima, {o: chain.replays[(o, "fixed-trunk")] for o in optima},
+                              [("analytic", chain.replays[("analytic", "fixed-trunk")])])
     return chain
 
 
@@ -121,15 +129,29 @@ def summary_rows(chain: Chain) -> list[dict]:
                          better=better))
 
     imp = chain.impacts
-    add("impact_foot_speed", "impact foot speed", "m/s", lambda k: chain.trajectories[k].impact_foot_speed, "foot-speed")
+    r = chain.replays
+    from kickverify.evaluate.bound import replayed_figures
+
+    def replayed(k, mode, figure):
+        return replayed_figures(r[(k, mode)])[figure] if (k, mode) in r else None
+
+    # headline: how far and how fast the ball goes, each against the optimum of that same figure
+    for mode in MODES:
+        add(f"kick_distance_{mode}", f"ball distance along the kick, replay {mode}", "m",
+            lambda k, m=mode: replayed(k, m, "distance"), "distance")
+    add("distance_model", "ball distance along the kick, closed form from the impact model", "m",
+        lambda k: imp[k].distance, "distance")
+    for mode in MODES:
+        add(f"ball_speed_{mode}", f"ball launch speed along the kick, replay {mode}", "m/s",
+            lambda k, m=mode: replayed(k, m, "ball-speed"), "ball-speed")
     add("ball_exit_speed", "ball exit speed along the kick (impact model)", "m/s", lambda k: imp[k].ball_exit_speed, "ball-speed")
+    add("impact_foot_speed", "impact foot speed (plan)", "m/s", lambda k: chain.trajectories[k].impact_foot_speed, "foot-speed")
+    add("impact_foot_speed_fixed-trunk", "impact foot speed, replay fixed-trunk", "m/s",
+        lambda k: replayed(k, "fixed-trunk", "foot-speed"), "foot-speed")
     add("effective_mass", "leg effective mass at the contact", "kg", lambda k: imp[k].effective_mass, "ball-speed")
     for mode in MODES:
-        r = chain.replays
-        add(f"ball_launch_speed_{mode}", f"ball launch speed, replay {mode}", "m/s",
-            lambda k, m=mode: r[(k, m)].ball_launch_speed if (k, m) in r else None, "ball-speed")
-        add(f"kick_distance_{mode}", f"kick distance, replay {mode}", "m",
-            lambda k, m=mode: r[(k, m)].kick_distance_m if (k, m) in r else None, "ball-speed")
+        add(f"ball_launch_elevation_{mode}", f"ball launch elevation, replay {mode}", "deg",
+            lambda k, m=mode: r[(k, m)].ball_launch_elevation_deg if (k, m) in r else None, "distance")
     add("t_impact", "time to impact", "s", lambda k: chain.trajectories[k].impact_time, "foot-speed", "lower")
     add("t_kick", "kick time t_k", "s", lambda k: chain.trajectories[k].t[-1], "foot-speed", "lower")
     add("f_gait", "gait frequency f_g = 1/t_k", "Hz", lambda k: 1.0 / chain.trajectories[k].t[-1], "foot-speed")
@@ -195,15 +217,25 @@ def findings(chain: Chain) -> list[str]:
                    f"{st.kick_distance_m:.2f} m instead of {ft.kick_distance_m:.2f} m ({loss:+.0%} lost); the robot "
                    f"{'fell' if st.fell else 'did not fall'} (tilt up to {st.max_trunk_tilt_deg:.1f}°, support foot slip "
                    f"{st.support_slip_m * 1000:.1f} mm).")
-    ra, rb = chain.replays.get(("analytic", "fixed-trunk")), chain.replays.get(("ball-speed", "fixed-trunk"))
-    if ra is not None and rb is not None and ra.kick_distance_m > rb.kick_distance_m:
-        out.append(f"**Model and simulation.** In MuJoCo the analytic kick sends the ball further than the ball-speed "
-                   f"optimum ({ra.kick_distance_m:.2f} against {rb.kick_distance_m:.2f} m, trunk fixed) although its "
-                   f"impact-model exit speed along the kick is lower: it strikes the ball lower (launch "
-                   f"{ra.ball_launch_elevation_deg:.0f}° up against {rb.ball_launch_elevation_deg:.0f}°) and a ball in "
-                   f"the air loses nothing to the turf; the replay also clips its over-envelope torques (an actuator "
-                   f"saturated {ra.max_saturation_fraction:.0%} of the kick). The OCP maximises the exit velocity along "
-                   f"the kick, not the distance.")
+    if chain.bound:
+        parts, gaps = [], []
+        labels = {"foot-speed": "impact foot speed", "ball-speed": "ball speed along the kick", "distance": "distance"}
+        for o, m in chain.bound.items():
+            if m.get("best") is None:
+                continue
+            parts.append(f"{labels[o]} {m['best']:.3f} against the optimum's {m['optimum_replayed']:.3f} replayed "
+                         f"({m['margin_over_replayed_optimum']:+.1%}) and {m['optimum_planned']:.3f} planned "
+                         f"({m['margin_over_plan']:+.1%})")
+            gaps.append(f"{labels[o]} {m['plan_to_replay']:+.1%}")
+        beaten = [o for o, m in chain.bound.items() if m.get("best") is not None
+                  and max(m["margin_over_replayed_optimum"], m["margin_over_plan"]) > 0.01]
+        out.append("**The optimum as an upper bound.** Replayed with the trunk fixed, the analytic kick reaches "
+                   + "; ".join(parts) + ". "
+                   + ("It beats no optimum by more than 1 %." if not beaten else
+                      f"It beats the optimum of {', '.join(beaten)} by more than 1 %: see the modelling gap.")
+                   + " The optima's own replays differ from their plans by " + ", ".join(gaps)
+                   + ": the plan's impact model treats the leg as a passive inertia during the ball's 10 ms on the "
+                   "foot, while in MuJoCo the actuators keep pushing, and the foot's friction on the ball turns it.")
     ball = chain.solutions.get("ball-speed")
     if ball is not None:
         ia = chain.impacts["analytic"]
@@ -244,11 +276,14 @@ def results_json(chain: Chain, summary: dict) -> dict:
         timings_s={k: round(v, 3) for k, v in chain.timings.items()},
         analytic=({k: v for k, v in chain.analytic.figures().items()} if chain.analytic else None),
         ocp={o: dict(s.stats.to_dict(), impact_foot_speed=s.impact_foot_speed, ball_exit_speed=s.ball_exit_speed,
-                     effective_mass=s.effective_mass, t_impact=s.t_impact, t_kick=s.t_kick)
+                     distance=s.distance, launch_velocity=s.launch_velocity, edge_offset=s.edge_offset,
+                     effective_mass=s.effective_mass, t_impact=s.t_impact, t_kick=s.t_kick, starts=s.starts,
+                     starts_agreed=sum(bool(x["agreed"]) for x in s.starts))
              for o, s in chain.solutions.items()},
         trajectories={k: traj_info(t) for k, t in chain.trajectories.items()},
         audits={k: a.to_dict() for k, a in chain.audits.items()},
-        impacts={k: dict(effective_mass=i.effective_mass, ball_exit_speed=i.ball_exit_speed,
+        upper_bound=chain.bound,
+        impacts={k: dict(effective_mass=i.effective_mass, ball_exit_speed=i.ball_exit_speed, distance=i.distance,
                          normal_speed=i.normal_speed, foot_speed_kick=i.foot_speed_kick, gap_m=i.gap)
                  for k, i in chain.impacts.items()},
         replays={f"{k}/{m}": r.to_dict() for (k, m), r in chain.replays.items()},
@@ -300,13 +335,14 @@ def _fmt(value, unit):
 
 
 def summary_table(rows) -> list[list[str]]:
-    head = ["figure", "unit", "analytic", "optimal: foot-speed", "optimal: ball-speed", "analytic / optimal"]
+    head = ["figure", "unit", "analytic", "optimal: foot-speed", "optimal: ball-speed", "optimal: distance",
+            "analytic / optimal"]
     table = [head]
     for r in rows:
         v = r["values"]
         ratio = "–" if r["ratio"] is None or r["unit"] == "bool" else f"{r['ratio']:.3f} (vs {r['optimal']})"
         table.append([r["label"], r["unit"], _fmt(v.get("analytic"), r["unit"]), _fmt(v.get("foot-speed"), r["unit"]),
-                      _fmt(v.get("ball-speed"), r["unit"]), ratio])
+                      _fmt(v.get("ball-speed"), r["unit"]), _fmt(v.get("distance"), r["unit"]), ratio])
     return table
 
 
@@ -346,11 +382,13 @@ def write_documents(tmp: Path, chain: Chain, data: dict, figures: list[tuple[str
              ["leg inertia about the hip pitch axis (stance)", f"{s['leg_inertia_hip_kgm2']:.4f} kg m²"],
              ["the same with reflected rotor inertia", f"{s['leg_inertia_hip_with_rotors_kgm2']:.4f} kg m²"]]
     solver = [["objective", "status", "iterations", "solve (s)", "knots", "constraint violation",
-               "dynamics defect (N m)", "interval defect (rel.)"]]
+               "dynamics defect (N m)", "interval defect (rel.)", "starts agreeing"]]
     for o, st in data["ocp"].items():
         solver.append([o, st["status"], str(st["iterations"]), f"{st['solve_time_s']:.2f}", str(st["knots"]),
                        f"{st['constraint_violation']:.1e}", f"{st['max_dynamics_defect']:.1e}",
-                       f"{st['relative_integration_defect']:.1e}"])
+                       f"{st['relative_integration_defect']:.1e}",
+                       f"{st['starts_agreed']} of {len(st['starts'])} "
+                       f"({', '.join(x['start'] for x in st['starts'] if x['agreed'])})"])
     skipped = [f"{k}: {v}" for k, v in chain.skipped.items()]
     spec_line = (f"ball r = {spec.ball_radius} m, m = {spec.ball_mass} kg, {spec.ball_distance} m ahead of the toe; "
                  f"restitution {spec.restitution}")
