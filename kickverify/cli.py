@@ -103,7 +103,7 @@ def print_analytic(f: dict) -> None:
 
 def cmd_analytic(args) -> int:
     from kickverify.analytic import generate
-    from kickverify.reports.output import check_writable_file
+    from kickverify.io import check_writable_file
     from kickverify.robot import load_robot
 
     if args.out:
@@ -193,7 +193,7 @@ def print_solve(s: dict) -> None:
 
 
 def cmd_solve(args) -> int:
-    from kickverify.reports.output import check_writable_file
+    from kickverify.io import check_writable_file
     from kickverify.robot import load_robot
 
     if args.out:
@@ -227,7 +227,7 @@ def cmd_solve(args) -> int:
 
 def cmd_check(args) -> int:
     from kickverify.reports.check import junit_xml, run_check
-    from kickverify.reports.output import check_writable_file, write_atomic
+    from kickverify.io import check_writable_file, write_atomic
     from kickverify.robot import load_robot
     from kickverify.spec import load_spec
 
@@ -267,7 +267,7 @@ def cmd_replay(args) -> int:
     import os
 
     if args.render:
-        from kickverify.reports.output import check_writable_file
+        from kickverify.io import check_writable_file
 
         check_writable_file(args.render)
         if "mujoco" not in sys.modules:  # MUJOCO_GL must be set before mujoco is imported

@@ -51,7 +51,7 @@ class KickTrajectory:
         return float(self.t[-1] - self.t[0])
 
     def save(self, path: str | Path) -> None:
-        from kickverify.reports.output import write_atomic
+        from kickverify.io import write_atomic
 
         meta = dict(format_version=FORMAT_VERSION, joint_names=self.joint_names, phase_labels=self.phase_labels,
                     phase_boundaries=self.phase_boundaries, impact_time=self.impact_time,

@@ -18,13 +18,10 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from kickverify.errors import TrajectoryFileError
-from kickverify.task.actuator import ActuatorModel, envelope_excess
+from kickverify.task.actuator import ENVELOPE_TOL, ActuatorModel, envelope_excess
 
-TOL = 1e-9
-#: An actuator is over its envelope when its torque exceeds what the envelope allows by more than
-#: this fraction of its stall torque (0.26 N m for a 4-motor XM540 group: below what the servo
-#: resolves).
-ENVELOPE_TOL = 0.005
+TOL = 1e-9  #: rad, joint range tolerance; the envelope's is task.actuator.ENVELOPE_TOL (of stall)
+__all__ = ["ENVELOPE_TOL", "Audit", "Check", "audit"]
 
 
 @dataclass

@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kickverify.errors import InfeasibleKickError, SpecError
+from kickverify.task.actuator import ENVELOPE_TOL, ActuatorModel, envelope_excess
 from kickverify.task.ball import launch_distance
 from kickverify.task.scenario import Scenario
 
@@ -557,17 +558,28 @@ def _rk4(model, data, C, state, taus, h):
     return state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
+def within_limits(robot, trajectory) -> bool:
+    """The 1 kHz motion inside every actuator's envelope (to ENVELOPE_TOL of stall, the audit's
+    tolerance) and every joint's range: the check the audit (evaluate.audit) makes, from the same
+    task model."""
+    leg = robot.leg_model()
+    model = ActuatorModel.of(leg.actuators, leg.actuation)
+    tau, speed = model.torques(trajectory.tau), model.speeds(trajectory.v)
+    for k in range(len(model.names)):
+        if envelope_excess(tau[:, k], model.stall[k], model.no_load[k], speed[:, k]) > ENVELOPE_TOL:
+            return False
+    return bool(np.all(trajectory.q >= leg.lower - 1e-9) and np.all(trajectory.q <= leg.upper + 1e-9))
+
+
 def solve_refined(robot, spec, objective="foot-speed", knots=100, warm=None, progress=None, **options) -> OcpSolution:
     """Solve, then double the knots (warm-started from the last solution) while the relative
     forward-simulation defect exceeds REFINE_TOL or the 1 kHz motion leaves the limits between
     knots, up to MAX_KNOTS intervals."""
-    from kickverify.evaluate.audit import audit
-
     refinements = 0
     while True:
         sol = KickOCP(robot, spec, objective, knots=knots, **options).solve(warm, progress=progress)
         sol.stats.refinements = refinements
-        ok = sol.stats.relative_integration_defect <= REFINE_TOL and audit(robot, sol.trajectory).feasible
+        ok = sol.stats.relative_integration_defect <= REFINE_TOL and within_limits(robot, sol.trajectory)
         if ok or 2 * knots > MAX_KNOTS:
             return sol
         if progress:

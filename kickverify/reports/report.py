@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from kickverify.errors import KickverifyError
-from kickverify.reports.output import check_writable_dir, staged_dir
+from kickverify.io import check_writable_dir, staged_dir
 
 SCHEMA_VERSION = 3
 SCHEMA_FILE = Path(__file__).resolve().parent / "results.schema.json"

@@ -43,7 +43,7 @@ def filmstrip(robot, result, path, width: int = FRAME_WIDTH, height: int = FRAME
     from matplotlib import image as mpimg
 
     from kickverify.sim.replay import build_scene
-    from kickverify.reports.output import check_writable_file, write_atomic
+    from kickverify.io import check_writable_file, write_atomic
 
     check_writable_file(path)
     if len(result.frames) == 0:

@@ -40,7 +40,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ActuatorModel", "envelope_bounds", "envelope_excess", "envelope_usage"]
+__all__ = ["ENVELOPE_TOL", "ActuatorModel", "envelope_bounds", "envelope_excess", "envelope_usage"]
+
+ENVELOPE_TOL = 0.005
+"""A motion is inside the envelope when it leaves it by at most this fraction of the stall torque
+(0.26 N m for a 4-motor XM540 group: below what the servo resolves)."""
 
 
 def envelope_bounds(stall, no_load, speed):
