@@ -44,7 +44,7 @@ report: $(STAMP)
 	$(BIN)/kickverify report --out report
 
 bench: $(STAMP)
-	for b in bench/bench_analytic.py bench/bench_ocp.py bench/bench_replay.py bench/bench_report.py; do \
+	for b in bench/bench_analytic.py bench/bench_ocp.py bench/bench_replay.py bench/bench_report.py bench/bench_upper_bound.py bench/bench_any_ball.py; do \
 	  echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 # The peer benchmark: Crocoddyl 3.2.1 needs pin 4.0.0 (its binary's Pinocchio), so it gets a venv
