@@ -56,16 +56,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from kickverify.errors import SpecError
+from kickverify.task.stance import LIFT_M, single_support_pose  # noqa: F401 (LIFT_M: part of this module's API)
 
 SETTLE_S = 0.3
 SHIFT_S = 0.8
 LIFT_S = 0.3
 DROP_M = 0.001
-LIFT_M = 0.012
 K_COM = 3.0
 K_ROLL = 0.3
 D_ROLL = 0.03
@@ -78,40 +77,6 @@ def min_jerk(s):
     """Minimum-jerk 0 → 1 profile and its derivative for s in [0, 1] (clipped outside)."""
     s = np.clip(s, 0.0, 1.0)
     return s ** 3 * (10 - 15 * s + 6 * s * s), 30 * s * s * (1 - s) ** 2
-
-
-def _leg_coordinates(robot, frame):
-    """Independent coordinates moving the chain from the base to ``frame``, in chain order,
-    with the unit axis (body frame, stance) of the first tree joint each one moves."""
-    pm = robot.pin_model
-    j = pm.frames[pm.getFrameId(frame)].parentJoint
-    chain = []
-    while j > 0:
-        chain.append(pm.names[j])
-        j = pm.parents[j]
-    chain.reverse()
-    out = []
-    m = robot.mj_model
-    for name in chain:
-        if name not in robot.tree_joints:
-            continue
-        r = robot.tree_joints.index(name)
-        nz = np.nonzero(robot.coupling[r])[0]
-        if len(nz) != 1:
-            continue
-        c = int(nz[0])
-        if any(c == cc for cc, _ in out):
-            continue
-        axis = np.array(m.jnt_axis[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)])
-        out.append((c, axis))
-    return out
-
-
-def _pick(coords, axis_index, which):
-    sel = [c for c, a in coords if abs(a[axis_index]) > 0.9]
-    if not sel:
-        return None
-    return sel[0] if which == "first" else sel[-1]
 
 
 @dataclass
@@ -132,51 +97,15 @@ class BalancePlan:
     # ------------------------------------------------------------------ construction
     @classmethod
     def make(cls, robot, trajectory, cols):
-        sup = _leg_coordinates(robot, robot.kick.support)
-        kick = _leg_coordinates(robot, robot.kick.foot)
-        idx = dict(
-            s_hr=_pick(sup, 0, "first"), s_ar=_pick(sup, 0, "last"), s_hp=_pick(sup, 1, "first"),
-            k_hr=_pick(kick, 0, "first"), k_ar=_pick(kick, 0, "last"))
-        if any(v is None for v in idx.values()) or idx["s_hr"] == idx["s_ar"] or idx["k_hr"] == idx["k_ar"]:
-            raise SpecError(f"standing mode needs hip roll, ankle roll and hip pitch joints on both legs of "
-                            f"{robot.name}; use --mode fixed-trunk")
-        nq = robot.nq
-        lean = np.zeros(nq)
-        lean[[idx["s_hr"], idx["k_hr"]]] = 1.0
-        lean[[idx["s_ar"], idx["k_ar"]]] = -1.0
-        i_hip = robot.index(robot.kick.hip_pitch)
-        i_knee = robot.index(robot.kick.knee) if robot.kick.knee else None
-        lift = np.zeros(nq)
-        if i_knee is not None:
-            lift_cols = [i_hip, i_knee]
-            q = robot.pin_configuration(robot.stance, robot.stance_base_position())
-            J = _frame_jacobian(robot, q, robot.kick.sole)
-            Jq = (J[:3][:, robot.pin_v_index] @ robot.coupling)[:, lift_cols]
-            d = np.linalg.solve(Jq[[0, 2]], np.array([0.0, LIFT_M]))
-            lift[lift_cols] = d
-        # lean angle: CoM over the support sole, kicking foot lifted
-        def com_offset(phi):
-            q = robot.stance + phi * lean + lift
-            qp = robot.pin_configuration(q, robot.stance_base_position())
-            com = robot.centre_of_mass(qp)
-            sole = robot.frame_position(robot.kick.support, qp)
-            return com[1] - sole[1]
-        lo, hi = -0.5, 0.5
-        flo = com_offset(lo)
-        if flo * com_offset(hi) > 0:
-            raise SpecError(f"standing mode: no lean of the legs puts {robot.name}'s CoM over the support foot")
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            fm = com_offset(mid)
-            if (fm > 0) == (flo > 0):
-                lo, flo = mid, fm
-            else:
-                hi = mid
-        phi = 0.5 * (lo + hi)
+        try:
+            pose = single_support_pose(robot)  # the lean and lift (task.stance)
+        except SpecError as exc:
+            raise SpecError(f"standing mode: {exc}") from None
         lead = SETTLE_S + SHIFT_S + LIFT_S
         t_end = lead + float(trajectory.t[-1] - trajectory.t[0])
-        return cls(robot=robot, cols=list(cols), lead_time=lead, t_end=t_end, phi=phi, lift=lift, lean=lean,
-                   support_hip_roll=idx["s_hr"], support_ankle_roll=idx["s_ar"], support_hip_pitch=idx["s_hp"])
+        return cls(robot=robot, cols=list(cols), lead_time=lead, t_end=t_end, phi=pose.phi, lift=pose.lift,
+                   lean=pose.lean, support_hip_roll=pose.support_hip_roll,
+                   support_ankle_roll=pose.support_ankle_roll, support_hip_pitch=pose.support_hip_pitch)
 
     # ------------------------------------------------------------------ reference
     def profiles(self, t):
@@ -273,13 +202,3 @@ class BalancePlan:
             return q_out, Va[j], Ta[j]
 
         return fb
-
-
-def _frame_jacobian(robot, qp, frame):
-    import pinocchio as pin
-
-    pm = robot.pin_model
-    data = pm.createData()
-    pin.computeJointJacobians(pm, data, qp)
-    pin.framesForwardKinematics(pm, data, qp)
-    return pin.getFrameJacobian(pm, data, pm.getFrameId(frame), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)

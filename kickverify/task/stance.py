@@ -1,0 +1,122 @@
+"""The statically balanced single-support pose a kick starts from and ends in.
+
+From the robot's double-support stance: both legs lean by the same angle φ at their hip roll
+joints while their ankle roll joints turn by −φ (a parallelogram in the frontal plane: the trunk
+stays upright and both feet stay flat where they were), and the kicking foot rises by ``LIFT_M``
+(hip pitch and knee offsets from the sole Jacobian). φ is the lean that puts the centre of mass
+above the support sole frame (bisection, Pinocchio), so the centre of pressure of the static pose
+lies under the sole frame laterally. The MuJoCo standing replay shifts into this pose before the
+kick (:mod:`kickverify.sim.balance`), and the standing OCP starts and ends in it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from kickverify.errors import SpecError
+
+LIFT_M = 0.012
+"""m; the kicking foot's clearance in single support."""
+
+
+@dataclass(frozen=True)
+class SingleSupportPose:
+    q: np.ndarray                 #: (nq,) independent coordinates of the pose
+    phi: float                    #: rad, lean of both legs
+    lean: np.ndarray              #: (nq,) joint offset per rad of lean
+    lift: np.ndarray              #: (nq,) joint offset lifting the kicking foot by LIFT_M
+    support_hip_roll: int
+    support_ankle_roll: int
+    support_hip_pitch: int
+
+
+def leg_coordinates(robot, frame):
+    """Independent coordinates moving the chain from the base to ``frame``, in chain order,
+    with the unit axis (body frame) of the first tree joint each one moves."""
+    pm = robot.pin_model
+    j = pm.frames[pm.getFrameId(frame)].parentJoint
+    chain = []
+    while j > 0:
+        chain.append(pm.names[j])
+        j = pm.parents[j]
+    chain.reverse()
+    out = []
+    for name in chain:
+        if name not in robot.tree_joints:
+            continue
+        r = robot.tree_joints.index(name)
+        nz = np.nonzero(robot.coupling[r])[0]
+        if len(nz) != 1:
+            continue
+        c = int(nz[0])
+        if any(c == cc for cc, _ in out):
+            continue
+        jm = pm.joints[pm.getJointId(name)]
+        short = jm.shortname()
+        if short.startswith("JointModelR") and short[-1] in "XYZ":
+            axis = np.eye(3)["XYZ".index(short[-1])]
+        elif hasattr(jm, "axis"):
+            axis = np.asarray(jm.axis, float)
+        else:
+            continue
+        out.append((c, axis))
+    return out
+
+
+def _pick(coords, axis_index, which):
+    sel = [c for c, a in coords if abs(a[axis_index]) > 0.9]
+    if not sel:
+        return None
+    return sel[0] if which == "first" else sel[-1]
+
+
+def single_support_pose(robot) -> SingleSupportPose:
+    """The lean-and-lift pose of the module docstring (SpecError if the robot lacks the joints)."""
+    import pinocchio as pin
+
+    sup = leg_coordinates(robot, robot.kick.support)
+    kick = leg_coordinates(robot, robot.kick.foot)
+    idx = dict(s_hr=_pick(sup, 0, "first"), s_ar=_pick(sup, 0, "last"), s_hp=_pick(sup, 1, "first"),
+               k_hr=_pick(kick, 0, "first"), k_ar=_pick(kick, 0, "last"))
+    if any(v is None for v in idx.values()) or idx["s_hr"] == idx["s_ar"] or idx["k_hr"] == idx["k_ar"]:
+        raise SpecError(f"standing needs hip roll, ankle roll and hip pitch joints on both legs of "
+                        f"{robot.name}; use the fixed-trunk mode")
+    nq = robot.nq
+    lean = np.zeros(nq)
+    lean[[idx["s_hr"], idx["k_hr"]]] = 1.0
+    lean[[idx["s_ar"], idx["k_ar"]]] = -1.0
+    i_hip = robot.index(robot.kick.hip_pitch)
+    i_knee = robot.index(robot.kick.knee) if robot.kick.knee else None
+    lift = np.zeros(nq)
+    pm = robot.pin_model
+    data = pm.createData()
+    if i_knee is not None:
+        cols = [i_hip, i_knee]
+        qp = robot.pin_configuration(robot.stance, robot.stance_base_position())
+        J = pin.computeFrameJacobian(pm, data, qp, pm.getFrameId(robot.kick.sole), pin.LOCAL_WORLD_ALIGNED)
+        Jq = (J[:3][:, robot.pin_v_index] @ robot.coupling)[:, cols]
+        lift[cols] = np.linalg.solve(Jq[[0, 2]], np.array([0.0, LIFT_M]))
+
+    def com_offset(phi):
+        qp = robot.pin_configuration(robot.stance + phi * lean + lift, robot.stance_base_position())
+        com = pin.centerOfMass(pm, data, qp)
+        pin.framesForwardKinematics(pm, data, qp)
+        return float(com[1] - data.oMf[pm.getFrameId(robot.kick.support)].translation[1])
+
+    lo, hi = -0.5, 0.5
+    flo = com_offset(lo)
+    if flo * com_offset(hi) > 0:
+        raise SpecError(f"no lean of the legs puts {robot.name}'s CoM over the support foot")
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        fm = com_offset(mid)
+        if (fm > 0) == (flo > 0):
+            lo, flo = mid, fm
+        else:
+            hi = mid
+    phi = 0.5 * (lo + hi)
+    return SingleSupportPose(q=robot.stance + phi * lean + lift, phi=phi, lean=lean, lift=lift,
+                             support_hip_roll=idx["s_hr"], support_ankle_roll=idx["s_ar"],
+                             support_hip_pitch=idx["s_hp"])
