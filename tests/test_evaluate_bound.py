@@ -63,3 +63,17 @@ def test_replayed_figures_by_hand():
 
     f = replayed_figures(R())
     assert f["ball-speed"] == pytest.approx(1.0) and f["distance"] == pytest.approx(2.5) and f["foot-speed"] == 1.5
+
+
+def test_impact_model_matches_a_passive_contact_in_mujoco(op2x):
+    """The plan's impact model treats the leg as a passive inertia while the ball is on the foot.
+    Replayed with the kicking leg's actuators off during the contact, MuJoCo agrees with it: ball
+    speed along the kick within 1 %, distance (the closed form of flight and roll) within 2 %. The
+    whole plan-to-replay gap of an optimum is the actuators' push during those 10 ms."""
+    from kickverify.evaluate.bound import planned_figure
+
+    spec = KickSpec()
+    for objective in ("ball-speed", "distance"):
+        sol = solve(op2x, spec, objective, starts=("analytic",))
+        passive = replayed_figures(replay(op2x, sol.trajectory, "fixed-trunk", spec=spec, passive_contact=True))
+        assert passive[objective] == pytest.approx(planned_figure(sol, objective), rel=0.01 if objective == "ball-speed" else 0.02)

@@ -450,8 +450,12 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
            ball: BallParams | None = None, timestep: float | None = None,
            control_rate: float = 1000.0, kp_scale: float = 1.0, kd_scale: float = 1.0,
            stop_speed: float = STOP_SPEED, max_time: float = MAX_TIME_S,
-           continue_ball_alone: bool = True) -> ReplayResult:
-    """Replay ``trajectory`` on ``robot`` in MuJoCo with a ball (module docstring)."""
+           continue_ball_alone: bool = True, passive_contact: bool = False) -> ReplayResult:
+    """Replay ``trajectory`` on ``robot`` in MuJoCo with a ball (module docstring).
+
+    ``passive_contact``: the kicking leg's actuators give no torque on the control ticks that
+    start with the ball touching the robot: the impact model's own assumption (the leg a passive
+    inertia while the ball is on the foot), to measure what the actuators' push adds."""
     from kickverify.sim import balance
 
     wall0 = time.perf_counter()
@@ -509,6 +513,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         plan.add_to_reference(t_sim, Q, V, T)
     ctrl = ActuatorController(robot, kp_scale=kp_scale, kd_scale=kd_scale, model=m)
     Qa, Va, Ta = ctrl.to_actuator(Q, V, T)
+    kick_actuators = np.flatnonzero(np.any(ctrl.A[:, cols] != 0, axis=1))
     Qa, Va, Ta = (np.ascontiguousarray(x) for x in (Qa, Va, Ta))
 
     # ---- state
@@ -569,6 +574,8 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
             ctrl.compute(qpos, qvel, *feedback(d, j, Qa, Va, Ta))
         else:
             ctrl.compute(qpos, qvel, Qa[j], Va[j], Ta[j])
+        if passive_contact and in_contact:
+            ctrl.torque[kick_actuators] = 0.0
         ctrl.write(d)
         if k < n_ref:
             rec_q[k] = ctrl.q
