@@ -70,6 +70,7 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
                     return best_foot.trajectory
                 plan.append(("foot-speed", make_foot))
     records, solutions = [], []
+    problems = {}  # knots -> KickOCP: every start solves the same NLP, built once
     for name, make in plan:
         t0 = time.perf_counter()
         try:
@@ -81,7 +82,7 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
         if progress:
             progress(f"OCP {objective} from the {name} start")
         try:
-            sol = solve_refined(robot, spec, objective, knots=knots, warm=guess, progress=progress)
+            sol = solve_refined(robot, spec, objective, knots=knots, warm=guess, progress=progress, problems=problems)
         except InfeasibleKickError as exc:
             records.append(dict(start=name, status=str(exc), figure=None, iterations=None,
                                 solve_time_s=time.perf_counter() - t0, agreed=False))

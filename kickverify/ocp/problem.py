@@ -413,8 +413,18 @@ class KickOCP:
 
     # ------------------------------------------------------------------------------ solve
     def solve(self, warm=None, progress=None) -> OcpSolution:
-        ca = self.ca
+        """Solve from ``warm`` (a KickTrajectory, or None: rest). The NLP and the IPOPT instance
+        are built on the first call and reused by later ones (other starts of the same problem:
+        building costs more than a solve)."""
         t0 = time.perf_counter()
+        if getattr(self, "_solver", None) is None:
+            self._solver = self._make_solver()
+        solver = self._solver
+        build_time = time.perf_counter() - t0
+        return self._run(solver, warm, progress, build_time)
+
+    def _make_solver(self):
+        ca = self.ca
         self.build()
         opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": 3000, "ipopt.tol": 1e-8,
                 "ipopt.acceptable_tol": 1e-6, "ipopt.max_cpu_time": 120.0,
@@ -423,8 +433,9 @@ class KickOCP:
                 # monotone default where the sole grazes the floor (563 -> 83 on one spec), same optimum
                 "ipopt.mu_strategy": "adaptive"}
         opts.update(self.ipopt_options)
-        solver = ca.nlpsol("kick", "ipopt", self.nlp, opts)
-        build_time = time.perf_counter() - t0
+        return ca.nlpsol("kick", "ipopt", self.nlp, opts)
+
+    def _run(self, solver, warm, progress, build_time) -> OcpSolution:
         x0 = self.warm_start(warm)
         if progress:
             progress(f"IPOPT: {self.nlp['x'].shape[0]} variables, {self.nlp['g'].shape[0]} constraints, {self.N} intervals")
@@ -571,13 +582,18 @@ def within_limits(robot, trajectory) -> bool:
     return bool(np.all(trajectory.q >= leg.lower - 1e-9) and np.all(trajectory.q <= leg.upper + 1e-9))
 
 
-def solve_refined(robot, spec, objective="foot-speed", knots=100, warm=None, progress=None, **options) -> OcpSolution:
+def solve_refined(robot, spec, objective="foot-speed", knots=100, warm=None, progress=None, problems=None,
+                  **options) -> OcpSolution:
     """Solve, then double the knots (warm-started from the last solution) while the relative
     forward-simulation defect exceeds REFINE_TOL or the 1 kHz motion leaves the limits between
-    knots, up to MAX_KNOTS intervals."""
+    knots, up to MAX_KNOTS intervals. ``problems``: a dict (knots -> KickOCP) shared by calls for
+    the same robot, spec and objective, so that other starts reuse the built NLP."""
     refinements = 0
+    problems = {} if problems is None else problems
     while True:
-        sol = KickOCP(robot, spec, objective, knots=knots, **options).solve(warm, progress=progress)
+        if knots not in problems:
+            problems[knots] = KickOCP(robot, spec, objective, knots=knots, **options)
+        sol = problems[knots].solve(warm, progress=progress)
         sol.stats.refinements = refinements
         ok = sol.stats.relative_integration_defect <= REFINE_TOL and within_limits(robot, sol.trajectory)
         if ok or 2 * knots > MAX_KNOTS:
