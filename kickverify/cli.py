@@ -101,24 +101,69 @@ def print_analytic(f: dict) -> None:
         print(f"  default {k}: {why}")
 
 
+def print_improved(f: dict) -> None:
+    print("improved analytic kick (envelope swing law, the leg's own geometry; README 'The improved design')")
+    print(f"  {'phase':10s} {'angle (rad)':>22s} {'duration (s)':>13s}")
+    print(f"  {'prepare':10s} {'theta_pre = ' + format(f['theta_pre'], '+.4f'):>22s} {f['t_pre']:13.4f}   "
+          f"(knee {f['knee_pre']:+.4f} rad{', by the swing line' if f['prepare_via_line'] else ''})")
+    print(f"  {'swing':10s} {'theta_k = ' + format(f['theta_kick'], '+.4f'):>22s} {f['t_swing']:13.4f}   "
+          f"(theta_sw = {f['theta_swing']:.4f}, knee {f['knee_kick']:+.4f} rad)")
+    print(f"  {'continue':10s} {'theta_ret = ' + format(f['theta_ret'], '+.4f'):>22s} {f['t_ext']:13.4f}   "
+          f"(alpha_c = {f['alpha_continue']:.3f} rad/s^2)")
+    print(f"  {'return':10s} {'theta_post = ' + format(f['theta_post'], '+.4f'):>22s} {f['t_ret']:13.4f}   "
+          f"(brake {f['alpha_brake']:.1f} rad/s^2, then back to the stance)")
+    print(f"  t_k = {f['t_kick']:.4f} s, f_g = {f['f_gait']:.4f} Hz, impact at {f['t_impact']:.4f} s")
+    print(f"  swing law: omega_inf = {f['omega_inf']:.4f} rad/s, T = {f['time_constant']:.5f} s; "
+          f"omega_k = {f['omega_kick']:.4f} rad/s at impact")
+    print(f"  knee line: k_c = {f['knee_offset']:+.4f} rad, kappa = {f['knee_rate']:+.4f} rad/rad "
+          f"(impact placed by '{f['impact']}', {f['lines_evaluated']} lines evaluated)")
+    print(f"  foot speed at impact {f['impact_foot_speed']:.4f} m/s along the kick; ball exit speed "
+          f"{f['ball_exit_speed']:.4f} m/s along the kick, distance {f['distance']:.3f} m (impact model, closed form)")
+    if f["ignored"]:
+        print(f"  not used by this design: {', '.join(f['ignored'])}")
+
+
 def cmd_analytic(args) -> int:
-    from kickverify.analytic import generate
     from kickverify.io import check_writable_file
     from kickverify.robot import load_robot
 
     if args.out:
         check_writable_file(args.out)
+    if args.design == "improved":
+        paper_only = [flag for flag, value in (("--omega", args.omega), ("--torque", args.torque),
+                                                ("--inertia", args.inertia), ("--hip-height", args.hip_height))
+                      if value is not None]
+        if paper_only:
+            from kickverify.errors import SpecError
+
+            raise SpecError(f"{', '.join(paper_only)} {'applies' if len(paper_only) == 1 else 'apply'} to the paper's design only: the improved design takes "
+                            "its swing from the actuators' envelope and its path from the leg; drop them or use --design paper")
+    elif args.impact is not None:
+        from kickverify.errors import SpecError
+
+        raise SpecError("--impact applies to --design improved only (the paper meets the ball at the first contact "
+                        "of its eq-(10) circle)")
     robot = load_robot(args.robot)
-    kick = generate(robot, _spec_from_args(args))
-    figures = kick.figures()
-    figures["inertia_leg"] = kick.plan.inertia_leg
+    spec = _spec_from_args(args)
+    if args.design == "improved":
+        from kickverify.analytic.improved import DEFAULT_IMPACT
+        from kickverify.analytic.improved import generate as generate_improved
+
+        kick = generate_improved(robot, spec, impact=args.impact or DEFAULT_IMPACT)
+        figures = kick.figures()
+    else:
+        from kickverify.analytic import generate
+
+        kick = generate(robot, spec)
+        figures = kick.figures()
+        figures["inertia_leg"] = kick.plan.inertia_leg
     if args.out:
         kick.trajectory.save(args.out)
         figures["trajectory_file"] = args.out
     if args.json:
         print(json.dumps(figures, indent=2))
     else:
-        print_analytic(figures)
+        (print_improved if args.design == "improved" else print_analytic)(figures)
         if args.out:
             print(f"  trajectory written to {args.out} ({len(kick.trajectory.t)} samples)")
     return 0
@@ -238,7 +283,7 @@ def cmd_check(args) -> int:
 
         raise SpecError(f"--min-ratio {args.min_ratio}: give a number >= 0")
     robot = load_robot(args.robot)
-    checks, summary = run_check(robot, load_spec(args.spec), args.min_ratio)
+    checks, summary = run_check(robot, load_spec(args.spec), args.min_ratio, design=args.design)
     if args.junit:
         write_atomic(args.junit, junit_xml(checks, robot.name))
     if args.json:
@@ -259,6 +304,45 @@ def cmd_report(args) -> int:
     from kickverify.reports import run_report
 
     run_report(robot=args.robot, spec=args.spec, out=args.out, progress=not args.quiet and sys.stderr.isatty())
+    return 0
+
+
+def _sweep_progress():
+    """A progress line on stderr (runs done, failures, ETA), rewritten in place; None when stderr
+    is not a terminal."""
+    if not sys.stderr.isatty():
+        return None
+    import time
+
+    last = [0.0]
+
+    def show(done, total, failed, eta):
+        now = time.monotonic()
+        if now - last[0] < 0.5 and done < total:
+            return
+        last[0] = now
+        width = 30
+        bar = "#" * int(width * done / max(total, 1))
+        eta_text = "--" if eta != eta else f"{int(eta) // 60:d}:{int(eta) % 60:02d}"
+        print(f"\r[{bar:<{width}s}] {done}/{total} runs, {failed} failed, ETA {eta_text}  ", end="" if done < total else "\n",
+              file=sys.stderr, flush=True)
+    return show
+
+
+def cmd_sweep(args) -> int:
+    from kickverify.study.sweep import run_sweep
+    from kickverify.study.sweepfile import load_sweep
+
+    sweep = load_sweep(args.sweep)
+    summary = run_sweep(sweep, args.out, address=args.address, workers=args.workers, progress=_sweep_progress())
+    n = summary["runs"]
+    print(f"kickverify sweep {sweep.name}: {n['total']} runs ({n['ran_now']} run now, {n['recorded'] - n['ran_now']} "
+          f"already in {args.out}), {n['failed']} failed; results in {args.out}/results.parquet, summary.json, figures/")
+    for label, g in summary["groups"].items():
+        d = g["distance"]
+        if d:
+            print(f"  {label:28s} distance {d['mean']:.3f} ± {d['sd']:.3f} m (min {d['min']:.3f}, max {d['max']:.3f}, "
+                  f"n {d['n']})")
     return 0
 
 
@@ -328,8 +412,14 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--json", action="store_true", help="machine-readable output")
     show.set_defaults(func=cmd_robot_show)
 
-    ana = sub.add_parser("analytic", help="the paper's kick on a robot: phase table and trajectory")
+    ana = sub.add_parser("analytic", help="the paper's kick (or the improved design) on a robot: phase table and trajectory")
     _add_spec_flags(ana)
+    ana.add_argument("--design", choices=["paper", "improved"], default="paper",
+                     help="paper: Ficht & Behnke's four phases (default); improved: envelope swing law, the leg's "
+                          "own geometry, impact placed by the impact model")
+    ana.add_argument("--impact", choices=["balanced", "ball-speed", "distance"], default=None,
+                     help="improved design: what the impact placement maximises (default balanced: exit speed "
+                          "along the kick times its closed-form distance)")
     ana.add_argument("--out", default=None, help="write the KickTrajectory (.npz)")
     ana.add_argument("--json", action="store_true", help="machine-readable output")
     ana.set_defaults(func=cmd_analytic)
@@ -347,8 +437,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     chk = sub.add_parser("check", help="CI gate: the analytic kick is feasible and close enough to the optimum")
     _add_robot_spec(chk)
+    chk.add_argument("--design", choices=["paper", "improved"], default="paper",
+                     help="the analytic design to gate (default paper: foot speed against the foot-speed optimum; "
+                          "improved: ball speed and distance against their optima)")
     chk.add_argument("--min-ratio", type=float, default=0.9,
-                     help="least analytic/optimal impact foot speed (default 0.9)")
+                     help="least analytic/optimal figure (default 0.9): impact foot speed (paper), ball exit "
+                          "speed and distance (improved)")
     chk.add_argument("--junit", default=None, help="write a JUnit XML file, one test case per check")
     chk.add_argument("--json", action="store_true", help="machine-readable output")
     chk.set_defaults(func=cmd_check)
@@ -367,6 +461,16 @@ def build_parser() -> argparse.ArgumentParser:
     rpl.add_argument("--render", default=None, metavar="FILE.png", help="write a filmstrip of the kick (needs libOSMesa)")
     rpl.add_argument("--json", action="store_true", help="machine-readable output")
     rpl.set_defaults(func=cmd_replay)
+
+    swp = sub.add_parser("sweep", help="run a sweep file's grid and random runs on Ray, resumable")
+    swp.add_argument("sweep", help="sweep TOML file (README, Sweeps)")
+    swp.add_argument("--out", required=True, help="output directory (results.parquet, summary.json, figures/); "
+                                                  "rerunning into it resumes")
+    swp.add_argument("--address", default=None,
+                     help="join this Ray cluster (host:port; keep it on a private network or an SSH tunnel) "
+                          "instead of starting a local instance on 127.0.0.1")
+    swp.add_argument("--workers", type=int, default=None, help="worker processes of the local instance (default: one per core)")
+    swp.set_defaults(func=cmd_sweep)
 
     return p
 

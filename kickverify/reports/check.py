@@ -1,9 +1,16 @@
 """``kickverify check``: the CI gate on a kick design.
 
 Passes (exit 0) when the analytic kick of the spec is feasible (every actuator torque and speed
-within its envelope, every joint within its range and velocity limit, the ball reached) and its
-impact foot speed is at least ``min_ratio`` of the optimum (OCP objective ``foot-speed``).
-Fails (exit 1) with a table of the failed checks otherwise. It runs no replay, so it is fast.
+within its envelope, every joint within its range and velocity limit, the ball reached) and close
+enough to the optimum, fails (exit 1) with a table of the failed checks otherwise. It runs no
+replay, so it is fast. ``design``:
+
+- ``"paper"`` (default): the paper's kick; its impact foot speed must be at least ``min_ratio`` of
+  the optimum's (OCP objective ``foot-speed``).
+- ``"improved"``: the improved design (:mod:`kickverify.analytic.improved`); the ball's exit speed
+  along the kick and its closed-form distance, both from the impact model, must each be at least
+  ``min_ratio`` of the ``ball-speed`` and ``distance`` optima's (the figures that design is built
+  for). ``summary["ratio"]`` is the smaller of the two.
 """
 
 from __future__ import annotations
@@ -19,7 +26,16 @@ class GateCheck:
     detail: str
 
 
-def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100) -> tuple[list[GateCheck], dict]:
+DESIGNS = ("paper", "improved")
+
+
+def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100, design: str = "paper") -> tuple[list[GateCheck], dict]:
+    if design == "improved":
+        return _run_check_improved(robot, spec, min_ratio, knots)
+    if design != "paper":
+        from kickverify.errors import SpecError
+
+        raise SpecError(f"design {design!r}: use one of {', '.join(DESIGNS)}")
     from kickverify.analytic import generate
     from kickverify.evaluate.audit import audit
     from kickverify.ocp import solve
@@ -34,6 +50,37 @@ def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100) -> tuple[li
                             f"{sol.impact_foot_speed:.3f} m/s = {ratio:.3f} (required >= {min_ratio:g})"))
     summary = dict(passed=all(c.passed for c in checks), ratio=ratio, min_ratio=min_ratio,
                    analytic_foot_speed=kick.trajectory.impact_foot_speed, optimal_foot_speed=sol.impact_foot_speed,
+                   checks=[c.__dict__ for c in checks], failed=[c.name for c in checks if not c.passed])
+    return checks, summary
+
+
+def _run_check_improved(robot, spec, min_ratio, knots):
+    from kickverify.analytic.improved import generate
+    from kickverify.evaluate.audit import audit
+    from kickverify.evaluate.impact import impact_figures
+    from kickverify.ocp import solve
+
+    kick = generate(robot, spec)
+    a = audit(robot, kick.trajectory)
+    checks = [GateCheck(c.name, c.passed, c.detail) for c in a.checks]
+    imp = impact_figures(robot, kick.trajectory, spec)
+    foot = solve(robot, spec, "foot-speed", knots=knots)
+    ratios, figures = {}, {}
+    for objective, label, unit in (("ball-speed", "ball exit speed along the kick", "m/s"), ("distance", "distance", "m")):
+        sol = solve(robot, spec, objective, knots=knots, known={"foot-speed": foot.trajectory})
+        mine = imp.ball_exit_speed if objective == "ball-speed" else imp.distance
+        best = sol.ball_exit_speed if objective == "ball-speed" else sol.distance
+        ratio = mine / best
+        ratios[objective], figures[objective] = ratio, (mine, best)
+        checks.append(GateCheck(f"ratio to optimum ({objective})", ratio >= min_ratio,
+                                f"improved {label} {mine:.3f} {unit} / optimal {best:.3f} {unit} = {ratio:.3f} "
+                                f"(required >= {min_ratio:g}; impact model, no replay)"))
+    ratio = min(ratios.values())
+    summary = dict(passed=all(c.passed for c in checks), design="improved", ratio=ratio, ratios=ratios,
+                   min_ratio=min_ratio, improved_ball_exit_speed=figures["ball-speed"][0],
+                   optimal_ball_exit_speed=figures["ball-speed"][1], improved_distance=figures["distance"][0],
+                   optimal_distance=figures["distance"][1],
+                   analytic_foot_speed=kick.trajectory.impact_foot_speed, optimal_foot_speed=foot.impact_foot_speed,
                    checks=[c.__dict__ for c in checks], failed=[c.name for c in checks if not c.passed])
     return checks, summary
 

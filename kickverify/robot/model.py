@@ -16,12 +16,26 @@ coordinates is ``actuation @ dq`` and the joint torques they produce are ``actua
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 MOVING_REFERENCE = "LOCAL_WORLD_ALIGNED"
+
+_LOCK = threading.RLock()  # guards the lazily built per-instance objects below (one lock: they are built rarely)
+
+
+def _per_thread(cache: dict, make):
+    """The object ``make()`` built for the calling thread: Pinocchio ``Data`` is scratch space that
+    every algorithm writes, so two threads sharing one model each get their own."""
+    key = threading.get_ident()
+    obj = cache.get(key)
+    if obj is None:
+        with _LOCK:
+            obj = cache.setdefault(key, make())
+    return obj
 
 
 def joint_inertia(model, data, q_tree) -> np.ndarray:
@@ -117,7 +131,12 @@ class RobotModel:
         self.mj_dof_index = np.array(
             [mm.jnt_dofadr[mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_JOINT, j)] for j in self.tree_joints])
         self.actuation = np.array([a.transmission for a in self.actuators]).reshape(len(self.actuators), self.nq)
-        self._pin_data = pm.createData()
+        self._pin_datas = {}  # thread id -> pinocchio Data of pin_model (see _per_thread)
+
+    @property
+    def _pin_data(self):
+        """Scratch ``pinocchio.Data`` of ``pin_model`` for the calling thread."""
+        return _per_thread(self._pin_datas, self.pin_model.createData)
 
     @property
     def nq(self) -> int:
@@ -303,9 +322,14 @@ class LegModel:
     hip_forward_sign: float
 
     def __post_init__(self):
-        self.data = self.pin_model.createData()
+        self._datas = {}  # thread id -> pinocchio Data of pin_model (see _per_thread)
         self.contact_id = self.pin_model.getFrameId(self.contact)
         self.sole_id = self.pin_model.getFrameId(self.sole)
+
+    @property
+    def data(self):
+        """Scratch ``pinocchio.Data`` of ``pin_model`` for the calling thread."""
+        return _per_thread(self._datas, self.pin_model.createData)
 
     @property
     def nq(self) -> int:
@@ -325,14 +349,14 @@ class LegModel:
         return int(np.flatnonzero(col)[0]) + 1
 
     def mass_matrix(self, q, include_rotor=True) -> np.ndarray:
-        """Joint-space inertia in the leg's coordinates, Cᵀ M_tree C (trunk fixed)."""
-        arm = np.array(self.pin_model.armature)
+        """Joint-space inertia in the leg's coordinates, Cᵀ M_tree C (trunk fixed).
+
+        Pinocchio's CRBA puts the reflected rotor inertia (``armature``) on the diagonal of
+        M_tree; ``include_rotor=False`` takes it off again (M_links = M_tree − diag(armature))
+        instead of changing the model, which other callers may be using at the same time."""
+        M = joint_inertia(self.pin_model, self.data, self.tree_q(q))
         if not include_rotor:
-            self.pin_model.armature[:] = 0.0
-        try:
-            M = joint_inertia(self.pin_model, self.data, self.tree_q(q))
-        finally:
-            self.pin_model.armature[:] = arm
+            M = M - np.diag(np.asarray(self.pin_model.armature, float))
         return self.coupling.T @ M @ self.coupling
 
     def inertia_about_hip(self, q, include_rotor=True) -> float:
@@ -343,11 +367,19 @@ class LegModel:
 
 
 def _leg_model(self: RobotModel) -> LegModel:
-    import pinocchio as pin
-
     cached = getattr(self, "_leg_model_cache", None)
     if cached is not None:
         return cached
+    with _LOCK:  # built once per RobotModel even when threads ask at the same time
+        cached = getattr(self, "_leg_model_cache", None)
+        if cached is None:
+            cached = self._leg_model_cache = _build_leg_model(self)
+    return cached
+
+
+def _build_leg_model(self: RobotModel) -> LegModel:
+    import pinocchio as pin
+
     leg_cols = [self.index(j) for j in self.kick.joints]
     moved = np.any(self.coupling[:, leg_cols] != 0, axis=1)
     for r, name in enumerate(self.tree_joints):
@@ -373,7 +405,6 @@ def _leg_model(self: RobotModel) -> LegModel:
                    upper=self.upper[leg_cols].copy(), velocity_limit=self.velocity_limit[leg_cols].copy(),
                    actuators=acts, actuation=A, contact=self.kick.contact, sole=self.kick.sole,
                    hip_pitch=self.kick.hip_pitch, knee=self.kick.knee, hip_forward_sign=self.kick.hip_forward_sign)
-    self._leg_model_cache = leg
     return leg
 
 

@@ -1,0 +1,972 @@
+"""The improved analytic kick (``kickverify analytic --design improved``): closed form, parametric,
+inside every actuator's torque–speed envelope by construction.
+
+The paper's design (:mod:`kickverify.analytic.phases`, :mod:`kickverify.analytic.joint`) swings the
+hip with one constant torque τ_h, moves the foot on the eq-(10) circle of radius z_h − r_b (which
+the real leg cannot follow, so the IK moves the knee) and meets the ball at the first contact of
+that circle. This design keeps the paper's four phases and its closed form, and changes three
+things: the swing law, the foot path and where the impact is.
+
+Notation: θ is the swing angle (hip pitch offset from the stance, > 0 forward, θ = s_h Δq_hip with
+s_h = ``hip_forward_sign``), k the knee offset from the stance (Δq_knee, in the knee coordinate's
+own sign), τ_a, ω_0,a the stall torque and no-load speed of actuator group a. The leg moves on
+straight lines of its joint space, so along each phase q(t) = q_0 + e ξ(t) for a scalar ξ (θ itself,
+or a progress u ∈ [0, 1]) and a constant direction e; every group then turns at ω_a = c_a ξ̇ with
+c_a = (A e)_a (A the actuation matrix) and, by inverse dynamics, needs the torque
+
+    τ_act,a = m_a(ξ) ξ̈ + b_a(ξ) ξ̇² + g_a(ξ),      m = A⁻ᵀ M e,  b = A⁻ᵀ C(q, e) e,  g = A⁻ᵀ g(q)     (I1)
+
+(M, C, g of the fixed-trunk leg, reflected rotor inertia included). In the group's direction of
+motion (σ_a = sign c_a; u_a = σ_a τ_act,a, μ_a = σ_a m_a, β_a = σ_a b_a, γ_a = σ_a g_a) the envelope
+of :mod:`kickverify.task.actuator` reads  −τ_a ≤ u_a ≤ τ_a (1 − |c_a| ξ̇ / ω_0,a).
+
+1. Swing law: the exact solution on the effective envelope
+-----------------------------------------------------------
+Along the swing line (ξ = θ) the swing follows
+
+    θ̈ = (ω_∞ − θ̇) / T,  from rest at θ_pre:                                                (S1)
+    θ̇(t) = ω_∞ (1 − e^{−t/T}),   θ(t) = θ_pre + ω_∞ (t − T (1 − e^{−t/T})),   θ̈ = (ω_∞/T) e^{−t/T}
+
+which is I θ̈ = τ_s (1 − θ̇/ω_0) − G, the DC-motor line minus a constant margin, with I = T τ_s/ω_0
+and ω_∞ = ω_0 (1 − G/τ_s). The two constants come from the groups driving the swing. Bound the
+speed-independent and centrifugal terms of (I1) over the swing's range of θ,
+
+    Γ_a = max_θ γ_a + max(max_θ β_a, 0) ω_∞² + ε τ_a,   M_a = max(max_θ μ_a, 0),
+    Γ'_a = min_θ γ_a + min(min_θ β_a, 0) ω_∞² − ε τ_a,  M'_a = max(max_θ (−μ_a), 0)
+
+(ε = ``ENVELOPE_MARGIN``). Along (S1) θ̈ = (ω_∞ − θ̇)/T is linear in θ̇, so u_a is bounded by
+straight lines in θ̇ ∈ [0, ω_∞], and the envelope, also a straight line, holds for all θ̇ if it
+holds at both ends:
+
+    ω_∞ = min_a ω_a*,   ω_a*: the root of (ω_0,a/|c_a|)(1 − (G_a + B_a ω²)/τ_a) = ω              (S2)
+    T   = max_a max( M_a ω_∞ / (τ_a − Γ_a),  M'_a ω_∞ / (τ_a + Γ'_a) )                            (S3)
+
+(G_a = max γ_a + ε τ_a, B_a = max(max β_a, 0); groups that do not move, c_a = 0, bound only T, by
+their ±τ_a). For the OP2X with the knee held the thigh group binds: T = 0.444 kg m² × 3.87 rad/s /
+51.6 N m ≈ 0.033 s, against the paper's t_sw = 0.169 s at τ_h = 15.5 N m. The swing reaches the
+fraction f = ``SWING_SPEED_FRACTION`` of ω_∞ at impact, which fixes its angle and time:
+
+    t_sw = −T ln(1 − f),   θ_sw = θ_k − θ_pre = ω_∞ T (−ln(1 − f) − f).                      (S4)
+
+If the hip's range (less ``HIP_RANGE_MARGIN``) or the stance (θ_pre ≤ 0, see 4.) bounds θ_pre,
+the time to a given angle θ_sw is the inverse of (S1) in closed form with Lambert's W₀:
+
+    t(θ_sw) = T (s + 1 + W₀(−e^{−(s+1)})),   s = θ_sw / (ω_∞ T),   ω_k = ω_∞ (1 − e^{−t/T}).   (S5)
+
+Gravity is in the margins Γ (the law stays closed form); the range of θ in Γ depends on θ_pre,
+which depends on (ω_∞, T): (S2)–(S4) are iterated until the range used covers the swing.
+
+2. Foot path: the leg's own geometry, the knee synchronised
+-----------------------------------------------------------
+No circle and no IK: the joints themselves follow the lines, and the foot goes where the leg's
+kinematics takes it. Along the swing (and continue, and the braking part of return)
+
+    Δq_hip = θ / s_h,   k(θ) = k_c − κ θ                                                      (P1)
+
+(k_c: knee offset where the line crosses θ = 0; κ: knee rate per unit swing, > 0 extends the knee
+while the hip swings forward). The optima of the OCP do this (foot-speed, ball-speed and distance
+optima of the default spec: the knee flexes by 0.05–0.36 rad in the backswing and extends at
+0.21–0.63 rad/s while the hip swings at 3.4–3.6 rad/s at impact, κ ≈ 0.06–0.18; the shank group
+then turns faster than the thigh, past its no-load speed, back-driven). With the knee held (κ = 0)
+the OP2X's parallelogram keeps the foot parallel to the pelvis and moves the sole on a circle about
+the bars' base, radius 0.497 m in the stance, not z_h − r_b = 0.566 m.
+
+3. Impact placed by the impact model
+------------------------------------
+For a line (k_c, κ) the impact angle θ_k is the first θ > 0 at which the striking edge
+(:class:`kickverify.task.Scenario`) touches the ball (bisection on the gap |c − p(θ)| − r_b), and the
+impact model (:mod:`kickverify.evaluate.impact`, called at design time) gives the ball's exit
+velocity v_b n, v_b = (n·J e) ω_k (1 + e_r) M_eff / (M_eff + m_b), with ω_k from (S2)–(S5) for that
+line, its speed along the kick v_d = v_b (n·d), and its closed-form travel D (flight, bounces, slide
+and roll, :func:`kickverify.evaluate.impact.launch_distance_along`). The design takes the (k_c, κ)
+that maximises ``impact``:
+
+- ``"ball-speed"``: v_d, the exit velocity along the kick. It meets the ball low on its back
+  (launch 11°) and, replayed, gives 98 % of the ball-speed optimum but only 93 % of the distance
+  optimum's distance (default spec);
+- ``"distance"``: D. It lifts the ball (24°): 97 % of the distance, 94 % of the ball speed;
+- ``"balanced"`` (default): v_d · D, the product, whose maximum is where a relative gain in one
+  costs the same relative loss in the other (d ln v_d = −d ln D): 98 % and 97 %.
+
+The search is a coarse grid (``KNEE_OFFSETS`` × ``KNEE_RATES``) and then a local refinement
+(``REFINE_STEPS`` halvings of a 3 × 3 pattern), over the lines whose swing keeps the sole
+``SOLE_CLEARANCE`` above the floor and the knee within its range (if the continue, braking or return
+of the best line leaves a limit, the next best line is taken). A ball
+that no such line meets raises SpecError "reach: ..." (OP2X: r_b = 0.07 m beyond x_b ≈ 0.325 m;
+the parallel leg's two 0.26 m bars do not reach further with the foot parallel to the pelvis).
+
+4. Phases (labels ``PHASE_LABELS``: prepare, swing, continue, return)
+---------------------------------------------------------------------
+- prepare: rest to rest from the stance (θ = 0, k = 0) to the swing's start (θ_pre, k_pre =
+  k_c − κ θ_pre) on the straight joint-space line between them, ξ = u ∈ [0, 1], two halves of
+  constant acceleration ±α_p (the paper's eq-(5) shape). With μ̄_a = max(M_a, M'_a) the envelope
+  holds at both halves if  (μ̄_a + B_a) α + τ_a |c_a| √α / ω_0,a ≤ τ_a − G_a  and
+  (μ̄_a + B'_a) α ≤ τ_a + G'_a:
+
+      √α_p = min_a [−τ_a|c_a|/ω_0,a + √((τ_a|c_a|/ω_0,a)² + 4 (μ̄_a + B_a)(τ_a − G_a))] / (2 (μ̄_a + B_a))   (R1)
+
+  (and the second bound), t_p = 2/√α_p. θ_pre = min(θ_k − θ_sw, 0): a far ball is swung at from
+  the stance angle (the prepare then moves the knee alone, if k_c ≠ 0). Where the straight line
+  would take the sole below the floor, the prepare goes by the swing line's own point (0, k_c):
+  the knee alone first (the foot straight up), then back along the swing line (:func:`waypoints`),
+  each move by (R1).
+- swing: (S1) from rest at θ_pre to θ_k (impact, the end of the phase: ``impact_time``).
+- continue: θ from θ_k to θ_ret = θ_k + θ_ext (spec θ_ext or t_ext, default 0.1 rad) with the
+  smallest constant deceleration the envelope needs beyond the impact, where gravity keeps growing:
+
+      α_c = max(0, max_a (Γ_a,c − τ_a (1 − |c_a| ω_k/ω_0,a)) / min_θ μ_a),  ω_ret² = ω_k² − 2 α_c θ_ext.   (C1)
+
+- return: brake at constant α_b to rest at θ_post = θ_ret + ω_ret²/(2 α_b), the largest the
+  groups' braking torque allows, α_b = min_a (τ_a + Γ'_a) / M_a (and the bounds of the other
+  groups), then rest to rest back to the stance (θ = 0, k = 0) on the straight line, as (R1), or,
+  where that line would take the sole below the floor, back along the swing line to (0, k_c) and
+  the knee alone down to the stance.
+
+Every bound is taken over samples of the line every ``RANGE_STEP`` rad of θ (or 1/``LINE_SAMPLES`` of
+u) plus ε τ_a; the trajectory (inverse dynamics at ``spec.rate_hz``) is checked against the envelope
+before it is returned, so a violation is a bug and raises :class:`~kickverify.errors.KickverifyError`.
+Spec fields of the paper's design (ω_k, τ_h, I_l, z_h, ``on_the_way``, ``knee_flex``,
+``envelope_fraction``) are not used; :func:`generate` lists them as ignored.
+"""
+
+from __future__ import annotations
+
+import math
+from bisect import bisect_right
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kickverify.analytic.joint import LegKinematics, swing_range
+from kickverify.analytic.phases import DEFAULT_THETA_EXT
+from kickverify.errors import KickverifyError, SpecError
+from kickverify.spec import KickSpec
+from kickverify.task.actuator import envelope_excess
+from kickverify.task.scenario import Scenario
+from kickverify.trajectory import KickTrajectory
+
+__all__ = [
+    "PHASE_LABELS",
+    "ImprovedKick",
+    "ImprovedPlan",
+    "envelope_swing",
+    "envelope_swing_time",
+    "generate",
+    "lambert_w0",
+]
+
+PHASE_LABELS = ("prepare", "swing", "continue", "return")
+SWING_SPEED_FRACTION = 0.99   #: f: the swing reaches f ω_∞ at impact when the hip range allows (S4)
+ENVELOPE_MARGIN = 0.002       #: ε: margin of every bound, fraction of the group's stall torque
+RANGE_STEP = 0.005            #: rad of θ between the samples the bounds are taken over
+LINE_SAMPLES = 40             #: samples of a rest-to-rest line (prepare, return)
+SOLE_CLEARANCE = 0.005        #: m: the sole stays this far above the floor along the swing line
+HIP_RANGE_MARGIN = 0.02       #: rad kept from the hip pitch limits
+KNEE_RANGE_MARGIN = 0.02      #: rad kept from the knee limits
+KNEE_OFFSETS = tuple(np.round(np.arange(-0.2, 0.61, 0.1), 3))   #: k_c grid, rad
+KNEE_RATES = tuple(np.round(np.arange(-0.1, 0.51, 0.1), 3))     #: κ grid, rad/rad
+REFINE_STEPS = 4              #: halvings of the local pattern search around the best grid line
+IMPACT_CRITERIA = ("balanced", "ball-speed", "distance")  #: what the impact placement maximises (§3)
+DEFAULT_IMPACT = "balanced"
+NO_CONTACT = "the striking edge does not reach the ball on this line"
+CONTACT_STEP = 0.01           #: rad: scan step of the first-contact search
+CONTACT_TOL = 1e-10           #: rad: bisection tolerance of θ_k
+
+
+# --------------------------------------------------------------------------------------------
+# the swing law (pure math)
+# --------------------------------------------------------------------------------------------
+
+def lambert_w0(x: float) -> float:
+    """Principal branch W₀ of Lambert's W (w e^w = x) for x ≥ −1/e, by Halley's iteration."""
+    if x < -1.0 / math.e - 1e-15:
+        raise ValueError(f"lambert_w0({x}): x must be >= -1/e")
+    if x == 0.0:
+        return 0.0
+    if x < -0.3:  # near the branch point: series in p = sqrt(2 (e x + 1))
+        p = math.sqrt(max(2.0 * (math.e * x + 1.0), 0.0))
+        w = -1.0 + p - p * p / 3.0 + 11.0 / 72.0 * p ** 3
+    else:
+        w = math.log1p(x) if x < 3 else math.log(x) - math.log(math.log(x))
+    for _ in range(30):
+        ew = math.exp(w)
+        f = w * ew - x
+        wp1 = w + 1.0
+        if wp1 == 0.0:
+            break
+        step = f / (ew * wp1 - (w + 2.0) * f / (2.0 * wp1))
+        w -= step
+        if abs(step) <= 1e-15 * (1.0 + abs(w)):
+            break
+    return w
+
+
+def envelope_swing(t, omega_inf: float, time_constant: float):
+    """(θ − θ_0, θ̇, θ̈) of (S1) from rest at t = 0: ω_∞ (t − T(1 − e^{−t/T})), ω_∞ (1 − e^{−t/T}),
+    (ω_∞/T) e^{−t/T}. ``t`` may be a float (about a microsecond) or a numpy array."""
+    if isinstance(t, np.ndarray):
+        decay = np.exp(-t / time_constant)
+    else:
+        decay = math.exp(-t / time_constant)
+    return (omega_inf * (t - time_constant * (1.0 - decay)), omega_inf * (1.0 - decay),
+            omega_inf / time_constant * decay)
+
+
+def envelope_swing_time(angle: float, omega_inf: float, time_constant: float) -> float:
+    """The time (S1) takes from rest to cover ``angle`` ≥ 0: T (s + 1 + W₀(−e^{−(s+1)})) (S5)."""
+    if angle <= 0.0:
+        return 0.0
+    s = angle / (omega_inf * time_constant)
+    if s > 700.0:  # e^{-(s+1)} underflows: W₀ ≈ its argument
+        return time_constant * (s + 1.0 - math.exp(-(s + 1.0)))
+    return time_constant * (s + 1.0 + lambert_w0(-math.exp(-(s + 1.0))))
+
+
+# --------------------------------------------------------------------------------------------
+# the plan: segments of the swing angle θ and the knee offset k
+# --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Segment:
+    """One piece of the plan over [t0, t1): a scalar ξ with a constant acceleration (``law``
+    "constant", ``alpha``) or the envelope law (S1) (``law`` "envelope", ``omega_inf``,
+    ``time_constant``; from rest), and (θ, k) = (theta0, knee0) + (dtheta, dknee) (ξ − xi0)."""
+
+    phase: int
+    t0: float
+    t1: float
+    law: str
+    xi0: float
+    xi_dot0: float
+    alpha: float
+    omega_inf: float
+    time_constant: float
+    theta0: float
+    dtheta: float
+    knee0: float
+    dknee: float
+
+    def xi(self, tau):
+        """(ξ − ξ_0, ξ̇, ξ̈) at time ``tau`` after the segment's start (float or array)."""
+        if self.law == "envelope":
+            return envelope_swing(tau, self.omega_inf, self.time_constant)
+        if isinstance(tau, np.ndarray):
+            return (tau * (self.xi_dot0 + 0.5 * self.alpha * tau), self.xi_dot0 + self.alpha * tau,
+                    np.full_like(tau, self.alpha))
+        return tau * (self.xi_dot0 + 0.5 * self.alpha * tau), self.xi_dot0 + self.alpha * tau, self.alpha
+
+
+@dataclass(frozen=True)
+class ImprovedPlan:
+    """The improved design's plan (module docstring); angles rad, times s."""
+
+    theta_kick: float          #: θ_k, swing angle at impact
+    knee_kick: float           #: k at impact, rad
+    knee_offset: float         #: k_c, knee offset where the swing line crosses θ = 0
+    knee_rate: float           #: κ, rad of knee extension per rad of swing
+    omega_inf: float           #: ω_∞ of (S2), rad/s
+    time_constant: float       #: T of (S3), s
+    omega_kick: float          #: ω_k = θ̇ at impact
+    theta_pre: float           #: θ at the swing's start (rest)
+    knee_pre: float            #: k there
+    theta_swing: float         #: θ_sw = θ_k − θ_pre
+    theta_ext: float           #: θ_ext of the continue phase
+    theta_ret: float           #: θ_k + θ_ext
+    omega_ret: float           #: θ̇ at θ_ret
+    alpha_continue: float      #: α_c (C1), deceleration
+    alpha_brake: float         #: α_b, deceleration to rest at θ_post
+    theta_post: float          #: θ at rest after the kick
+    knee_post: float           #: k there
+    prepare_alphas: tuple      #: α_p of (R1) of each prepare move, 1/s² on the progress u
+    return_alphas: tuple       #: the same for the way back
+    prepare_via_line: bool     #: prepare by (0, k_c) (see :func:`waypoints`)
+    return_via_line: bool      #: return by (0, k_c)
+    segments: tuple            #: Segment, in time order
+    phase_boundaries: tuple    #: 0, end of prepare, swing (impact), continue, return (= t_k)
+    phase_labels: tuple = PHASE_LABELS
+    _starts: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "_starts", tuple(s.t0 for s in self.segments))
+
+    @property
+    def t_kick(self) -> float:
+        return self.phase_boundaries[-1]
+
+    @property
+    def f_gait(self) -> float:
+        return 1.0 / self.t_kick
+
+    @property
+    def t_impact(self) -> float:
+        return self.phase_boundaries[2]
+
+    @property
+    def t_swing(self) -> float:
+        return self.phase_boundaries[2] - self.phase_boundaries[1]
+
+    def sample(self, t: float):
+        """(θ, θ̇, θ̈, k, k̇, k̈) at time t (float; rest at the stance outside [0, t_k))."""
+        if not 0.0 <= t < self.phase_boundaries[-1]:
+            if t != t:
+                raise ValueError("sample(t): t is NaN")
+            return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        seg = self.segments[bisect_right(self._starts, t) - 1]
+        d, v, a = seg.xi(t - seg.t0)
+        return (seg.theta0 + seg.dtheta * d, seg.dtheta * v, seg.dtheta * a,
+                seg.knee0 + seg.dknee * d, seg.dknee * v, seg.dknee * a)
+
+    def sample_array(self, t):
+        """Vectorised :meth:`sample`: six arrays of the shape of ``t``."""
+        t = np.asarray(t, dtype=float)
+        out = [np.zeros_like(t) for _ in range(6)]
+        for seg in self.segments:
+            sel = (t >= seg.t0) & (t < seg.t1)
+            if not sel.any():
+                continue
+            d, v, a = seg.xi(t[sel] - seg.t0)
+            out[0][sel] = seg.theta0 + seg.dtheta * d
+            out[1][sel] = seg.dtheta * v
+            out[2][sel] = seg.dtheta * a
+            out[3][sel] = seg.knee0 + seg.dknee * d
+            out[4][sel] = seg.dknee * v
+            out[5][sel] = seg.dknee * a
+        return tuple(out)
+
+    def phase_index(self, t):
+        """Index into ``phase_labels`` at each time of ``t`` (the last phase includes t_k)."""
+        b = np.asarray(self.phase_boundaries)
+        return np.clip(np.searchsorted(b, np.asarray(t, float), side="right") - 1, 0, len(self.phase_labels) - 1)
+
+
+def _rest_to_rest(phase, t0, alpha, theta0, theta1, knee0, knee1):
+    """Two constant-acceleration halves (±α on u ∈ [0, 1]) from (θ0, k0) to (θ1, k1) (§4, R1)."""
+    half = 1.0 / math.sqrt(alpha)
+    peak = math.sqrt(alpha)
+    common = dict(phase=phase, law="constant", omega_inf=0.0, time_constant=0.0,
+                  dtheta=theta1 - theta0, dknee=knee1 - knee0)
+    segs = [Segment(t0=t0, t1=t0 + half, xi0=0.0, xi_dot0=0.0, alpha=alpha, theta0=theta0, knee0=knee0, **common),
+            Segment(t0=t0 + half, t1=t0 + 2 * half, xi0=0.5, xi_dot0=peak, alpha=-alpha,
+                    theta0=theta0 + 0.5 * (theta1 - theta0), knee0=knee0 + 0.5 * (knee1 - knee0), **common)]
+    return segs, t0 + 2 * half
+
+
+def swing_states(theta_kick, omega_inf, time_constant, theta_pre, theta_ext, alpha_continue, alpha_brake) -> dict:
+    """The swing, continue and braking in closed form: t_sw and ω_k (S5), ω_ret and t_ext (C1),
+    θ_ret, θ_post = θ_ret + ω_ret²/(2 α_b) and the braking time ω_ret/α_b."""
+    t_sw = envelope_swing_time(theta_kick - theta_pre, omega_inf, time_constant)
+    omega_k = omega_inf * (1.0 - math.exp(-t_sw / time_constant))
+    omega_ret_sq = omega_k * omega_k - 2.0 * alpha_continue * theta_ext
+    if omega_ret_sq <= 0.0:
+        raise SpecError(f"the continue phase would stop the leg before theta_ext = {theta_ext:.4g} rad "
+                        f"(deceleration {alpha_continue:.4g} rad/s^2 from {omega_k:.4g} rad/s): lower theta_ext")
+    omega_ret = math.sqrt(omega_ret_sq)
+    t_ext = theta_ext / omega_k if alpha_continue == 0.0 else (omega_k - omega_ret) / alpha_continue
+    theta_ret = theta_kick + theta_ext
+    return dict(t_swing=t_sw, omega_kick=omega_k, omega_ret=omega_ret, t_ext=t_ext, theta_ret=theta_ret,
+                theta_post=theta_ret + omega_ret * omega_ret / (2.0 * alpha_brake), t_brake=omega_ret / alpha_brake)
+
+
+def waypoints(theta_pre, theta_post, knee_offset, knee_rate, prepare_via_line, return_via_line):
+    """The rest-to-rest moves of prepare and return as lists of ((θ0, k0), (θ1, k1)): straight from
+    the stance to the swing's start and back, or (``*_via_line``) by the swing line's own point at
+    θ = 0, (0, k_c), with the knee alone between it and the stance (used where the straight line
+    would take the sole below the floor). Zero-length moves are dropped."""
+    knee = lambda th: knee_offset - knee_rate * th  # noqa: E731  (P1)
+    stance, cross = (0.0, 0.0), (0.0, knee_offset)
+    pre = [stance, cross, (theta_pre, knee(theta_pre))] if prepare_via_line else [stance, (theta_pre, knee(theta_pre))]
+    ret = [(theta_post, knee(theta_post)), cross, stance] if return_via_line else [(theta_post, knee(theta_post)), stance]
+    pairs = lambda pts: [(a, b) for a, b in zip(pts[:-1], pts[1:]) if a != b]  # noqa: E731
+    return pairs(pre), pairs(ret)
+
+
+def build_plan(theta_kick, knee_offset, knee_rate, omega_inf, time_constant, theta_pre, theta_ext,
+               alpha_continue, alpha_brake, prepare_alphas=(), return_alphas=(), prepare_via_line=False,
+               return_via_line=False) -> ImprovedPlan:
+    """The plan from the design's constants: closed form, no robot, no iteration. ``*_alphas``: α of
+    (R1) for each move of :func:`waypoints` (prepare, return), in order."""
+    knee = lambda th: knee_offset - knee_rate * th  # noqa: E731  (P1)
+    st = swing_states(theta_kick, omega_inf, time_constant, theta_pre, theta_ext, alpha_continue, alpha_brake)
+    pre_moves, ret_moves = waypoints(theta_pre, st["theta_post"], knee_offset, knee_rate, prepare_via_line,
+                                     return_via_line)
+    if len(pre_moves) != len(prepare_alphas) or len(ret_moves) != len(return_alphas):
+        raise ValueError(f"build_plan: {len(pre_moves)} prepare and {len(ret_moves)} return moves need as many alphas")
+    segs, t = [], 0.0
+    for ((th0, k0), (th1, k1)), alpha in zip(pre_moves, prepare_alphas):
+        more, t = _rest_to_rest(0, t, alpha, th0, th1, k0, k1)
+        segs += more
+    b_prepare = t
+
+    def on_line(phase, t0, t1, xi0, xi_dot0, law, alpha=0.0, w=0.0, T=0.0):
+        return Segment(phase=phase, t0=t0, t1=t1, law=law, xi0=xi0, xi_dot0=xi_dot0, alpha=alpha,
+                       omega_inf=w, time_constant=T, theta0=xi0, dtheta=1.0, knee0=knee(xi0), dknee=-knee_rate)
+
+    segs.append(on_line(1, t, t + st["t_swing"], theta_pre, 0.0, "envelope", w=omega_inf, T=time_constant))
+    t += st["t_swing"]
+    b_swing = t
+    if theta_ext > 0.0:
+        segs.append(on_line(2, t, t + st["t_ext"], theta_kick, st["omega_kick"], "constant", alpha=-alpha_continue))
+        t += st["t_ext"]
+    b_continue = t
+    segs.append(on_line(3, t, t + st["t_brake"], st["theta_ret"], st["omega_ret"], "constant", alpha=-alpha_brake))
+    t += st["t_brake"]
+    for ((th0, k0), (th1, k1)), alpha in zip(ret_moves, return_alphas):
+        more, t = _rest_to_rest(3, t, alpha, th0, th1, k0, k1)
+        segs += more
+    return ImprovedPlan(theta_kick=theta_kick, knee_kick=knee(theta_kick), knee_offset=knee_offset,
+                        knee_rate=knee_rate, omega_inf=omega_inf, time_constant=time_constant,
+                        omega_kick=st["omega_kick"], theta_pre=theta_pre, knee_pre=knee(theta_pre),
+                        theta_swing=theta_kick - theta_pre, theta_ext=theta_ext, theta_ret=st["theta_ret"],
+                        omega_ret=st["omega_ret"], alpha_continue=alpha_continue, alpha_brake=alpha_brake,
+                        theta_post=st["theta_post"], knee_post=knee(st["theta_post"]),
+                        prepare_alphas=tuple(float(a) for a in prepare_alphas),
+                        return_alphas=tuple(float(a) for a in return_alphas),
+                        prepare_via_line=prepare_via_line, return_via_line=return_via_line,
+                        segments=tuple(segs), phase_boundaries=(0.0, b_prepare, b_swing, b_continue, t))
+
+
+# --------------------------------------------------------------------------------------------
+# the robot: inverse-dynamics terms (I1) along a line, and the bounds of §1 and §4
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class _Terms:
+    """(I1) in each group's direction of motion, over samples of one line: arrays (samples, groups)."""
+
+    c: np.ndarray        #: (groups,) actuator speed per unit ξ̇
+    mu: np.ndarray
+    beta: np.ndarray
+    gamma: np.ndarray
+
+
+class _Leg:
+    """The fixed-trunk leg and its actuator groups, with the poses of the design's lines."""
+
+    def __init__(self, robot):
+        import pinocchio as pin
+
+        self.pin = pin
+        self.robot = robot
+        self.leg = leg = robot.leg_model()
+        self.kin = LegKinematics(leg)
+        self.model = leg.pin_model
+        self.data = self.model.createData()
+        self.C = leg.coupling
+        self.i_hip = leg.index(leg.hip_pitch)
+        self.i_knee = leg.index(leg.knee) if leg.knee else None
+        self.hip_sign = float(leg.hip_forward_sign)
+        self.to_act = np.linalg.pinv(leg.actuation.T)  # actuator torques = to_act @ leg torques (least squares)
+        self.stall = np.array([a.stall_torque for a in leg.actuators], float)
+        self.no_load = np.array([a.no_load_speed for a in leg.actuators], float)
+        lo, hi = swing_range(leg)
+        self.theta_lo, self.theta_hi = lo + HIP_RANGE_MARGIN, hi - HIP_RANGE_MARGIN
+        if self.i_knee is not None:
+            k = self.i_knee
+            self.knee_lo = leg.lower[k] - leg.q_stance[k] + KNEE_RANGE_MARGIN
+            self.knee_hi = leg.upper[k] - leg.q_stance[k] - KNEE_RANGE_MARGIN
+        else:
+            self.knee_lo = self.knee_hi = 0.0
+
+    def pose(self, theta, knee):
+        q = self.leg.q_stance.copy()
+        q[self.i_hip] += theta / self.hip_sign
+        if self.i_knee is not None:
+            q[self.i_knee] += knee
+        return q
+
+    def direction(self, dtheta, dknee):
+        e = np.zeros(self.leg.nq)
+        e[self.i_hip] = dtheta / self.hip_sign
+        if self.i_knee is not None:
+            e[self.i_knee] = dknee
+        return e
+
+    def terms(self, poses, e) -> _Terms:
+        pin, model, data, C = self.pin, self.model, self.data, self.C
+        c = self.leg.actuation @ e
+        sign = np.where(c >= 0.0, 1.0, -1.0)
+        zero = np.zeros(model.nv)
+        ev = C @ e
+        m, b, g = [], [], []
+        for q in poses:
+            qt = C @ q
+            M = C.T @ pin.crba(model, data, qt) @ C
+            grav = C.T @ pin.rnea(model, data, qt, zero, zero)
+            cor = C.T @ pin.rnea(model, data, qt, ev, zero) - grav
+            m.append(self.to_act @ (M @ e))
+            b.append(self.to_act @ cor)
+            g.append(self.to_act @ grav)
+        return _Terms(c=c, mu=np.array(m) * sign, beta=np.array(b) * sign, gamma=np.array(g) * sign)
+
+    def line_poses(self, theta_a, theta_b, knee_offset, knee_rate):
+        n = max(2, int(math.ceil(abs(theta_b - theta_a) / RANGE_STEP)) + 1)
+        thetas = np.linspace(theta_a, theta_b, n)
+        return [self.pose(th, knee_offset - knee_rate * th) for th in thetas]
+
+    def sole_height(self, q):
+        self.pin.framesForwardKinematics(self.model, self.data, self.C @ q)
+        return float(self.data.oMf[self.leg.sole_id].translation[2] - self.floor)
+
+    def contact(self, q, scenario):
+        """(edge point, toe rotation) of ``q``."""
+        self.pin.framesForwardKinematics(self.model, self.data, self.C @ q)
+        toe = self.data.oMf[self.leg.contact_id]
+        return scenario.contact_point(toe.translation, toe.rotation[:, 1])
+
+    @property
+    def floor(self):
+        if not hasattr(self, "_floor"):
+            self.pin.framesForwardKinematics(self.model, self.data, self.C @ self.leg.q_stance)
+            self._floor = float(self.data.oMf[self.leg.sole_id].translation[2])
+        return self._floor
+
+
+def _margin(stall):
+    return ENVELOPE_MARGIN * stall
+
+
+def swing_constants(terms: _Terms, stall, no_load) -> tuple[float, float]:
+    """(ω_∞, T) of (S2)–(S3) from the terms (I1) over the swing's range."""
+    eps = _margin(stall)
+    G = terms.gamma.max(axis=0) + eps
+    Gl = terms.gamma.min(axis=0) - eps
+    B = np.maximum(terms.beta.max(axis=0), 0.0)
+    Bl = np.minimum(terms.beta.min(axis=0), 0.0)
+    Mp = np.maximum(terms.mu.max(axis=0), 0.0)
+    Mn = np.maximum((-terms.mu).max(axis=0), 0.0)
+    c = np.abs(terms.c)
+    moving = c > 1e-12
+    if not moving.any():
+        raise SpecError("no actuator group moves along the swing: check the robot's [kick] hip_pitch")
+    omegas = []
+    for a in np.flatnonzero(moving):
+        w0 = no_load[a] / c[a]
+        if G[a] >= stall[a]:
+            raise SpecError(f"gravity on actuator group {a} ({G[a]:.3g} N m) reaches its stall torque "
+                            f"{stall[a]:.3g} N m along the swing: the leg cannot swing there")
+        # (w0/τ) B ω² + ω − w0 (1 − G/τ) = 0
+        qa = w0 * B[a] / stall[a]
+        rhs = w0 * (1.0 - G[a] / stall[a])
+        omegas.append(rhs if qa < 1e-15 else (-1.0 + math.sqrt(1.0 + 4.0 * qa * rhs)) / (2.0 * qa))
+    omega_inf = min(omegas)
+    # the ω² terms at ω_∞
+    Gh = G + B * omega_inf ** 2
+    Glo = Gl + Bl * omega_inf ** 2
+    if np.any(Gh >= stall) or np.any(Glo <= -stall):
+        raise SpecError("gravity and the swing's centrifugal terms exceed an actuator group's stall torque")
+    T = float(np.max(np.maximum(Mp * omega_inf / (stall - Gh), Mn * omega_inf / (stall + Glo))))
+    if not T > 0.0:
+        raise SpecError("the swing line loads no actuator group: check the robot's [kick] joints")
+    return float(omega_inf), T
+
+
+def continue_deceleration(terms: _Terms, stall, no_load, omega_k) -> float:
+    """α_c of (C1): the least constant deceleration from ω_k inside every envelope."""
+    eps = _margin(stall)
+    c = np.abs(terms.c)
+    G = terms.gamma.max(axis=0) + np.maximum(terms.beta.max(axis=0), 0.0) * omega_k ** 2 + eps
+    upper = stall * (1.0 - c * omega_k / no_load)
+    need = G - upper
+    mu_min = terms.mu.min(axis=0)
+    alpha = 0.0
+    for a in np.flatnonzero(need > 0.0):
+        if mu_min[a] <= 0.0:
+            raise SpecError(f"past the impact actuator group {a} would need braking the swing cannot give: "
+                            "lower theta_ext or move the ball")
+        alpha = max(alpha, need[a] / mu_min[a])
+    return float(alpha)
+
+
+def brake_deceleration(terms: _Terms, stall, no_load, omega_ret) -> float:
+    """α_b: the largest constant deceleration from ω_ret to rest inside every envelope."""
+    eps = _margin(stall)
+    c = np.abs(terms.c)
+    Gh = terms.gamma.max(axis=0) + np.maximum(terms.beta.max(axis=0), 0.0) * omega_ret ** 2 + eps
+    Gl = terms.gamma.min(axis=0) + np.minimum(terms.beta.min(axis=0), 0.0) * omega_ret ** 2 - eps
+    Mp = np.maximum(terms.mu.max(axis=0), 0.0)
+    Mn = np.maximum((-terms.mu).max(axis=0), 0.0)
+    upper = np.where(c > 1e-12, stall * (1.0 - c * np.maximum(omega_ret, 0.0) / no_load), stall)
+    limits = []
+    for a in range(len(stall)):
+        if Mp[a] > 0.0:  # decelerating lowers u: the braking torque τ_a bounds it
+            limits.append((stall[a] + Gl[a]) / Mp[a])
+        if Mn[a] > 0.0:  # decelerating raises u: the motoring bound does
+            limits.append((upper[a] - Gh[a]) / Mn[a])
+    alpha = min(limits) if limits else float("inf")
+    if not alpha > 0.0 or not math.isfinite(alpha):
+        raise SpecError("no braking is possible after the kick inside the actuators' envelopes")
+    return float(alpha)
+
+
+def rest_to_rest_acceleration(terms: _Terms, stall, no_load) -> float:
+    """α of (R1) for a rest-to-rest move on u ∈ [0, 1] (peak speed √α)."""
+    eps = _margin(stall)
+    c = np.abs(terms.c)
+    G = terms.gamma.max(axis=0) + eps
+    Gl = terms.gamma.min(axis=0) - eps
+    B = np.maximum(terms.beta.max(axis=0), 0.0)
+    Bl = np.maximum(-terms.beta.min(axis=0), 0.0)
+    mu_bar = np.maximum(np.abs(terms.mu.max(axis=0)), np.abs(terms.mu.min(axis=0)))
+    alpha = float("inf")
+    for a in range(len(stall)):
+        if G[a] >= stall[a] or Gl[a] <= -stall[a]:
+            raise SpecError(f"gravity on actuator group {a} reaches its stall torque along the kick")
+        k2 = mu_bar[a] + B[a]
+        k1 = stall[a] * c[a] / no_load[a]
+        k0 = stall[a] - G[a]
+        if k2 > 1e-15:
+            s = (-k1 + math.sqrt(k1 * k1 + 4.0 * k2 * k0)) / (2.0 * k2)
+        elif k1 > 0.0:
+            s = k0 / k1
+        else:
+            s = float("inf")
+        alpha = min(alpha, s * s)
+        if mu_bar[a] + Bl[a] > 1e-15:
+            alpha = min(alpha, (stall[a] + Gl[a]) / (mu_bar[a] + Bl[a]))
+    if not (alpha > 0.0 and math.isfinite(alpha)):
+        raise SpecError("the stance cannot be left or reached inside the actuators' envelopes")
+    return alpha
+
+
+# --------------------------------------------------------------------------------------------
+# the design: one line (k_c, κ) -> its impact; the search; the trajectory
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class _Candidate:
+    knee_offset: float
+    knee_rate: float
+    theta_kick: float
+    theta_pre: float
+    omega_inf: float
+    time_constant: float
+    omega_kick: float
+    exit_speed: float        #: ball's exit speed along the kick, m/s (impact model)
+    distance: float          #: its closed-form travel, m
+    reason: str = ""         #: why the line is not usable ("" if it is)
+
+
+def _first_contact(legx: _Leg, scenario, knee_offset, knee_rate):
+    """θ_k: the first θ in (0, θ_hi] at which the striking edge touches the ball on line (P1)."""
+    c, r = scenario.ball_centre, scenario.ball.radius
+
+    def gap(th):
+        p = legx.contact(legx.pose(th, knee_offset - knee_rate * th), scenario)
+        return float(np.linalg.norm(c - p)) - r
+
+    if gap(0.0) <= 0.0:
+        return None
+    lo = 0.0
+    n = int(math.ceil(legx.theta_hi / CONTACT_STEP))
+    for i in range(1, n + 1):
+        hi = min(i * CONTACT_STEP, legx.theta_hi)
+        if gap(hi) <= 0.0:
+            while hi - lo > CONTACT_TOL:
+                mid = 0.5 * (lo + hi)
+                if gap(mid) <= 0.0:
+                    hi = mid
+                else:
+                    lo = mid
+            return hi
+        lo = hi
+    return None
+
+
+def _swing_law(legx: _Leg, knee_offset, knee_rate, theta_kick):
+    """(ω_∞, T, θ_pre, ω_k) of §1 for the line, iterated until its range covers the swing."""
+    e = legx.direction(1.0, -knee_rate)
+    theta_pre_guess = theta_kick - 0.5
+    for _ in range(8):
+        lo = max(min(theta_pre_guess - 0.02, 0.0), legx.theta_lo)
+        terms = legx.terms(legx.line_poses(lo, theta_kick, knee_offset, knee_rate), e)
+        w, T = swing_constants(terms, legx.stall, legx.no_load)
+        f = SWING_SPEED_FRACTION
+        theta_sw = w * T * (-math.log(1.0 - f) - f)
+        theta_pre = max(min(theta_kick - theta_sw, 0.0), legx.theta_lo)
+        if theta_pre >= lo - 1e-12:
+            t_sw = envelope_swing_time(theta_kick - theta_pre, w, T)
+            return w, T, theta_pre, w * (1.0 - math.exp(-t_sw / T))
+        theta_pre_guess = theta_pre
+    raise KickverifyError("the improved swing's range did not settle: a bug in kickverify")
+
+
+def _check_line(legx: _Leg, knee_offset, knee_rate, theta_a, theta_b) -> str:
+    """"" if the swing line keeps the knee in range and the sole above the floor over [θ_a, θ_b]."""
+    for th in (theta_a, theta_b):
+        k = knee_offset - knee_rate * th
+        if not legx.knee_lo <= k <= legx.knee_hi:
+            return f"knee offset {k:.3f} rad at theta = {th:.3f} rad outside its range"
+    n = max(2, int(math.ceil((theta_b - theta_a) / 0.01)) + 1)
+    for th in np.linspace(theta_a, theta_b, n):
+        if legx.sole_height(legx.pose(th, knee_offset - knee_rate * th)) < SOLE_CLEARANCE:
+            return f"sole below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {th:.3f} rad"
+    return ""
+
+
+def _evaluate(legx: _Leg, scenario, spec, knee_offset, knee_rate) -> _Candidate:
+    from kickverify.evaluate.impact import impact_figures
+
+    bad = lambda why: _Candidate(knee_offset, knee_rate, math.nan, math.nan, math.nan, math.nan,  # noqa: E731
+                                 math.nan, -math.inf, -math.inf, why)
+    theta_k = _first_contact(legx, scenario, knee_offset, knee_rate)
+    if theta_k is None:
+        return bad(NO_CONTACT)
+    try:
+        w, T, theta_pre, omega_k = _swing_law(legx, knee_offset, knee_rate, theta_k)
+    except SpecError as exc:
+        return bad(str(exc))
+    why = _check_line(legx, knee_offset, knee_rate, theta_pre, min(theta_k + _theta_ext(spec, omega_k), legx.theta_hi))
+    if why:
+        return bad(why)
+    q = legx.pose(theta_k, knee_offset - knee_rate * theta_k)
+    v = legx.direction(1.0, -knee_rate) * omega_k
+    imp = impact_figures(legx.robot, _ImpactAt(0.0), spec, q=q, v=v, scenario=scenario)
+    return _Candidate(knee_offset, knee_rate, theta_k, theta_pre, w, T, omega_k,
+                      float(imp.ball_exit_speed), float(imp.distance))
+
+
+@dataclass
+class _ImpactAt:
+    impact_time: float
+
+
+def _theta_ext(spec, omega_k):
+    if spec.t_ext is not None:
+        return spec.t_ext * omega_k
+    return DEFAULT_THETA_EXT if spec.theta_ext is None else spec.theta_ext
+
+
+def _search(legx: _Leg, scenario, spec, impact: str) -> tuple[list, int]:
+    """The usable lines (k_c, κ), best ``impact`` figure first (§3: grid, then pattern refinement
+    around the best), and the number of lines evaluated."""
+    cache = {}
+    score = {"ball-speed": lambda c: c.exit_speed, "distance": lambda c: c.distance,
+             "balanced": lambda c: c.exit_speed * c.distance if c.exit_speed > 0 else -math.inf}[impact]
+
+    def ev(k, r):
+        key = (round(k, 9), round(r, 9))
+        if key not in cache:
+            cache[key] = _evaluate(legx, scenario, spec, k, r)
+        return cache[key]
+
+    knee_rates = KNEE_RATES if legx.i_knee is not None else (0.0,)
+    knee_offsets = KNEE_OFFSETS if legx.i_knee is not None else (0.0,)
+    best = max((ev(k, r) for k in knee_offsets for r in knee_rates), key=score)
+    if not math.isfinite(best.exit_speed):
+        reasons = sorted({c.reason for c in cache.values()})
+        if all(r == NO_CONTACT or r.startswith("sole below") for r in reasons):
+            raise SpecError(f"reach: the ball (ball_distance {spec.ball_distance:g} m, ball_radius {spec.ball_radius:g} m) "
+                            f"lies beyond the leg's reach on every swing line of the improved design that keeps the "
+                            f"sole {SOLE_CLEARANCE * 1e3:g} mm above the floor (knee offsets "
+                            f"{KNEE_OFFSETS[0]:g} to {KNEE_OFFSETS[-1]:g} rad, knee rates {KNEE_RATES[0]:g} to "
+                            f"{KNEE_RATES[-1]:g}): move the ball closer")
+        raise SpecError(f"no swing line of the improved design meets the ball within the leg's limits "
+                        f"({'; '.join(reasons[:3])}): move the ball closer or lower theta_ext")
+    if legx.i_knee is not None:
+        dk = KNEE_OFFSETS[1] - KNEE_OFFSETS[0]
+        dr = KNEE_RATES[1] - KNEE_RATES[0]
+        for _ in range(REFINE_STEPS):
+            dk, dr = dk / 2, dr / 2
+            improved = True
+            while improved:
+                improved = False
+                around = [ev(best.knee_offset + i * dk, best.knee_rate + j * dr)
+                          for i in (-1, 0, 1) for j in (-1, 0, 1) if (i, j) != (0, 0)]
+                top = max(around, key=score)
+                if score(top) > score(best) + 1e-9:
+                    best, improved = top, True
+    others = sorted((c for c in cache.values() if c is not best and math.isfinite(score(c))), key=score, reverse=True)
+    return [best, *others], len(cache)
+
+
+@dataclass
+class ImprovedKick:
+    """The improved analytic kick: its plan, the trajectory and the figures the CLI prints."""
+
+    plan: ImprovedPlan
+    trajectory: KickTrajectory
+    spec: KickSpec
+    exit_speed: float            #: ball's exit speed along the kick, impact model, m/s
+    distance: float              #: its closed-form travel along the kick, m
+    effective_mass: float        #: kg, at impact along the contact normal
+    lines_evaluated: int         #: swing lines (k_c, κ) the search evaluated
+    impact: str = DEFAULT_IMPACT  #: the criterion the impact placement maximised (§3)
+    ignored: tuple = ()          #: spec fields of the paper's design this design does not use
+
+    def figures(self) -> dict:
+        p = self.plan
+        b = p.phase_boundaries
+        return dict(
+            design="improved", theta_kick=p.theta_kick, theta_pre=p.theta_pre, theta_swing=p.theta_swing,
+            theta_ret=p.theta_ret, theta_post=p.theta_post, theta_ext=p.theta_ext,
+            knee_kick=p.knee_kick, knee_pre=p.knee_pre, knee_post=p.knee_post, knee_offset=p.knee_offset,
+            knee_rate=p.knee_rate, omega_inf=p.omega_inf, time_constant=p.time_constant,
+            omega_kick=p.omega_kick, omega_ret=p.omega_ret, alpha_continue=p.alpha_continue,
+            alpha_brake=p.alpha_brake, alpha_prepare=[float(a) for a in p.prepare_alphas], alpha_return=[float(a) for a in p.return_alphas],
+            prepare_via_line=p.prepare_via_line, return_via_line=p.return_via_line,
+            t_pre=b[1] - b[0], t_swing=b[2] - b[1], t_ext=b[3] - b[2], t_ret=b[4] - b[3], t_kick=p.t_kick,
+            f_gait=p.f_gait, t_impact=p.t_impact, impact_foot_speed=self.trajectory.impact_foot_speed,
+            ball_exit_speed=self.exit_speed, distance=self.distance, effective_mass=self.effective_mass,
+            lines_evaluated=self.lines_evaluated, impact=self.impact, ignored=list(self.ignored),
+        )
+
+
+_PAPER_ONLY = ("hip_height", "omega_kick", "torque_hip", "inertia_leg", "knee_flex")
+
+
+def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) -> ImprovedKick:
+    """The improved analytic kick of ``spec`` on ``robot`` (module docstring) as a KickTrajectory.
+
+    SpecError (one line) if no swing line meets the ball within the leg's limits."""
+    from kickverify.evaluate.impact import impact_figures
+
+    spec = spec or KickSpec()
+    if impact not in IMPACT_CRITERIA:
+        raise SpecError(f"impact criterion {impact!r}: use one of {', '.join(IMPACT_CRITERIA)}")
+    ignored = tuple(n for n in _PAPER_ONLY if getattr(spec, n) not in (None, 0.0))
+    if spec.on_the_way != KickSpec().on_the_way:
+        ignored += ("on_the_way",)
+    if spec.envelope_fraction != KickSpec().envelope_fraction:
+        ignored += ("envelope_fraction",)
+    if spec.theta_ext is not None and spec.theta_ext < 0.0:
+        raise SpecError(f"theta_ext = {spec.theta_ext:g} rad must be >= 0")
+    if spec.t_ext is not None and spec.t_ext < 0.0:
+        raise SpecError(f"t_ext = {spec.t_ext:g} s must be >= 0")
+    legx = _Leg(robot)
+    scenario = Scenario.of(robot, spec)
+    candidates, n_lines = _search(legx, scenario, spec, impact)
+    first_error = None
+    for best in candidates:  # the best line whose continue, braking and return fit the leg's limits
+        try:
+            plan = _plan(legx, spec, best)
+            break
+        except SpecError as exc:
+            first_error = first_error or exc
+    else:
+        raise first_error
+    traj = _trajectory(legx, plan, spec)
+    imp = impact_figures(robot, traj, spec, q=legx.pose(plan.theta_kick, plan.knee_kick),
+                         v=legx.direction(1.0, -plan.knee_rate) * plan.omega_kick, scenario=scenario)
+    traj.impact_foot_speed = float(imp.foot_speed_kick)
+    traj.parameters["impact_foot_velocity"] = [float(x) for x in imp.foot_velocity]
+    return ImprovedKick(plan=plan, trajectory=traj, spec=spec, exit_speed=float(imp.ball_exit_speed),
+                        distance=float(imp.distance), effective_mass=float(imp.effective_mass),
+                        lines_evaluated=n_lines, impact=impact, ignored=ignored)
+
+
+def _plan(legx: _Leg, spec, best: _Candidate) -> ImprovedPlan:
+    k_c, kappa, theta_k = best.knee_offset, best.knee_rate, best.theta_kick
+    e = legx.direction(1.0, -kappa)
+    stall, no_load = legx.stall, legx.no_load
+    omega_k = best.omega_kick
+    theta_ext = _theta_ext(spec, omega_k)
+    # continue (C1)
+    terms_c = legx.terms(legx.line_poses(theta_k, theta_k + theta_ext, k_c, kappa), e)
+    alpha_c = continue_deceleration(terms_c, stall, no_load, omega_k)
+    if spec.t_ext is not None:  # the continue lasts t_ext: θ_ext = ω_k t_ext − α_c t_ext²/2
+        if omega_k - alpha_c * spec.t_ext <= 0.0:
+            raise SpecError(f"t_ext = {spec.t_ext:g} s: the leg would stop before it ends; lower t_ext")
+        theta_ext = omega_k * spec.t_ext - 0.5 * alpha_c * spec.t_ext ** 2
+    # brake, iterated until the range its bound is taken over covers it
+    span = 0.3
+    for _ in range(10):
+        st = swing_states(theta_k, best.omega_inf, best.time_constant, best.theta_pre, theta_ext, alpha_c, 1.0)
+        theta_ret, omega_ret = st["theta_ret"], st["omega_ret"]
+        terms_b = legx.terms(legx.line_poses(theta_ret, theta_ret + span, k_c, kappa), e)
+        alpha_b = brake_deceleration(terms_b, stall, no_load, omega_ret)
+        st = swing_states(theta_k, best.omega_inf, best.time_constant, best.theta_pre, theta_ext, alpha_c, alpha_b)
+        if st["theta_post"] <= theta_ret + span:
+            break
+        span = st["theta_post"] - theta_ret + 0.02
+    else:
+        raise KickverifyError("the improved design's braking range did not settle: a bug in kickverify")
+    theta_post = st["theta_post"]
+    if theta_post > legx.theta_hi:
+        raise SpecError(f"joint limit: the kick would swing to theta_post = {theta_post:.4f} rad, beyond the hip's "
+                        f"forward range {legx.theta_hi + HIP_RANGE_MARGIN:.4f} rad: lower theta_ext or move the ball closer")
+    why = _check_line(legx, k_c, kappa, best.theta_pre, theta_post)
+    if why:
+        raise SpecError(f"the improved kick's swing line fails past the impact ({why}): lower theta_ext")
+    # prepare and return: straight where the sole stays above the floor, else by the swing line
+    alphas, via = {}, {}
+    for part in ("prepare", "return"):
+        for via_line in (False, True):
+            pre, ret = waypoints(best.theta_pre, theta_post, k_c, kappa, via_line, via_line)
+            moves = pre if part == "prepare" else ret
+            try:
+                alphas[part] = [_move_acceleration(legx, a, b) for a, b in moves]
+            except _BelowFloor:
+                continue
+            via[part] = via_line
+            break
+        else:
+            raise SpecError(f"the improved kick's {part} would take the sole below the floor or the knee out of its "
+                            "range: move the ball or lower theta_ext")
+    return build_plan(theta_k, k_c, kappa, best.omega_inf, best.time_constant, best.theta_pre, theta_ext,
+                      alpha_c, alpha_b, alphas["prepare"], alphas["return"], via["prepare"], via["return"])
+
+
+class _BelowFloor(Exception):
+    pass
+
+
+def _move_acceleration(legx: _Leg, start, end) -> float:
+    """α of (R1) for the rest-to-rest move from (θ, k) ``start`` to ``end``; _BelowFloor if the
+    straight line takes the sole below the floor or the knee out of its range."""
+    (th0, k0), (th1, k1) = start, end
+    us = np.linspace(0.0, 1.0, LINE_SAMPLES + 1)
+    poses = [legx.pose(th0 + u * (th1 - th0), k0 + u * (k1 - k0)) for u in us]
+    for u, q in zip(us[1:-1], poses[1:-1]):
+        k = k0 + u * (k1 - k0)
+        if legx.sole_height(q) < -1e-6 or not legx.knee_lo - KNEE_RANGE_MARGIN <= k <= legx.knee_hi + KNEE_RANGE_MARGIN:
+            raise _BelowFloor
+    return rest_to_rest_acceleration(legx.terms(poses, legx.direction(th1 - th0, k1 - k0)), legx.stall, legx.no_load)
+
+
+def _trajectory(legx: _Leg, plan: ImprovedPlan, spec) -> KickTrajectory:
+    leg, kin = legx.leg, legx.kin
+    rate = spec.rate_hz
+    n = int(math.floor(plan.t_kick * rate + 1e-9)) + 1
+    t = np.arange(n) / rate
+    if t[-1] < plan.t_kick - 1e-12:
+        t = np.append(t, plan.t_kick)
+    th, thd, thdd, k, kd, kdd = plan.sample_array(t)
+    nq = leg.nq
+    Q = np.tile(leg.q_stance, (len(t), 1))
+    V, A, T = (np.zeros((len(t), nq)) for _ in range(3))
+    Q[:, legx.i_hip] += th / legx.hip_sign
+    V[:, legx.i_hip] = thd / legx.hip_sign
+    A[:, legx.i_hip] = thdd / legx.hip_sign
+    if legx.i_knee is not None:
+        Q[:, legx.i_knee] += k
+        V[:, legx.i_knee] = kd
+        A[:, legx.i_knee] = kdd
+    for i in range(len(t)):
+        T[i] = kin.torques(Q[i], V[i], A[i])
+    # the envelope and the ranges, checked (a failure here is a bug: the bounds are by construction)
+    tau_act = T @ legx.to_act.T
+    speed = V @ leg.actuation.T
+    for a, act in enumerate(leg.actuators):
+        excess = envelope_excess(tau_act[:, a], act.stall_torque, act.no_load_speed, speed[:, a])
+        if excess > 1e-6:
+            i = int(np.argmax(np.maximum(tau_act[:, a] - act.stall_torque * np.minimum(1, 1 - speed[:, a] / act.no_load_speed),
+                                         -act.stall_torque * np.minimum(1, 1 + speed[:, a] / act.no_load_speed) - tau_act[:, a])))
+            raise KickverifyError(f"the improved kick leaves {act.name}'s envelope by {excess:.2%} of stall at "
+                                  f"t = {t[i]:.3f} s: a bug in kickverify")
+    bad = (Q < leg.lower - 1e-9) | (Q > leg.upper + 1e-9)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise KickverifyError(f"the improved kick takes {leg.joint_names[j]} to {Q[i, j]:.4f} rad, outside its range: "
+                              "a bug in kickverify")
+    params = dict(spec.to_dict())
+    params.update(design="improved", theta_kick=plan.theta_kick, knee_kick=plan.knee_kick,
+                  knee_offset=plan.knee_offset, knee_rate=plan.knee_rate, omega_inf=plan.omega_inf,
+                  time_constant=plan.time_constant, omega_kick=plan.omega_kick, theta_pre=plan.theta_pre,
+                  theta_post=plan.theta_post, phase_labels_meaning=(
+                      "prepare: rest to rest from the stance to the swing's start; swing: envelope law (S1) to "
+                      "the impact; continue: theta_ext past it; return: brake to rest, then rest to rest to the stance"))
+    return KickTrajectory(t=t, joint_names=list(leg.joint_names), q=Q, v=V, a=A, tau=T, phase=plan.phase_index(t),
+                          phase_labels=list(PHASE_LABELS), phase_boundaries=[float(b) for b in plan.phase_boundaries],
+                          impact_time=float(plan.t_impact), impact_foot_speed=float("nan"),
+                          source="analytic-improved", robot=legx.robot.name, parameters=params)
+

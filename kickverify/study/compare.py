@@ -1,0 +1,385 @@
+"""``compare_kicks``: the whole chain for one robot and spec, as plain data.
+
+The stages, each timed (a stage that cannot run for this robot/spec is recorded with the reason
+in ``skipped`` instead of raising): every kick asked for (the analytic kick of the paper, the OCP
+optima; :data:`KICK_KINDS` says how each is made), its audit and impact figures, the MuJoCo
+replay of every kick in every replay mode, and the analytic kick as a lower bound of each optimum
+(``upper_bound``). :func:`compare_kicks` returns what ``results.json`` holds (``reports`` renders
+it and adds its figures); :func:`run_chain` returns the objects themselves (trajectories, replays)
+for the figures.
+
+Pure: nothing is printed (``progress`` is a callable the caller may pass), nothing is written,
+and the robot is not changed (its models are read; :mod:`kickverify.robot.model` keeps scratch
+data per thread). The same robot and spec give the same results, apart from wall-clock times.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+from kickverify.errors import KickverifyError, SpecError
+
+SCHEMA_VERSION = 3
+ANALYTIC = "analytic"
+OBJECTIVES = ("foot-speed", "ball-speed", "distance")
+"""The OCP objectives the report compares the analytic kick with."""
+KICKS = (ANALYTIC,) + OBJECTIVES
+"""The kicks of the report, in the order they are made (a later optimum may start from an earlier one)."""
+MODES = ("fixed-trunk", "standing")
+BOUND_OBJECTIVES = ("foot-speed", "ball-speed", "distance")
+"""Objectives whose figure a replay also measures (evaluate.bound), so the analytic kick can be
+held against the optimum."""
+
+
+@dataclass
+class Chain:
+    """Everything the chain produced (objects, not numbers), and why a stage did not run."""
+
+    robot: object
+    spec: object
+    kicks: tuple = KICKS
+    analytic: object = None
+    solutions: dict = field(default_factory=dict)   # objective -> OcpSolution
+    trajectories: dict = field(default_factory=dict)  # kick -> KickTrajectory
+    audits: dict = field(default_factory=dict)
+    impacts: dict = field(default_factory=dict)
+    replays: dict = field(default_factory=dict)     # (kick, mode) -> ReplayResult
+    bound: dict = field(default_factory=dict)       # evaluate.bound.margins of the analytic kick (fixed trunk)
+    skipped: dict = field(default_factory=dict)     # stage -> reason
+    timings: dict = field(default_factory=dict)     # stage -> s
+
+
+def _quiet(message: str) -> None:
+    pass
+
+
+def _stage(chain: Chain, name: str, say, fn):
+    say(f"{name} ...")
+    t0 = time.perf_counter()
+    try:
+        return fn()
+    except KickverifyError as exc:
+        chain.skipped[name] = str(exc)
+        say(f"{name}: not run: {exc}")
+        return None
+    finally:
+        chain.timings[name] = time.perf_counter() - t0
+
+
+# ------------------------------------------------------------------------------------ kicks
+def _make_analytic(chain: Chain, say):
+    """The paper's kick (analytic.generate)."""
+    from kickverify.analytic import generate
+
+    chain.analytic = generate(chain.robot, chain.spec)
+    return chain.analytic.trajectory
+
+
+def _make_optimum(objective: str):
+    """The OCP optimum of ``objective`` from every start (ocp.STARTS); a foot-speed optimum the
+    chain already has is the third start of the others."""
+    def make(chain: Chain, say):
+        from kickverify.ocp import solve
+
+        foot = chain.solutions.get("foot-speed")
+        known = {"foot-speed": foot.trajectory} if foot is not None else {}
+        sol = solve(chain.robot, chain.spec, objective, progress=say, known=known)
+        chain.solutions[objective] = sol
+        return sol.trajectory
+    return make
+
+
+@dataclass(frozen=True)
+class KickKind:
+    """How one kick of the chain is made: ``make(chain, say) -> KickTrajectory`` (it may also keep
+    its own objects in the chain, e.g. the OCP solution), and the stage name it is timed under."""
+
+    stage: str
+    make: object
+
+
+KICK_KINDS = {
+    ANALYTIC: KickKind("analytic", _make_analytic),
+    **{o: KickKind(f"ocp {o}", _make_optimum(o)) for o in ("foot-speed", "ball-speed", "distance", "min-time")},
+}
+"""Every kick the chain can make, by name. A new kind of kick (say an optimum standing on one leg)
+is a new entry here; :func:`run_chain` and the sweep take kick names from this table."""
+
+
+def check_kicks(kicks, modes) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """``kicks`` and ``modes`` as tuples, each name known; SpecError otherwise."""
+    kicks, modes = tuple(kicks), tuple(modes)
+    for k in kicks:
+        if k not in KICK_KINDS:
+            raise SpecError(f"kick {k!r}: give kicks from {', '.join(KICK_KINDS)}")
+    for m in modes:
+        if m not in MODES:
+            raise SpecError(f"replay mode {m!r}: give modes from {', '.join(MODES)}")
+    if len(set(kicks)) != len(kicks) or len(set(modes)) != len(modes):
+        raise SpecError("a kick or a replay mode is named twice; name each once")
+    return kicks, modes
+
+
+def run_chain(robot, spec, kicks=KICKS, modes=MODES, progress=None) -> Chain:
+    """Make every kick of ``kicks`` (in that order), audit it, compute its impact figures, replay it
+    in every mode of ``modes``, and hold the analytic kick against the optima (upper bound)."""
+    # imported here: reports imports this module before it picks MuJoCo's GL backend (MUJOCO_GL
+    # must be set before mujoco is first imported), and ocp/analytic load compiled code
+    from kickverify.evaluate.audit import audit
+    from kickverify.evaluate.bound import margins
+    from kickverify.evaluate.impact import impact_figures
+    from kickverify.sim.replay import replay
+
+    kicks, modes = check_kicks(kicks, modes)
+    say = progress or _quiet
+    chain = Chain(robot=robot, spec=spec, kicks=kicks)
+    for kick in kicks:
+        kind = KICK_KINDS[kick]
+        tr = _stage(chain, kind.stage, say, lambda k=kind: k.make(chain, say))
+        if tr is not None:
+            chain.trajectories[kick] = tr
+    for kick, tr in chain.trajectories.items():
+        chain.audits[kick] = audit(robot, tr)
+        chain.impacts[kick] = impact_figures(robot, tr, spec)
+    if not robot.floating and "standing" in modes:
+        chain.skipped["replay standing"] = f"robot {robot.name} has a fixed base: no standing replay"
+        modes = tuple(m for m in modes if m != "standing")
+    for kick, tr in chain.trajectories.items():
+        for mode in modes:
+            r = _stage(chain, f"replay {kick} {mode}", say, lambda t=tr, m=mode: replay(robot, t, m, spec=spec))
+            if r is not None:
+                chain.replays[(kick, mode)] = r
+    optima = {o: s for o, s in chain.solutions.items()
+              if o in BOUND_OBJECTIVES and (o, "fixed-trunk") in chain.replays}
+    if ("analytic", "fixed-trunk") in chain.replays and optima:
+        chain.bound = margins(optima, {o: chain.replays[(o, "fixed-trunk")] for o in optima},
+                              [("analytic", chain.replays[("analytic", "fixed-trunk")])])
+    return chain
+
+
+def compare_kicks(robot, spec, kicks=KICKS, modes=MODES, progress=None) -> dict:
+    """The content of ``results.json`` for one robot and spec (without the report's own
+    ``figures`` list and figure timing): see the module docstring."""
+    return results_json(run_chain(robot, spec, kicks, modes, progress), robot.summary())
+
+
+# ------------------------------------------------------------------------------------ numbers
+def _num(x):
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def summary_rows(chain: Chain) -> list[dict]:
+    """The summary table: one row per figure, a value per kick, the ratio analytic/optimal."""
+    rows = []
+
+    def add(key, label, unit, per_kick, optimal_kick, better="higher"):
+        values = {k: _num(per_kick(k)) for k in chain.trajectories}
+        a, o = values.get("analytic"), values.get(optimal_kick)
+        ratio = a / o if (a is not None and o not in (None, 0.0)) else None
+        rows.append(dict(key=key, label=label, unit=unit, values=values, optimal=optimal_kick, ratio=ratio,
+                         better=better))
+
+    imp = chain.impacts
+    r = chain.replays
+    from kickverify.evaluate.bound import replayed_figures
+
+    def replayed(k, mode, figure):
+        return replayed_figures(r[(k, mode)])[figure] if (k, mode) in r else None
+
+    # headline: how far and how fast the ball goes, each against the optimum of that same figure
+    for mode in MODES:
+        add(f"kick_distance_{mode}", f"ball distance along the kick, replay {mode}", "m",
+            lambda k, m=mode: replayed(k, m, "distance"), "distance")
+    add("distance_model", "ball distance along the kick, closed form from the impact model", "m",
+        lambda k: imp[k].distance, "distance")
+    for mode in MODES:
+        add(f"ball_speed_{mode}", f"ball launch speed along the kick, replay {mode}", "m/s",
+            lambda k, m=mode: replayed(k, m, "ball-speed"), "ball-speed")
+    add("ball_exit_speed", "ball exit speed along the kick (impact model)", "m/s", lambda k: imp[k].ball_exit_speed, "ball-speed")
+    add("impact_foot_speed", "impact foot speed (plan)", "m/s", lambda k: chain.trajectories[k].impact_foot_speed, "foot-speed")
+    add("impact_foot_speed_fixed-trunk", "impact foot speed, replay fixed-trunk", "m/s",
+        lambda k: replayed(k, "fixed-trunk", "foot-speed"), "foot-speed")
+    add("effective_mass", "leg effective mass at the contact", "kg", lambda k: imp[k].effective_mass, "ball-speed")
+    for mode in MODES:
+        add(f"ball_launch_elevation_{mode}", f"ball launch elevation, replay {mode}", "deg",
+            lambda k, m=mode: r[(k, m)].ball_launch_elevation_deg if (k, m) in r else None, "distance")
+    add("t_impact", "time to impact", "s", lambda k: chain.trajectories[k].impact_time, "foot-speed", "lower")
+    add("t_kick", "kick time t_k", "s", lambda k: chain.trajectories[k].t[-1], "foot-speed", "lower")
+    add("f_gait", "gait frequency f_g = 1/t_k", "Hz", lambda k: 1.0 / chain.trajectories[k].t[-1], "foot-speed")
+    add("max_torque_over_envelope", "peak torque over the envelope", "-", lambda k: chain.audits[k].max_usage, "foot-speed",
+        "lower")
+    add("feasible", "within every limit (audit)", "bool", lambda k: float(chain.audits[k].feasible), "foot-speed")
+    for mode in MODES:
+        add(f"fell_{mode}", f"robot fell, replay {mode}", "bool",
+            lambda k, m=mode: float(chain.replays[(k, m)].fell) if (k, m) in chain.replays else None, "foot-speed",
+            "lower")
+    return rows
+
+
+def findings(chain: Chain) -> list[str]:
+    """Where the analytic design loses to the optimum, named from the numbers."""
+    out = replay_notes(chain)
+    a = chain.analytic
+    if a is None and "analytic" not in chain.kicks:
+        return out
+    if a is None:
+        return [f"The analytic kick could not be built for this spec: {chain.skipped.get('analytic')}"] + out
+    f = a.figures()
+    au = chain.audits["analytic"]
+    opt = chain.solutions.get("foot-speed")
+    if not au.feasible:
+        fails = [c for c in au.failed()]
+        worst = "; ".join(c.detail if c.name.startswith(("envelope", "speed")) else f"{c.name}: {c.detail}"
+                          for c in fails[:4])
+        out.append(f"**Feasibility.** The analytic kick breaks {len(fails)} limit(s): "
+                   + ", ".join(c.name for c in fails) + f". Worst: {worst}.")
+    else:
+        out.append("**Feasibility.** The analytic kick stays within every torque, speed and joint limit.")
+    from kickverify.analytic.joint import hip_envelope
+
+    hip_torque_at_rest = hip_envelope(chain.robot.leg_model())[1](0.0)
+    out.append(f"**Torque falling with speed.** The paper holds τ_h constant up to ω_k. On the envelope, "
+               f"τ_h = {f['torque_hip']:.1f} N m is all the hip has left at ω_k = {f['omega_kick']:.2f} rad/s "
+               f"({f['omega_kick'] / f['omega_max']:.0%} of the no-load speed {f['omega_max']:.2f} rad/s), although at rest it "
+               f"could give {hip_torque_at_rest:.1f} N m. "
+               + (f"The optimum uses the whole envelope (peak {chain.audits['foot-speed'].max_usage:.0%} of what it allows) "
+                  f"and reaches the ball in {opt.t_impact:.3f} s against the analytic {f['t_impact']:.3f} s."
+                  if opt else ""))
+    i5, ifull, ilinks = f["inertia_leg_five_mass"], f["inertia_leg_full"], f["inertia_leg_links"]
+    out.append(f"**Inertia approximation.** The five-mass model gives I_l = {i5:.3f} kg m², the full rigid-body model "
+               f"{ilinks:.3f} kg m² (links) and {ifull:.3f} kg m² with the reflected rotor inertia the hip must also "
+               f"accelerate: with the five-mass value α_k would be {ifull / i5 - 1:+.0%} off, and t_sw = ω_k/α_k with it.")
+    if opt is not None and chain.robot.kick.knee:
+        leg = chain.robot.leg_model()
+        k_i = leg.index(leg.knee)
+        h_i = leg.index(leg.hip_pitch)
+        import numpy as np
+
+        ta, to = chain.trajectories["analytic"], opt.trajectory
+        va = np.array([np.interp(ta.impact_time, ta.t, ta.v[:, j]) for j in range(leg.nq)])
+        vo = np.array([np.interp(to.impact_time, to.t, to.v[:, j]) for j in range(leg.nq)])
+        out.append(f"**The knee.** At impact the analytic kick moves the hip at {va[h_i]:+.2f} rad/s and the knee at "
+                   f"{va[k_i]:+.2f} rad/s (the knee motion is only what the eq-(10) foot path forces on the IK); the optimum "
+                   f"moves them at {vo[h_i]:+.2f} and {vo[k_i]:+.2f} rad/s. Foot speed: analytic "
+                   f"{ta.impact_foot_speed:.2f} m/s, optimum {to.impact_foot_speed:.2f} m/s "
+                   f"(ratio {ta.impact_foot_speed / to.impact_foot_speed:.3f}).")
+    ft, st = chain.replays.get(("analytic", "fixed-trunk")), chain.replays.get(("analytic", "standing"))
+    if ft is not None and st is not None:
+        loss = 1 - st.kick_distance_m / ft.kick_distance_m if ft.kick_distance_m else float("nan")
+        out.append(f"**Balance.** Standing on one leg instead of a fixed trunk, the analytic kick sends the ball "
+                   f"{st.kick_distance_m:.2f} m instead of {ft.kick_distance_m:.2f} m ({loss:+.0%} lost); the robot "
+                   f"{'fell' if st.fell else 'did not fall'} (tilt up to {st.max_trunk_tilt_deg:.1f}°, support foot slip "
+                   f"{st.support_slip_m * 1000:.1f} mm).")
+    if chain.bound:
+        parts, gaps = [], []
+        labels = {"foot-speed": "impact foot speed", "ball-speed": "ball speed along the kick", "distance": "distance"}
+        for o, m in chain.bound.items():
+            if m.get("best") is None:
+                continue
+            parts.append(f"{labels[o]} {m['best']:.3f} against the optimum's {m['optimum_replayed']:.3f} replayed "
+                         f"({m['margin_over_replayed_optimum']:+.1%}) and {m['optimum_planned']:.3f} planned "
+                         f"({m['margin_over_plan']:+.1%})")
+            gaps.append(f"{labels[o]} {m['plan_to_replay']:+.1%}")
+        beaten = [o for o, m in chain.bound.items() if m.get("best") is not None
+                  and max(m["margin_over_replayed_optimum"], m["margin_over_plan"]) > 0.01]
+        out.append("**The optimum as an upper bound.** Replayed with the trunk fixed, the analytic kick reaches "
+                   + "; ".join(parts) + ". "
+                   + ("It beats no optimum by more than 1 %." if not beaten else
+                      f"It beats the optimum of {', '.join(beaten)} by more than 1 %: see the modelling gap.")
+                   + " The optima's own replays differ from their plans by " + ", ".join(gaps)
+                   + ": the plan's impact model treats the leg as a passive inertia during the ball's 10 ms on the "
+                   "foot, while in MuJoCo the actuators keep pushing (replayed with them off during the contact, "
+                   "`passive_contact`, the optima's ball speed and distance come within 0.1 % and 0.5 % of their "
+                   "plans: bench/README.md).")
+    ball = chain.solutions.get("ball-speed")
+    if ball is not None:
+        ia = chain.impacts["analytic"]
+        out.append(f"**Impulse, not foot speed.** The ball leaves along the contact normal n at v_n (1+e) M_eff/(M_eff+m_b), of which n·d goes along the kick: the analytic kick meets "
+                   f"the ball with M_eff = {ia.effective_mass:.2f} kg, the ball-speed optimum with "
+                   f"{ball.effective_mass:.2f} kg; model exit speeds {ia.ball_exit_speed:.2f} against "
+                   f"{ball.ball_exit_speed:.2f} m/s (ratio {ia.ball_exit_speed / ball.ball_exit_speed:.3f}).")
+    return out
+
+
+def replay_notes(chain: Chain) -> list[str]:
+    """Replays whose numbers do not describe the planned kick, and why."""
+    out = []
+    for (kick, mode), r in chain.replays.items():
+        if r.ball_contacts == 0:
+            out.append(f"**Replay {kick}, {mode}.** The foot never touched the ball in MuJoCo (planned impact at "
+                       f"{r.trajectory_impact_time:.3f} s): check the robot's collision shapes at the contact frame.")
+        elif math.isfinite(r.impact_time) and r.impact_time < 0:
+            out.append(f"**Replay {kick}, {mode}.** The robot touched the ball {-r.impact_time:.3f} s before the kick "
+                       "started (while shifting its weight), so the kick's figures do not describe this replay.")
+        if r.fell:
+            out.append(f"**Replay {kick}, {mode}.** The robot fell (lowest trunk height {r.min_trunk_height:.2f} m, "
+                       f"tilt up to {r.max_trunk_tilt_deg:.0f}°).")
+    return out
+
+
+def results_json(chain: Chain, summary: dict) -> dict:
+    def traj_info(tr):
+        return dict(source=tr.source, samples=len(tr.t), duration_s=float(tr.t[-1]), impact_time=tr.impact_time,
+                    impact_foot_speed=tr.impact_foot_speed)
+
+    data = dict(
+        schema_version=SCHEMA_VERSION,
+        versions=_versions(),
+        robot=summary,
+        spec=chain.spec.to_dict(),
+        skipped=dict(chain.skipped),
+        timings_s={k: round(v, 3) for k, v in chain.timings.items()},
+        analytic=({k: v for k, v in chain.analytic.figures().items()} if chain.analytic else None),
+        ocp={o: dict(s.stats.to_dict(), impact_foot_speed=s.impact_foot_speed, ball_exit_speed=s.ball_exit_speed,
+                     distance=s.distance, launch_velocity=s.launch_velocity, edge_offset=s.edge_offset,
+                     effective_mass=s.effective_mass, t_impact=s.t_impact, t_kick=s.t_kick, starts=s.starts,
+                     starts_agreed=sum(bool(x["agreed"]) for x in s.starts))
+             for o, s in chain.solutions.items()},
+        trajectories={k: traj_info(t) for k, t in chain.trajectories.items()},
+        audits={k: a.to_dict() for k, a in chain.audits.items()},
+        upper_bound=chain.bound,
+        impacts={k: dict(effective_mass=i.effective_mass, ball_exit_speed=i.ball_exit_speed, distance=i.distance,
+                         normal_speed=i.normal_speed, foot_speed_kick=i.foot_speed_kick, gap_m=i.gap)
+                 for k, i in chain.impacts.items()},
+        replays={f"{k}/{m}": r.to_dict() for (k, m), r in chain.replays.items()},
+        summary=summary_rows(chain),
+        findings=findings(chain),
+    )
+    return _clean(data)
+
+
+def _versions() -> dict:
+    """The versions that made the numbers (the bridge is compiled against pin and casadi)."""
+    import casadi
+    import mujoco
+    import numpy
+    import pinocchio
+
+    import kickverify
+
+    return dict(kickverify=kickverify.__version__, pinocchio=pinocchio.__version__, casadi=casadi.__version__,
+                mujoco=mujoco.__version__, numpy=numpy.__version__)
+
+
+def _clean(x):
+    """JSON-safe: numpy to lists/floats, non-finite floats to None."""
+    import numpy as np
+
+    if isinstance(x, dict):
+        return {str(k): _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _clean(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return _num(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x

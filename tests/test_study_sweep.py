@@ -1,0 +1,283 @@
+"""kickverify sweep: sweep files, a real sweep on a local Ray instance killed and resumed, and a
+local instance that listens on loopback only."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from kickverify.errors import SpecError
+from kickverify.study.sweepfile import load_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = """
+[sweep]
+name = "resume"
+kicks = ["analytic"]
+modes = ["fixed-trunk"]
+samples = 12
+seed = 3
+[grid]
+spec.theta_ext = [0.0, 0.2]
+[random]
+error.ball_x = { uniform = [-0.02, 0.02] }
+error.timing = { uniform = [-0.02, 0.02] }
+"""
+
+
+def cli(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "kickverify.cli", *map(str, args)], capture_output=True, text=True,
+                          timeout=600, **kw)
+
+
+BAD = {
+    "unknown_field": "[sweep]\nkicks = ['analytic']\nspeed = 3\n",
+    "unknown_table": "[sweep]\n[extras]\nx = 1\n",
+    "unknown_variable": "[sweep]\n[grid]\nspec.ball_speed = [1.0]\n",
+    "unknown_group": "[sweep]\n[grid]\nos.system = [1.0]\n",
+    "empty_list": "[sweep]\n[grid]\nspec.theta_ext = []\n",
+    "empty_linspace": "[sweep]\n[grid]\nspec.ball_distance = { from = 0.3, to = 0.2, num = 3 }\n",
+    "zero_num": "[sweep]\n[grid]\nspec.ball_distance = { from = 0.2, to = 0.3, num = 0 }\n",
+    "empty_uniform": "[sweep]\nseed = 1\n[random]\nerror.timing = { uniform = [0.03, -0.03] }\n",
+    "negative_samples": "[sweep]\nsamples = -4\nseed = 1\n[random]\nerror.timing = { uniform = [-0.03, 0.03] }\n",
+    "no_seed": "[sweep]\nsamples = 4\n[random]\nerror.timing = { uniform = [-0.03, 0.03] }\n",
+    "samples_without_random": "[sweep]\nsamples = 4\n",
+    "unknown_kick": "[sweep]\nkicks = ['bicycle']\n",
+    "unknown_mode": "[sweep]\nmodes = ['flying']\n",
+    "code_as_value": "[sweep]\n[grid]\nspec.theta_ext = [\"__import__('os').system('touch {tmp}/pwned')\"]\n",
+    "bad_spec_point": "[sweep]\n[grid]\nspec.ball_distance = [0.05]\n",
+    "negative_scale": "[sweep]\n[grid]\nrobot.rotor_inertia_scale = [-1.0]\n",
+    "malformed": "[sweep\nrobot = ",
+    "missing_robot": "[sweep]\nrobot = 'no_such_robot.toml'\n",
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD))
+def test_bad_sweep_file(name, tmp_path):
+    f = tmp_path / f"{name}.toml"
+    f.write_text(BAD[name].replace("{tmp}", str(tmp_path)))
+    r = cli("sweep", f, "--out", tmp_path / "out")
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("kickverify: error:") and "Traceback" not in r.stderr
+    assert not (tmp_path / "out").exists() and not (tmp_path / "pwned").exists()
+
+
+def test_missing_file_and_bad_workers(tmp_path):
+    r = cli("sweep", tmp_path / "none.toml", "--out", tmp_path / "out")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    f = tmp_path / "s.toml"
+    f.write_text("[sweep]\n")
+    r = cli("sweep", f, "--out", tmp_path / "out", "--workers", "0")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+def test_runs_are_deterministic(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text(SMALL)
+    a, b = load_sweep(f).runs(), load_sweep(f).runs()
+    assert [r.run_id for r in a] == [r.run_id for r in b] and len(a) == 24 == len({r.run_id for r in a})
+    assert [r.values for r in a] == [r.values for r in b]
+    # common random numbers: every grid point sees the same draws
+    by_point = {}
+    for r in a:
+        by_point.setdefault(r.point, []).append((r.values["error.ball_x"], r.values["error.timing"]))
+    assert by_point[0] == by_point[1]
+    # another seed, other draws; a variable added changes no other's draws
+    f.write_text(SMALL.replace("seed = 3", "seed = 4"))
+    assert [r.values["error.ball_x"] for r in load_sweep(f).runs()] != [r.values["error.ball_x"] for r in a]
+    f.write_text(SMALL + "error.ball_y = { normal = [0.0, 0.01] }\n")
+    assert [r.values["error.ball_x"] for r in load_sweep(f).runs()] == [r.values["error.ball_x"] for r in a]
+
+
+def test_examples_load():
+    for f in sorted((ROOT / "examples" / "sweeps").glob("*.toml")):
+        sweep = load_sweep(f)
+        assert sweep.runs(), f
+    smoke = load_sweep(ROOT / "examples" / "sweeps" / "smoke.toml")
+    assert len(smoke.runs()) <= 16 and set(smoke.modes) == {"fixed-trunk"}
+
+
+def test_a_file_that_is_not_toml_data(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text("[sweep]\nrobot = 'op2x'\nkicks = 'analytic'\n")
+    with pytest.raises(SpecError):
+        load_sweep(f)
+
+
+def _listening_sockets_of(pids) -> list[str]:
+    """Local addresses of the TCP sockets in LISTEN state that the processes ``pids`` hold."""
+    inodes = set()
+    for pid in pids:
+        try:
+            for fd in os.listdir(f"/proc/{pid}/fd"):
+                link = os.readlink(f"/proc/{pid}/fd/{fd}")
+                if link.startswith("socket:["):
+                    inodes.add(link[8:-1])
+        except OSError:
+            continue
+    out = []
+    for table, v6 in (("/proc/net/tcp", False), ("/proc/net/tcp6", True)):
+        for line in Path(table).read_text().splitlines()[1:]:
+            parts = line.split()
+            if parts[3] != "0A" or parts[9] not in inodes:  # 0A: LISTEN
+                continue
+            hexaddr = parts[1].split(":")[0]
+            if v6:
+                words = [hexaddr[i:i + 8] for i in range(0, 32, 8)]
+                raw = b"".join(bytes.fromhex(w)[::-1] for w in words)
+                import ipaddress
+
+                addr = ipaddress.IPv6Address(raw)
+                out.append(str(addr.ipv4_mapped) if addr.ipv4_mapped else str(addr))
+            else:
+                out.append(".".join(str(b) for b in bytes.fromhex(hexaddr)[::-1]))
+    return out
+
+
+def _descendants(root: int) -> list[int]:
+    children = {}
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                ppid = int(Path(f"/proc/{d}/stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(d))
+    out, todo = [], [root]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        todo += children.get(p, [])
+    return out
+
+
+def test_local_instance_listens_on_loopback_only():
+    from kickverify.study.sweep import start_ray
+
+    ray = start_ray(None, 1)
+    try:
+        @ray.remote
+        def pid():
+            return os.getpid()
+
+        ray.get(pid.remote())  # a worker is up
+        addrs = _listening_sockets_of(_descendants(os.getpid()))
+        assert len(addrs) >= 3, addrs  # GCS, raylet, workers, ...
+        assert all(a in ("127.0.0.1", "::1") for a in addrs), addrs
+        assert ray.util.get_node_ip_address() == "127.0.0.1"
+    finally:
+        ray.shutdown()
+
+
+def _results(out):
+    import pyarrow.parquet as pq
+
+    return pq.read_table(out / "results.parquet").to_pylist() if (out / "results.parquet").exists() else []
+
+
+def _part_rows(out):
+    import pyarrow.parquet as pq
+
+    return sum(pq.read_table(p).num_rows for p in (out / "parts").glob("*.parquet")) if (out / "parts").exists() else 0
+
+
+def _start(f, out):
+    return subprocess.Popen([sys.executable, "-m", "kickverify.cli", "sweep", str(f), "--out", str(out), "--workers", "2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+
+
+def _wait_for_rows(proc, out, n, timeout=240):
+    t0 = time.monotonic()
+    while _part_rows(out) < n:
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() - t0 < timeout
+        time.sleep(0.05)
+
+
+def test_sweep_killed_and_resumed(tmp_path):
+    f = tmp_path / "resume.toml"
+    f.write_text(SMALL)
+    out = tmp_path / "out"
+    ids = [r.run_id for r in load_sweep(f).runs()]
+
+    # 1. Ctrl-C part-way: exit 130, what finished is in results.parquet
+    proc = _start(f, out)
+    try:
+        _wait_for_rows(proc, out, 1)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        _kill_group(proc)
+    assert proc.returncode == 130, err
+    first = _results(out)
+    assert 0 < len(first) < len(ids)
+    assert len({r["run_id"] for r in first}) == len(first)
+
+    # 2. killed outright (SIGKILL, the driver and its Ray processes) part-way through the rest
+    proc = _start(f, out)
+    try:
+        _wait_for_rows(proc, out, len(first) + 1)
+    finally:
+        _kill_group(proc)
+    import pyarrow.parquet as pq
+
+    for part in (out / "parts").glob("*.parquet"):  # every part a whole file (atomic writes)
+        assert pq.read_table(part).num_rows >= 1
+
+    # 3. the same command again finishes it: every run once, nothing lost, nothing duplicated
+    r = cli("sweep", f, "--out", out, "--workers", "2")
+    assert r.returncode == 0, r.stderr
+    rows = _results(out)
+    assert sorted(x["run_id"] for x in rows) == sorted(ids)
+    assert [x["index"] for x in rows] == list(range(len(ids)))
+    assert all(x["status"] == "ok" for x in rows), [x["error"] for x in rows if x["status"] != "ok"]
+    before = {x["run_id"]: x for x in first}
+    for x in rows:  # the runs of the first attempt were kept, not run again
+        if x["run_id"] in before:
+            assert x == before[x["run_id"]]
+    assert not (out / "parts").exists()
+    assert (out / "summary.json").exists() and (out / "figures" / "distance_distributions.png").exists()
+    assert [p.name for p in out.iterdir() if p.name.startswith(".")] == []  # no temporary files left
+
+    # 4. a finished sweep runs nothing
+    r = cli("sweep", f, "--out", out, "--workers", "2")
+    assert r.returncode == 0 and "(0 run now, 24 already" in r.stdout, r.stdout
+    assert _results(out) == rows
+
+    import json
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["runs"]["total"] == 24 and summary["runs"]["failed"] == 0
+    assert summary["groups"]["analytic/fixed-trunk"]["distance"]["n"] == 24
+    assert "error.timing" in summary["sensitivity"]["analytic/fixed-trunk"]
+
+
+def _kill_group(proc):
+    """SIGKILL the process group this test started (the sweep's driver and its local Ray)."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    proc.wait(timeout=60)
+
+
+def test_a_crashing_worker_is_retried_once_then_recorded(tmp_path):
+    """The worker process dies on one run (fault injection): Ray runs it once more, it dies again,
+    and the run is recorded as crashed; the other runs are done and the sweep exits 0."""
+    from kickverify.study.sweep import CRASH_ENV
+
+    f = tmp_path / "crash.toml"
+    f.write_text("[sweep]\nkicks = ['analytic']\n[grid]\nspec.theta_ext = [0.0, 0.1, 0.2, 0.3]\n")
+    victim = load_sweep(f).runs()[1].run_id
+    r = cli("sweep", f, "--out", tmp_path / "out", "--workers", "2", env=dict(os.environ, **{CRASH_ENV: victim}))
+    assert r.returncode == 0, r.stderr
+    rows = {x["run_id"]: x for x in _results(tmp_path / "out")}
+    assert len(rows) == 4
+    assert rows[victim]["status"] == "error" and "died twice" in rows[victim]["error"] and rows[victim]["attempts"] == 2
+    assert all(x["status"] == "ok" for k, x in rows.items() if k != victim)
+    assert "1 failed" in r.stdout
