@@ -187,8 +187,13 @@ def _part_rows(out):
 
 
 def _start(f, out):
+    """The sweep in a process group of its own, each run slowed by 0.4 s (DELAY_ENV) so that the
+    signals below land part-way through however fast the machine is."""
+    from kickverify.study.sweep import DELAY_ENV
+
     return subprocess.Popen([sys.executable, "-m", "kickverify.cli", "sweep", str(f), "--out", str(out), "--workers", "2"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            env=dict(os.environ, **{DELAY_ENV: "0.4"}))
 
 
 def _wait_for_rows(proc, out, n, timeout=240):

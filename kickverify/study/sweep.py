@@ -238,12 +238,24 @@ CRASH_ENV = "KICKVERIFY_SWEEP_CRASH_RUN"
 id dies (os._exit) instead of running it. An environment variable of the caller, never a sweep file."""
 
 
+DELAY_ENV = "KICKVERIFY_SWEEP_RUN_DELAY_S"
+"""For the tests of interruption: each run first waits this many seconds, so that a signal sent
+part-way through a small sweep lands while runs are still going. An environment variable of the
+caller, never a sweep file."""
+
+
 def run_chunk(runs: list[dict], robot_name: str) -> list[dict]:
     """The remote task: runs of one plan, one after the other in this worker process."""
     crash = os.environ.get(CRASH_ENV)
     if crash and any(r["run_id"] == crash for r in runs):
         os._exit(17)
-    return [run_one(Run(**r), robot_name) for r in runs]
+    delay = float(os.environ.get(DELAY_ENV, "0") or 0)
+    out = []
+    for r in runs:
+        if delay > 0:
+            time.sleep(delay)
+        out.append(run_one(Run(**r), robot_name))
+    return out
 
 
 # ------------------------------------------------------------------------------------ storage
