@@ -1,14 +1,37 @@
-"""Writing output without leaving half-written files behind."""
+"""Reading input files with one-line errors, and writing output without leaving half-written files behind."""
 
 from __future__ import annotations
 
 import os
 import shutil
+import sys
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
 from kickverify.errors import OutputError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+
+def read_toml(path: str | os.PathLike, error: type, what: str) -> dict:
+    """The TOML file ``path`` as a dict; ``error`` (a KickverifyError class) with one line naming
+    the problem when it is missing, a directory, unreadable or malformed (``what``: the kind of
+    file, for the message)."""
+    path = Path(path)
+    if not path.exists():
+        raise error(f"{what} file {path} not found; give the path of a {what} TOML file")
+    if path.is_dir():
+        raise error(f"{what} file {path} is a directory: give the path of a {what} TOML file")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{path}: malformed TOML ({exc}); fix the syntax") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"{path}: cannot read ({exc})") from None
 
 
 def check_writable_dir(out: str | os.PathLike) -> Path:

@@ -8,16 +8,12 @@ override the file, which overrides the robot's defaults.
 from __future__ import annotations
 
 import math
-import sys
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
 from kickverify.errors import SpecError
+from kickverify.io import read_toml
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 
 RATE_MIN_HZ = 100.0
@@ -88,12 +84,7 @@ def load_spec(path: str | Path | None) -> KickSpec:
     if path is None:
         return KickSpec()
     path = Path(path)
-    if not path.is_file():
-        raise SpecError(f"spec file {path} not found; give the path of a spec TOML file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{path}: malformed TOML ({exc})") from None
+    data = read_toml(path, SpecError, "spec")
     table = data.get("kick", data)
     known = {f.name for f in fields(KickSpec)}
     unknown = sorted(set(table) - known)

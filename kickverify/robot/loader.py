@@ -8,19 +8,15 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 
+from kickverify.io import read_toml
 from kickverify.errors import RobotFileError
 from kickverify.robot.model import Actuator, KickLeg, RobotModel
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 BUILTIN = {"op2x": Path(__file__).resolve().parent / "op2x" / "op2x.toml"}
 
@@ -38,13 +34,7 @@ def load_robot(name_or_path: str | os.PathLike = "op2x") -> RobotModel:
         raise RobotFileError(f"robot file {key} not found ({hint}, or give the path of a robot TOML file)")
     if path.is_dir():
         raise RobotFileError(f"robot file {path} is a directory: give the path of a robot TOML file")
-    try:
-        spec = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotFileError(f"{path}: malformed TOML ({exc}); fix the syntax") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotFileError(f"{path}: cannot read ({exc})") from None
-    return _build(path, spec)
+    return _build(path, read_toml(path, RobotFileError, "robot"))
 
 
 # ---------------------------------------------------------------------------------------------

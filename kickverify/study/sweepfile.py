@@ -41,22 +41,18 @@ import hashlib
 import itertools
 import json
 import math
-import sys
 import zlib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
+from kickverify.io import read_toml
 from kickverify.errors import SpecError
 from kickverify.spec import KickSpec, load_spec
 from kickverify.study.compare import check_kicks
 from kickverify.study.perturb import ERROR_DEFAULTS, ROBOT_DEFAULTS
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 SWEEP_KEYS = ("robot", "spec", "kicks", "modes", "samples", "seed", "name")
 TABLES = ("sweep", "base", "grid", "random")
@@ -226,14 +222,7 @@ def _distribution(path, name, v) -> tuple:
 def load_sweep(path) -> Sweep:
     """Read and check a sweep file; SpecError with one line naming the problem otherwise."""
     path = Path(path)
-    if not path.is_file():
-        raise SpecError(f"sweep file {path} not found; give the path of a sweep TOML file")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{path}: malformed TOML ({exc})") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SpecError(f"{path}: cannot read ({exc})") from None
+    data = read_toml(path, SpecError, "sweep")
     for t in data:
         if t not in TABLES:
             raise SpecError(f"{path}: unknown table or field {t!r}; a sweep file has [{'], ['.join(TABLES)}]")
