@@ -193,7 +193,14 @@ def _start(f, out):
 
     return subprocess.Popen([sys.executable, "-m", "kickverify.cli", "sweep", str(f), "--out", str(out), "--workers", "2"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
-                            env=dict(os.environ, **{DELAY_ENV: "0.4"}))
+                            env=dict(os.environ, **{DELAY_ENV: "0.4"}), preexec_fn=_default_sigint)
+
+
+def _default_sigint():
+    """A test run started in the background by a non-interactive shell (a CI job) has SIGINT
+    ignored, and a child inherits that: give the sweep the default disposition, as an interactive
+    user's Ctrl-C finds it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _wait_for_rows(proc, out, n, timeout=240):
