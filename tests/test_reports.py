@@ -58,6 +58,8 @@ def test_report_content(report):
     assert set(data["ocp"]) == {"foot-speed", "ball-speed", "distance"}
     assert set(data["upper_bound"]) == {"foot-speed", "ball-speed", "distance"}
     assert "The optimum as an upper bound" in " ".join(data["findings"])
+    assert "The improved design" in " ".join(data["findings"])
+    assert {"improved/fixed-trunk", "improved/standing"} <= set(data["replays"]) and data["audits"]["improved"]["feasible"]
     assert {"analytic/fixed-trunk", "analytic/standing", "foot-speed/fixed-trunk", "ball-speed/standing"} <= set(data["replays"])
     md = (report / "report.md").read_text()
     assert "## Where the analytic design loses" in md and "Inertia approximation" in md

@@ -18,7 +18,8 @@ from kickverify.task.actuator import envelope_bounds  # noqa: E402
 
 PHASE_COLOURS = {"prepare": "#dbe9f6", "swing": "#fde2c8", "continue": "#e2f3d9", "return": "#eadcf2"}
 KICK_STYLES = {"analytic": dict(color="#1f77b4", ls="-"), "foot-speed": dict(color="#d62728", ls="--"),
-               "ball-speed": dict(color="#2ca02c", ls=":"), "distance": dict(color="#9467bd", ls="-.")}
+               "ball-speed": dict(color="#2ca02c", ls=":"), "distance": dict(color="#9467bd", ls="-."),
+               "improved": dict(color="#ff7f0e", ls="-")}
 DPI = 110
 
 

@@ -45,14 +45,18 @@ def _fmt(value, unit):
 
 
 def summary_table(rows) -> list[list[str]]:
-    head = ["figure", "unit", "analytic", "optimal: foot-speed", "optimal: ball-speed", "optimal: distance",
-            "analytic / optimal"]
+    head = ["figure", "unit", "analytic (paper)", "improved design", "optimal: foot-speed", "optimal: ball-speed",
+            "optimal: distance", "analytic / optimal", "improved / optimal"]
     table = [head]
     for r in rows:
         v = r["values"]
         ratio = "–" if r["ratio"] is None or r["unit"] == "bool" else f"{r['ratio']:.3f} (vs {r['optimal']})"
-        table.append([r["label"], r["unit"], _fmt(v.get("analytic"), r["unit"]), _fmt(v.get("foot-speed"), r["unit"]),
-                      _fmt(v.get("ball-speed"), r["unit"]), _fmt(v.get("distance"), r["unit"]), ratio])
+        imp, opt = v.get("improved"), v.get(r["optimal"])
+        ratio_imp = ("–" if imp is None or opt in (None, 0.0) or r["unit"] == "bool"
+                     else f"{imp / opt:.3f} (vs {r['optimal']})")
+        table.append([r["label"], r["unit"], _fmt(v.get("analytic"), r["unit"]), _fmt(imp, r["unit"]),
+                      _fmt(v.get("foot-speed"), r["unit"]), _fmt(v.get("ball-speed"), r["unit"]),
+                      _fmt(v.get("distance"), r["unit"]), ratio, ratio_imp])
     return table
 
 

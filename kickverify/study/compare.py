@@ -25,8 +25,10 @@ SCHEMA_VERSION = 3
 ANALYTIC = "analytic"
 OBJECTIVES = ("foot-speed", "ball-speed", "distance")
 """The OCP objectives the report compares the analytic kick with."""
-KICKS = (ANALYTIC,) + OBJECTIVES
-"""The kicks of the report, in the order they are made (a later optimum may start from an earlier one)."""
+IMPROVED = "improved"
+KICKS = (ANALYTIC, IMPROVED) + OBJECTIVES
+"""The kicks of the report, in the order they are made (a later optimum may start from an earlier one):
+the paper's design, the improved design (analytic.improved) and the optima."""
 MODES = ("fixed-trunk", "standing")
 BOUND_OBJECTIVES = ("foot-speed", "ball-speed", "distance")
 """Objectives whose figure a replay also measures (evaluate.bound), so the analytic kick can be
@@ -77,6 +79,13 @@ def _make_analytic(chain: Chain, say):
     return chain.analytic.trajectory
 
 
+def _make_improved(chain: Chain, say):
+    """The improved closed-form design (analytic.improved)."""
+    from kickverify.analytic.improved import generate
+
+    return generate(chain.robot, chain.spec).trajectory
+
+
 def _make_optimum(objective: str):
     """The OCP optimum of ``objective`` from every start (ocp.STARTS); a foot-speed optimum the
     chain already has is the third start of the others."""
@@ -102,6 +111,7 @@ class KickKind:
 
 KICK_KINDS = {
     ANALYTIC: KickKind("analytic", _make_analytic),
+    IMPROVED: KickKind("analytic improved", _make_improved),
     **{o: KickKind(f"ocp {o}", _make_optimum(o)) for o in ("foot-speed", "ball-speed", "distance", "min-time")},
 }
 """Every kick the chain can make, by name. A new kind of kick (say an optimum standing on one leg)
@@ -296,6 +306,23 @@ def findings(chain: Chain) -> list[str]:
                    "foot, while in MuJoCo the actuators keep pushing (replayed with them off during the contact, "
                    "`passive_contact`, the optima's ball speed and distance come within 0.1 % and 0.5 % of their "
                    "plans: bench/README.md).")
+    ri = chain.replays.get((IMPROVED, "fixed-trunk"))
+    if ri is not None and IMPROVED in chain.audits:
+        from kickverify.evaluate.bound import replayed_figures
+
+        fi = replayed_figures(ri)
+        parts = []
+        for objective, label, unit in (("ball-speed", "ball speed along the kick", "m/s"), ("distance", "distance", "m"),
+                                       ("foot-speed", "impact foot speed", "m/s")):
+            ro = chain.replays.get((objective, "fixed-trunk"))
+            if ro is not None:
+                best = replayed_figures(ro)[objective]
+                parts.append(f"{label} {fi[objective]:.3f} {unit} ({fi[objective] / best:.3f} of the {objective} optimum's "
+                             f"{best:.3f})")
+        ok = chain.audits[IMPROVED].feasible
+        out.append(f"**The improved design** (envelope swing law, the leg's own path, impact placed by the impact "
+                   f"model: README \"The improved design\") is {'within every limit' if ok else 'NOT within every limit'}"
+                   + (f"; replayed with the trunk fixed it reaches " + "; ".join(parts) if parts else "") + ".")
     ball = chain.solutions.get("ball-speed")
     if ball is not None:
         ia = chain.impacts["analytic"]
