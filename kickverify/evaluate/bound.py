@@ -42,8 +42,10 @@ def replayed_figures(result) -> dict:
 
 
 def planned_figure(solution, objective) -> float:
-    return {"foot-speed": solution.impact_foot_speed, "ball-speed": solution.ball_exit_speed,
-            "distance": solution.distance}[objective]
+    """The figure the optimum of ``objective`` planned (ocp.figure_of)."""
+    from kickverify.ocp import figure_of
+
+    return figure_of(solution, objective)
 
 
 def plan_to_replay(solution, replay_result, objective) -> float:

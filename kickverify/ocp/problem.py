@@ -157,14 +157,10 @@ class KickOCP:
 
     # ------------------------------------------------------------------------------ geometry
     def _geometry(self):
-        import pinocchio as pin
-
-        leg, spec, sc = self.leg, self.spec, self.scenario
+        spec, sc = self.spec, self.scenario
         self.floor = sc.floor
         self.ball_centre = sc.ball_centre
         self.direction = sc.direction
-        data = leg.pin_model.createData()
-        pin.forwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
         # follow-through (the analytic kick's continue phase, eq 6): after the impact the contact
         # point must go on forward by the arc the analytic kick keeps ω_k for, L θ_ext
         from kickverify.analytic.phases import DEFAULT_THETA_EXT
@@ -193,7 +189,6 @@ class KickOCP:
         mesh = np.meshgrid(*grids, indexing="ij")
         closest, reach = np.inf, 0.0
         hip, c = sc.hip_pivot, sc.ball_centre
-        step = 0.0
         for values in zip(*(m.ravel() for m in mesh)):
             q = leg.q_stance.copy()
             q[idx] = values
@@ -382,7 +377,7 @@ class KickOCP:
     # ------------------------------------------------------------------------------ warm start
     def warm_start(self, trajectory=None):
         """Initial guess from a KickTrajectory (the analytic kick) resampled onto the knots."""
-        n, na, N = self.leg.nq, len(self.leg.actuators), self.N
+        n, N = self.leg.nq, self.N
         if trajectory is None:
             T1, T2 = 0.3, 0.4
             q = np.tile(self.leg.q_stance, (N + 1, 1))
@@ -407,7 +402,7 @@ class KickOCP:
         v = np.clip(v, -vl, vl)
         f = self.free
         sc = self.scenario
-        s0 = float(np.clip(np.dot(sc.ball_centre - sc.contact_stance, sc.lateral_axis_stance), -sc.half_width, sc.half_width))
+        s0 = sc.edge_offset(sc.contact_stance, sc.lateral_axis_stance)
         return np.concatenate([[T1, T2, s0], q[:, f].T.ravel("F"), v[:, f].T.ravel("F"), a[:, f].T.ravel("F"),
                                u.T.ravel("F")])
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from kickverify.io import read_toml
 from kickverify.errors import RobotFileError
-from kickverify.robot.model import Actuator, KickLeg, RobotModel
+from kickverify.robot.model import Actuator, KickLeg, RobotModel, joint_chain
 
 
 BUILTIN = {"op2x": Path(__file__).resolve().parent / "op2x" / "op2x.toml"}
@@ -423,12 +423,7 @@ def _check_chain(path, pm, tree, C, names, leg, frames):
     follows a joint on that path), the leg's hip comes before its ankle, and the contact and sole
     frames ride on the foot."""
     foot_joint = pm.frames[pm.getFrameId(frames["foot"])].parentJoint
-    ancestors = []
-    j = foot_joint
-    while j > 0:
-        ancestors.append(pm.names[j])
-        j = pm.parents[j]
-    ancestors.reverse()
+    ancestors = joint_chain(pm, frames["foot"])
     on_path_order = []
     for q in leg:
         col = names.index(q)

@@ -38,6 +38,16 @@ def _per_thread(cache: dict, make):
     return obj
 
 
+def joint_chain(model, frame: str) -> list[str]:
+    """Names of the Pinocchio joints from the root to the joint carrying ``frame``, in that order."""
+    j = model.frames[model.getFrameId(frame)].parentJoint
+    chain = []
+    while j > 0:
+        chain.append(model.names[j])
+        j = model.parents[j]
+    return chain[::-1]
+
+
 def joint_inertia(model, data, q_tree) -> np.ndarray:
     """Pinocchio's joint-space inertia (crba fills the upper triangle), made symmetric."""
     import pinocchio as pin

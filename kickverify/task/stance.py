@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from kickverify.errors import SpecError
+from kickverify.robot.model import joint_chain
 
 LIFT_M = 0.012
 """m; the kicking foot's clearance in single support."""
@@ -36,14 +37,8 @@ def leg_coordinates(robot, frame):
     """Independent coordinates moving the chain from the base to ``frame``, in chain order,
     with the unit axis (body frame) of the first tree joint each one moves."""
     pm = robot.pin_model
-    j = pm.frames[pm.getFrameId(frame)].parentJoint
-    chain = []
-    while j > 0:
-        chain.append(pm.names[j])
-        j = pm.parents[j]
-    chain.reverse()
     out = []
-    for name in chain:
+    for name in joint_chain(pm, frame):
         if name not in robot.tree_joints:
             continue
         r = robot.tree_joints.index(name)
