@@ -704,7 +704,7 @@ def _check_line(legx: _Leg, knee_offset, knee_rate, theta_a, theta_b) -> str:
 
 
 def _evaluate(legx: _Leg, scenario, spec, knee_offset, knee_rate) -> _Candidate:
-    from kickverify.evaluate.impact import impact_figures
+    from kickverify.task.impact import impact_figures
 
     bad = lambda why: _Candidate(knee_offset, knee_rate, math.nan, math.nan, math.nan, math.nan,  # noqa: E731
                                  math.nan, -math.inf, -math.inf, why)
@@ -818,7 +818,7 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) 
     """The improved analytic kick of ``spec`` on ``robot`` (module docstring) as a KickTrajectory.
 
     SpecError (one line) if no swing line meets the ball within the leg's limits."""
-    from kickverify.evaluate.impact import impact_figures
+    from kickverify.task.impact import impact_figures
 
     spec = spec or KickSpec()
     if impact not in IMPACT_CRITERIA:
