@@ -742,3 +742,51 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         frame_times=np.array(frame_t), frames=np.array(frames),
         wall_time=time.perf_counter() - wall0,
     )
+
+
+def roll_ball_alone(scene: Scene, ball: BallParams, d: mujoco.MjData, *, start, control_rate: float = 1000.0,
+                    stop_speed: float = STOP_SPEED, max_time: float = MAX_TIME_S, on_tick=None):
+    """Step the ball of ``scene`` alone from its state in ``d`` (same floor, contact parameters,
+    timestep, solver options and turf; impacts on the floor refined as in :func:`replay`) until
+    it is at rest, has travelled ``FIELD_LENGTH_M`` from ``start`` or ``max_time`` has passed.
+    ``on_tick(qpos_ball)`` is called once per control tick. Returns (rest position, simulated
+    time at the end, stopped, capped, MuJoCo warnings of the ball scene)."""
+    m = scene.model
+    bq, bd = scene.ball_qpos, scene.ball_dof
+    dt = float(m.opt.timestep)
+    substeps = max(1, int(round(1.0 / (control_rate * dt))))
+    lookahead = 2.0 * substeps * dt
+    mb, bq2 = ball_scene(scene, ball)
+    db = mujoco.MjData(mb)
+    db.qpos[bq2:bq2 + 7] = d.qpos[bq:bq + 7]
+    db.qvel[0:6] = d.qvel[bd:bd + 6]
+    db.time = d.time
+    db.qacc_warmstart[0:6] = d.qacc_warmstart[bd:bd + 6]
+    mujoco.mj_forward(mb, db)
+    turf_b = FastTurfResistance(mb, ball)
+    ball_q, ball_v = db.qpos, db.qvel
+    end_time = d.time + max_time
+    stopped = capped = False
+    while True:
+        vz = ball_v[2]
+        if abs(vz) > REFINE_SPEED and ball_q[bq2 + 2] - ball.radius < abs(vz) * lookahead + REFINE_FLOOR_GAP:
+            mb.opt.timestep = dt / REFINE
+            n_sub = substeps * REFINE
+        else:
+            mb.opt.timestep = dt
+            n_sub = substeps
+        for _ in range(n_sub):
+            turf_b.apply(db)
+            mujoco.mj_step(mb, db)
+        if on_tick is not None:
+            on_tick(ball_q[bq2:bq2 + 3])
+        v = ball_v
+        if math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < stop_speed:
+            stopped = True
+            break
+        if math.hypot(ball_q[bq2] - start[0], ball_q[bq2 + 1] - start[1]) >= FIELD_LENGTH_M:
+            capped = True
+            break
+        if db.time >= end_time:
+            break
+    return np.array(ball_q[bq2:bq2 + 3]), float(db.time), stopped, capped, warning_counts(db)
