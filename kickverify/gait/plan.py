@@ -43,7 +43,7 @@ from kickverify.gait.ik import LegIK, leg_columns
 from kickverify.gait.lipm import PreviewController
 from kickverify.task.stance import LIFT_M
 
-KICK_LIFT_S = 0.08
+KICK_LIFT_S = 0.04
 """s; the kicking foot's clearance is raised (lowered) over this time at the kick step's start (end)."""
 COM_ITERATIONS = 3
 

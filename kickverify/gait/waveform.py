@@ -37,11 +37,11 @@ LABEL = "waveform (reconstruction of the 2023 NimbRo in-walk kick)"
 
 @dataclass(frozen=True)
 class WaveformParams:
-    back: float = 0.06        #: m, A_back: back-swing amplitude
-    forward: float = 0.30     #: m, A_fwd: forward amplitude
-    lift: float = 0.03        #: m, A_lift
-    back_end: float = 0.45    #: u_back: the back-swing lobe spans [0, u_back] of the swing
-    forward_start: float = 0.30  #: u_fwd0: the forward lobe spans [u_fwd0, 1]
+    back: float = 0.12        #: m, A_back: back-swing amplitude
+    forward: float = 0.24     #: m, A_fwd: forward amplitude
+    lift: float = 0.04        #: m, A_lift
+    back_end: float = 0.35    #: u_back: the back-swing lobe spans [0, u_back] of the swing
+    forward_start: float = 0.20  #: u_fwd0: the forward lobe spans [u_fwd0, 1]
     lift_end: float = 1.0     #: u_lift: the lift lobe spans [0, u_lift]
 
     def check(self) -> "WaveformParams":

@@ -26,8 +26,8 @@ Control (every control tick, default 1 kHz)
 
 Measurements (:class:`WalkResult`): fall (trunk below ``FALL_HEIGHT_FRACTION`` of its start height
 or tilted more than ``FALL_TILT_DEG``), the largest trunk tilt, the measured touch-downs of every
-foot (first contact of a foot's collision geoms with the floor after a flight of at least
-``MIN_FLIGHT_S``) and the measured step frequencies from them, the measured centre of pressure
+foot (its floor contacts' normal force rising above ``LOAD_FRACTION`` of the robot's weight after a
+flight of at least ``MIN_FLIGHT_S``; lift-off: falling below it) and the measured step frequencies from them, the measured centre of pressure
 of the floor contact forces, and the ball: impact, launch speed and elevation, kick distance
 (the ball alone is stepped to rest once it is clear of the robot and the robot's time is up,
 as in :func:`kickverify.sim.replay.replay`).
@@ -58,6 +58,7 @@ K_ATT = 0.2        #: rad/rad: trunk attitude
 D_ATT = 0.02       #: rad/(rad/s)
 DROP_M = 0.001     #: m, the robot starts this high above the floor
 MIN_FLIGHT_S = 0.05
+LOAD_FRACTION = 0.02  #: a foot carries weight above this fraction of the robot's (touch-down / lift-off)
 AFTER_KICK_S = 3.0  #: s, the robot keeps walking this long after the kick (a fall shows)
 
 
@@ -72,6 +73,7 @@ class WalkResult:
     robot_time: float
     planned_step_frequencies: list
     touchdowns: list                 #: [(time, side)] measured
+    liftoffs: list                   #: [(time, side)] measured
     measured_step_frequencies: list  #: 1 / (time between successive touch-downs of alternating feet)
     kick_step_frequency_measured: float
     ball_contacts: int
@@ -252,7 +254,7 @@ def walk(robot, plan, *, ball: BallParams | None = None, ball_pos=None, control_
     levers0, levers1 = levers
     qpos, qvel = d.qpos, d.qvel
     ball_live = has_ball
-    cop_every = 10
+    load_min = LOAD_FRACTION * robot.total_mass() * 9.81
 
     for k in range(n_ticks):
         t_now = k * tick
@@ -324,24 +326,27 @@ def walk(robot, plan, *, ball: BallParams | None = None, ball_pos=None, control_
             max_tilt = tilt
         rec_com[k] = c[:2]
         rec_foot[k] = d.site_xpos[s_sole0]
+        # feet on the floor: normal force above LOAD_FRACTION of the weight (a grazing contact
+        # of a foot in the air is not a support)
         now_floor = [False, False]
         if d.ncon:
             g = d.contact.geom
             g1, g2 = g[:, 0], g[:, 1]
             other = np.where(g1 == floor, g2, np.where(g2 == floor, g1, -1))
             sides = np.where(other >= 0, foot_geom_side[other], -1)
-            now_floor = [bool((sides == 0).any()), bool((sides == 1).any())]
-            if k % cop_every == 0:
-                fz_sum = px = py = 0.0
-                for ci in np.flatnonzero(sides >= 0):
-                    mujoco.mj_contactForce(m, d, int(ci), vel6)
-                    fz = abs(vel6[0])
-                    pos = d.contact.pos[ci]
-                    fz_sum += fz
-                    px += fz * pos[0]
-                    py += fz * pos[1]
-                if fz_sum > 1.0:
-                    rec_cop[k] = (px / fz_sum, py / fz_sum)
+            load = [0.0, 0.0]
+            px = py = 0.0
+            for ci in np.flatnonzero(sides >= 0):
+                mujoco.mj_contactForce(m, d, int(ci), vel6)
+                fz = abs(vel6[0])
+                pos = d.contact.pos[ci]
+                load[sides[ci]] += fz
+                px += fz * pos[0]
+                py += fz * pos[1]
+            fz_sum = load[0] + load[1]
+            if fz_sum > 1.0:
+                rec_cop[k] = (px / fz_sum, py / fz_sum)
+            now_floor = [load[0] > load_min, load[1] > load_min]
         for side in (0, 1):
             if now_floor[side] != on_floor[side]:
                 if now_floor[side] and t_now - last_change[side] >= MIN_FLIGHT_S:
@@ -413,7 +418,7 @@ def walk(robot, plan, *, ball: BallParams | None = None, ball_pos=None, control_
         robot=robot.name, kick_source=kick.source if kick is not None else "waveform" if plan.waveform else None, fell=fell, fall_time=fall_time,
         max_trunk_tilt_deg=max_tilt, simulated_time=sim_time, robot_time=float(robot_time),
         planned_step_frequencies=plan.step_frequencies(), touchdowns=touchdowns,
-        measured_step_frequencies=freqs, kick_step_frequency_measured=kick_f, ball_contacts=episodes,
+        measured_step_frequencies=freqs, kick_step_frequency_measured=kick_f, liftoffs=liftoffs, ball_contacts=episodes,
         impact_time=float(impact_time), impact_foot_speed=float(impact_speed), ball_launch_speed=launch_speed,
         ball_launch_elevation_deg=elevation, ball_launch_direction_deg=direction,
         kick_distance_m=distance if has_ball else math.nan, ball_start=ball_pos,
