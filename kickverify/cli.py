@@ -401,6 +401,50 @@ def cmd_replay(args) -> int:
     return 0
 
 
+def cmd_walk_kick(args) -> int:
+    """The paper's experiment: N in-walk kicks from walking on the spot (Table I)."""
+    from pathlib import Path
+
+    from kickverify.io import check_writable_dir, write_atomic
+    from kickverify.robot import load_robot
+    from kickverify.spec import load_spec
+    from kickverify.study.walkkick import walk_kick
+
+    if args.out:
+        check_writable_dir(args.out)
+    robot = load_robot(args.robot)
+    spec = load_spec(args.spec)
+    progress = None
+    if sys.stderr.isatty() and not args.json:
+        def progress(message):
+            print(f"\r{message} ...   ", end="", file=sys.stderr, flush=True)
+    out = walk_kick(robot, spec, args.kick, args.trials, seed=args.seed, placement_error=args.placement_error,
+                    objective=args.objective, progress=progress)
+    if progress is not None:
+        print(file=sys.stderr)
+    text = json.dumps(out, indent=2)
+    if args.out:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        write_atomic(Path(args.out) / f"walk_kick_{args.kick}.json", text + "\n")
+    if args.json:
+        print(text)
+        return 0
+    s = out["summary"]
+    f = lambda x, fmt: "n/a" if x is None else format(x, fmt)  # noqa: E731
+    print(f"in-walk {out['label']} kick on {robot.name}: {s['trials']} trials from walking on the spot at "
+          f"{s['nominal_frequency_hz']:g} steps/s; kick step {s['kick_duration_s']:.3f} s "
+          f"(f_g = {s['kick_step_frequency_hz']:.3f} Hz)")
+    print(f"  distance {f(s['mean_m'], '.3f')} ± {f(s['sd_m'], '.3f')} m (min {f(s['min_m'], '.3f')}, "
+          f"max {f(s['max_m'], '.3f')}), falls {s['falls']}/{s['trials']}, launch speed {f(s['launch_speed_mean'], '.3f')} m/s")
+    print(f"  ball placement error up to ±{out['setup']['placement_error_m'] * 100:g} cm (seed {out['setup']['seed']}); "
+          f"turf rolling deceleration {out['setup']['turf_deceleration_m_s2']:g} m/s^2")
+    for i, t in enumerate(out["trials"], 1):
+        print(f"  trial {i:2d}: {f(t['kick_distance_m'], '6.3f')} m, launch {f(t['ball_launch_speed'], '.3f')} m/s at "
+              f"{f(t['ball_launch_elevation_deg'], '.1f')} deg, fell {'yes' if t['fell'] else 'no'}, largest tilt "
+              f"{f(t['max_trunk_tilt_deg'], '.1f')} deg")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="kickverify", description="Optimal-control verifier for humanoid soccer kicks.")
     sub = p.add_subparsers(dest="command", parser_class=_Parser, required=True)
@@ -461,6 +505,21 @@ def build_parser() -> argparse.ArgumentParser:
     rpl.add_argument("--render", default=None, metavar="FILE.png", help="write a filmstrip of the kick (needs libOSMesa)")
     rpl.add_argument("--json", action="store_true", help="machine-readable output")
     rpl.set_defaults(func=cmd_replay)
+
+    wk = sub.add_parser("walk-kick", help="the paper's experiment: in-walk kicks from walking on the spot (Table I)")
+    _add_robot_spec(wk)
+    wk.add_argument("--kick", choices=["analytic", "improved", "optimal", "waveform"], default="analytic",
+                    help="analytic: the paper's kick (default); improved: the improved design; optimal: an OCP optimum "
+                         "(--objective); waveform: the baseline, a reconstruction of the 2023 NimbRo in-walk kick")
+    wk.add_argument("--trials", type=int, default=10, help="number of in-walk kicks, each a fresh simulation (default 10)")
+    wk.add_argument("--seed", type=int, default=0, help="seed of the ball placement errors (default 0)")
+    wk.add_argument("--placement-error", type=float, default=0.01,
+                    help="m, largest ball placement error in x and in y (uniform; default 0.01)")
+    wk.add_argument("--objective", choices=["foot-speed", "ball-speed", "distance"], default="distance",
+                    help="the OCP objective of --kick optimal (default distance)")
+    wk.add_argument("--json", action="store_true", help="print one JSON object")
+    wk.add_argument("--out", default=None, help="also write DIR/walk_kick_KICK.json")
+    wk.set_defaults(func=cmd_walk_kick)
 
     swp = sub.add_parser("sweep", help="run a sweep file's grid and random runs on Ray, resumable")
     swp.add_argument("sweep", help="sweep TOML file (README, Sweeps)")
