@@ -189,7 +189,9 @@ def test_walking_on_the_spot_does_not_fall_and_keeps_its_rhythm(op2x):
     res = walk(op2x, plan)
     assert not res.fell and res.max_trunk_tilt_deg < 6.0
     f = np.array(res.measured_step_frequencies)
-    assert len(f) >= 10 and abs(np.median(f) - 2.4) < 0.1
+    # every step after the first measured; each within 10 % of 2.4 steps/s (left and right steps
+    # alternate a little around it), their mean within 2 %
+    assert len(f) == 12 and np.all(np.abs(f[1:] - 2.4) < 0.24) and abs(f[1:].mean() - 2.4) < 0.05
     # the measured centre of pressure stays under the feet: within the soles' bounding box
     cop = res.cop[np.isfinite(res.cop[:, 0])]
     assert len(cop) > 100
@@ -206,10 +208,12 @@ def test_in_walk_analytic_kick_hits_the_ball_and_the_robot_walks_on(op2x, kick_p
     assert not res.fell
     assert res.ball_contacts >= 1 and res.impact_time == pytest.approx(kick.impact_time, abs=0.05)
     assert res.ball_launch_speed > 1.5 and res.kick_distance_m > 1.0
-    # the kicking foot's measured time in the air (lift-off to touch-down by its floor load) is the
-    # kick step t_k to within 3 %: the gait's clock sets the step exactly (test above), the foot
-    # unloads and loads over the first and last ~10-20 ms of it
+    # the kick step measured from the touch-downs is 1/t_k within 3 % (the gait's clock sets it exactly,
+    # test above; measured, the kicking foot lands 10-20 ms late after the fast return phase), the
+    # steps after it are nominal within 5 %
     assert res.kick_step_frequency_measured == pytest.approx(1.0 / kick.duration, rel=0.03)
+    f = np.array(res.measured_step_frequencies)
+    assert np.all(np.abs(f[4:] - 2.4) < 0.24)
 
 
 def test_walk_kick_cli_json_and_errors(tmp_path):

@@ -74,7 +74,7 @@ class WalkResult:
     planned_step_frequencies: list
     touchdowns: list                 #: [(time, side)] measured
     liftoffs: list                   #: [(time, side)] measured
-    measured_step_frequencies: list  #: 1 / (time between successive touch-downs of alternating feet)
+    measured_step_frequencies: list  #: per planned step (measured_step_frequencies), NaN if not measured
     kick_step_frequency_measured: float
     ball_contacts: int
     impact_time: float               #: s on the kick's clock
@@ -121,6 +121,26 @@ def _static_torques(robot, plan) -> np.ndarray:
             F = np.linalg.solve(J[:, :6].T, g[:6])
             tau -= w * (J.T @ F)
         out[k] = Pt @ tau[robot.pin_v_index]
+    return out
+
+
+def measured_step_frequencies(plan, touchdowns, window: float = 0.15) -> list:
+    """Per planned step, the measured step frequency 1/T_i from the measured touch-downs: step i's
+    swing foot lands at t_{i+1} − b_i in the plan (b_i: the double-support part before the step's
+    end; 0 in a kick step), so T_i = (touch-down_i − touch-down_{i−1}) + b_i − b_{i−1}. Touch-downs
+    are the crisp events of a step (a lift-off under load is not); each is the one nearest the
+    planned time within ``window`` s. NaN where a foot did not land near the plan (a fall), and for
+    the first step (no touch-down before it)."""
+    after = plan.extra["exchange_after"]
+    landed = []
+    for i, s in enumerate(plan.steps):
+        t_td = s.t_end - after[i]
+        td = [t for t, f in touchdowns if f == s.swing and abs(t - t_td) < window]
+        landed.append(min(td, key=lambda t: abs(t - t_td)) if td else math.nan)
+    out = [math.nan]
+    for i in range(1, len(plan.steps)):
+        T = landed[i] - landed[i - 1] + after[i] - after[i - 1]
+        out.append(1.0 / T if T > 0 else math.nan)
     return out
 
 
@@ -405,15 +425,8 @@ def walk(robot, plan, *, ball: BallParams | None = None, ball_pos=None, control_
         window = np.ones(n_ticks, bool)
     usage = ctrl.usage(rec_req[:n_ticks][window], rec_dq[:n_ticks][window])
     max_usage = float(usage.max()) if usage.size else 0.0
-    td_times = [t for t, _ in touchdowns]
-    freqs = [1.0 / (b - a) for a, b in zip(td_times, td_times[1:]) if b > a]
-    kick_f = math.nan
-    if window_k is not None:
-        # the kicking foot's time in the air over the kick step: lift-off to touch-down
-        td_k = [t for t, s in touchdowns if s == 0 and abs(t - t_kick1) < 0.15]
-        lo_k = [t for t, s in liftoffs if s == 0 and abs(t - t_kick0) < 0.15]
-        if td_k and lo_k:
-            kick_f = 1.0 / (td_k[0] - lo_k[0])
+    freqs = measured_step_frequencies(plan, touchdowns)
+    kick_f = freqs[plan.kick_step] if window_k is not None else math.nan
     return WalkResult(
         robot=robot.name, kick_source=kick.source if kick is not None else "waveform" if plan.waveform else None, fell=fell, fall_time=fall_time,
         max_trunk_tilt_deg=max_tilt, simulated_time=sim_time, robot_time=float(robot_time),

@@ -106,6 +106,7 @@ def walk_kick(robot, spec, kick: str = "analytic", trials: int = 10, *, seed: in
             fell=bool(res.fell),
             step_frequencies_hz=[round(f, 6) for f in plan.step_frequencies()],
             kick_step_frequency_measured_hz=_num(res.kick_step_frequency_measured),
+            step_frequencies_measured_hz=[_num(f) for f in res.measured_step_frequencies],
             max_trunk_tilt_deg=_num(res.max_trunk_tilt_deg),
             ball_placement_error_m=[float(e) for e in errors[i]],
             ball_contacts=int(res.ball_contacts),
