@@ -31,18 +31,24 @@ from kickverify.study.walkkick import walk_kick
 
 
 def rtf(runs: int) -> dict:
+    """Walking on the spot for 60 s and forward at 0.1 m/s for 20 s (falls, tilt, speed reached),
+    the real-time factors, and the in-walk kicks' real-time factors."""
     robot = load_robot("op2x")
     out = {}
-    t0 = time.perf_counter()
-    plan = plan_walk(robot, GaitParams(), n_steps=48)
-    out["plan_walk_20s_s"] = time.perf_counter() - t0
-    vals = []
-    for _ in range(runs):
-        res = walk(robot, plan)
-        vals.append(res.real_time_factor)
-        out["walk_fell"] = res.fell
-    out["rtf_walking"] = statistics.median(vals)
-    out["rtf_walking_min"], out["rtf_walking_max"] = min(vals), max(vals)
+    gait = GaitParams()
+    for label, n_steps, speed in (("spot_60s", 144, 0.0), ("forward_20s", 48, 0.1)):
+        t0 = time.perf_counter()
+        plan = plan_walk(robot, gait, n_steps=n_steps, forward_speed=speed)
+        out[f"plan_{label}_s"] = time.perf_counter() - t0
+        vals = []
+        for _ in range(runs if label == "spot_60s" else 1):
+            res = walk(robot, plan)
+            vals.append(res.real_time_factor)
+        walking_s = plan.steps[-1].t_end - plan.steps[0].t_start
+        out[f"walk_{label}_fell"] = res.fell
+        out[f"walk_{label}_max_tilt_deg"] = res.max_trunk_tilt_deg
+        out[f"walk_{label}_speed_m_s"] = float((res.com[-1, 0] - res.com[0, 0]) / walking_s)
+        out[f"rtf_walking_{label}"] = statistics.median(vals)
     for kick in ("analytic", "waveform"):
         res = walk_kick(robot, KickSpec(), kick, trials=runs)
         r = [t["real_time_factor"] for t in res["trials"]]

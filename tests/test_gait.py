@@ -92,7 +92,7 @@ def test_leg_ik_reaches_targets_and_agrees_with_forward_kinematics(op2x):
     d.qpos[:] = op2x.mj_qpos(q, base)
     mujoco.mj_kinematics(m, d)
     assert np.allclose(d.site_xpos[m.site(op2x.kick.sole).id], targets[0].translation, atol=1e-5)
-    with pytest.raises(SpecError, match="out of the leg's reach"):
+    with pytest.raises(SpecError, match="out of the leg.s reach by"):
         ik.solve(op2x.stance, base, [pin.SE3(np.eye(3), start[0].translation + [0.5, 0, 0]), start[1]])
 
 

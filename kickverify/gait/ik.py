@@ -49,6 +49,7 @@ class LegIK:
             self.cols.append(np.array(cols, int))
         self.lower, self.upper = robot.lower, robot.upper
         self._P = robot.coupling  # tree <- independent
+        self.last_miss = 0.0
 
     def sole_poses(self, q, base_pos):
         """World placements (pin.SE3) of the soles for independent coordinates ``q``."""
@@ -56,9 +57,11 @@ class LegIK:
         pin.framesForwardKinematics(self.pm, self.data, qp)
         return [self.data.oMf[f].copy() for f in self.frame_ids]
 
-    def solve(self, q0, base_pos, targets) -> np.ndarray:
+    def solve(self, q0, base_pos, targets, max_miss: float = 1e-4) -> np.ndarray:
         """Independent coordinates with each sole at its target (list of pin.SE3 in the world,
-        one per sole); the other coordinates are taken from ``q0``."""
+        one per sole); the other coordinates are taken from ``q0``. A target the leg misses by more
+        than ``max_miss`` m raises SpecError; smaller misses (a target at the edge of the reach or
+        the joint limits) leave the closest pose, and ``self.last_miss`` says by how much."""
         robot, pm, data = self.robot, self.pm, self.data
         q = np.array(q0, float)
         w = np.array([1, 1, 1, ORIENTATION_WEIGHT, ORIENTATION_WEIGHT, ORIENTATION_WEIGHT])
@@ -77,7 +80,8 @@ class LegIK:
                 dq = Jw.T @ np.linalg.solve(Jw @ Jw.T + DAMPING * np.eye(6), err * w)
                 q[cols] = np.clip(q[cols] + dq, self.lower[cols], self.upper[cols])
             miss = float(np.linalg.norm(err[:3]))
-            if miss > 1e-4:
+            self.last_miss = max(self.last_miss, miss) if leg else miss
+            if miss > max_miss:
                 raise SpecError(f"the {self.soles[leg]} target is out of the leg's reach by {miss * 1000:.1f} mm "
-                                f"(base at {np.round(base_pos, 3).tolist()} m); lower the step height or the step length")
+                                f"(trunk at {np.round(base_pos, 3).tolist()} m)")
         return q

@@ -46,6 +46,9 @@ from kickverify.task.stance import LIFT_M
 KICK_LIFT_S = 0.04
 """s; the kicking foot's clearance is raised (lowered) over this time at the kick step's start (end)."""
 COM_ITERATIONS = 3
+IK_MAX_MISS_M = 0.01
+"""m; a foot target beyond the leg's reach by less than this is met as closely as the leg can (the
+plan records the largest miss in ``extra['ik_max_miss_m']``); farther is an error."""
 
 
 @dataclass(frozen=True)
@@ -409,11 +412,20 @@ def plan_walk(robot, params: GaitParams | None = None, *, n_steps: int = 10, for
     Q = np.empty((M, robot.nq))
     B = np.empty((M, 3))
     pm, data = robot.pin_model, pin.Data(robot.pin_model)
+    worst_miss = 0.0
     for k in range(M):
         base = np.array([states[k, 0, 0] + offset[0], states[k, 0, 1] + offset[1], base0[2]])
         targets = [pin.SE3(R, feet[k, f]) for f, R in ((0, kick_rotation(kick_offset, k, t, steps)), (1, np.eye(3)))]
         for _ in range(COM_ITERATIONS):
-            q = ik.solve(q, base, targets)
+            try:
+                q = ik.solve(q, base, targets, max_miss=IK_MAX_MISS_M)
+            except SpecError as exc:
+                in_kick = any(s.kind != "walk" and s.t_start <= t[k] < s.t_end for s in steps)
+                fix = ("the kick's foot path leaves the leg's reach in the gait: lower the kick's speed or "
+                       "reach (spec) or the waveform's amplitudes") if in_kick else \
+                    "lower the step height or the step length"
+                raise SpecError(f"walk plan at t = {t[k]:.3f} s: {exc}; {fix}") from None
+            worst_miss = max(worst_miss, ik.last_miss)
             c = pin.centerOfMass(pm, data, robot.pin_configuration(q, base))
             err = states[k, 0] - c[:2]
             base[:2] += err
@@ -439,7 +451,7 @@ def plan_walk(robot, params: GaitParams | None = None, *, n_steps: int = 10, for
                     com_height=zc, feet=feet, contact=contact, base=B, q=Q, v=V, support_share=share,
                     soles=(robot.kick.sole, robot.kick.support), kick=kick, kick_step=kick_step,
                     waveform=waveform,
-                    extra=dict(sole_half=sole_half, sole_centre=sole_centre, omega=pc.omega,
+                    extra=dict(sole_half=sole_half, sole_centre=sole_centre, omega=pc.omega, ik_max_miss_m=worst_miss,
                                exchange_before=before, exchange_after=after))
 
 
