@@ -38,7 +38,7 @@ def json_part(data: dict) -> dict:
     return keep
 
 
-def figures(directory, data: dict) -> list[tuple[str, str]]:
+def figures(directory, data: dict, robot=None) -> list[tuple[str, str]]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -63,6 +63,7 @@ def figures(directory, data: dict) -> list[tuple[str, str]]:
     ax.set_xlabel("time from the kick step's start (s)")
     ax.set_ylabel("step frequency f_g (steps/s)")
     ax.set_xlim(-2.0, 3.0)
+    ax.set_ylim(0.5, 3.0)
     ax.legend(fontsize=7, loc="lower right")
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -98,6 +99,19 @@ def figures(directory, data: dict) -> list[tuple[str, str]]:
     plt.close(fig)
     out.append((name, "The kicking sole's offset from its foothold over the kick step, planned (the gait's swing "
                       "foot plus the kick's offsets, eq. 10) and measured in MuJoCo; dotted: the impact"))
+    # -- a filmstrip of one in-walk kick of each kind
+    if robot is not None:
+        from kickverify.sim import render
+
+        if render.osmesa_available():
+            for kick in KICKS:
+                res = data[kick]["_results"][0]
+                if len(res.frames) == 0:
+                    continue
+                name = f"11_in_walk_filmstrip_{kick}.png"
+                render.filmstrip(robot, res.render_view(), directory / name)
+                out.append((name, f"The in-walk {data[kick]['label']} kick (trial 1): side view (top) and front-side "
+                                  "view (bottom) around the impact, the ball's trace in orange"))
     return out
 
 

@@ -94,6 +94,32 @@ class WalkResult:
     kick_foot: np.ndarray = field(repr=False, default=None)  #: (K, 3) kicking sole position
     frames: np.ndarray = field(repr=False, default=None)
     frame_times: np.ndarray = field(repr=False, default=None)
+    ball_path: np.ndarray = field(repr=False, default=None)        #: (K, 3) per tick while the robot is simulated
+    ball_path_after: np.ndarray = field(repr=False, default=None)  #: (n, 3) per tick while the ball rolls alone
+    ball_alone_from: float = math.nan                              #: s, plan time the ball was handed over
+    kick_start: float = math.nan                                   #: s, plan time of the kick step's start
+    ball_params: object = None
+    timestep: float = math.nan
+    trajectory_impact_time: float = math.nan
+
+    def render_view(self):
+        """This walk as the replay-shaped record :mod:`kickverify.sim.render` draws (the clock is
+        the kick's: t = 0 at the kick step's start; the scene is the free robot with the ball)."""
+        from types import SimpleNamespace
+
+        t0 = self.kick_start
+        tick = self.t[1] - self.t[0] if len(self.t) > 1 else 1e-3
+        path = self.ball_path
+        t = self.t - t0
+        if len(self.ball_path_after):
+            k0 = int(np.searchsorted(self.t, self.ball_alone_from)) + 1
+            path = np.vstack([path[:k0], self.ball_path_after])
+            t = np.concatenate([t[:k0], self.ball_alone_from - t0 + tick * np.arange(1, len(self.ball_path_after) + 1)])
+        keep = np.all(np.isfinite(path), axis=1)
+        return SimpleNamespace(mode="standing", ball_params=self.ball_params, ball_start=self.ball_start,
+                               timestep=self.timestep, frames=self.frames, frame_times=self.frame_times - t0,
+                               t=t[keep], ball_xy=path[keep, :2], ball_z=path[keep, 2],
+                               impact_time=self.impact_time, trajectory_impact_time=self.trajectory_impact_time)
 
     @property
     def real_time_factor(self) -> float:
@@ -254,6 +280,8 @@ def walk(robot, plan, *, ball: BallParams | None = None, ball_pos=None, control_
     rec_com = np.zeros((n_ticks, 2))
     rec_cop = np.full((n_ticks, 2), np.nan)
     rec_foot = np.zeros((n_ticks, 3))
+    rec_ball = np.full((n_ticks, 3), np.nan)
+    ball_after = []  # the ball's centre per control tick while it rolls alone
     rec_req = np.zeros((n_ticks, ctrl.n))
     rec_dq = np.zeros((n_ticks, ctrl.n))
     frames, frame_t = [], []
@@ -266,7 +294,7 @@ def walk(robot, plan, *, ball: BallParams | None = None, ball_pos=None, control_
     touchdowns, liftoffs = [], []
     impact_time = impact_speed = math.nan
     in_contact, launched, episodes, launch = False, False, 0, None
-    ball_rest = ball_time = None
+    ball_rest = ball_time = ball_t0 = None
     ball_warnings = {}
     vel6 = np.zeros(6)
     csite = scene.contact_site
@@ -346,6 +374,8 @@ def walk(robot, plan, *, ball: BallParams | None = None, ball_pos=None, control_
             max_tilt = tilt
         rec_com[k] = c[:2]
         rec_foot[k] = d.site_xpos[s_sole0]
+        if ball_live:
+            rec_ball[k] = qpos[bq:bq + 3]
         # feet on the floor: normal force above LOAD_FRACTION of the weight (a grazing contact
         # of a foot in the air is not a support)
         now_floor = [False, False]
@@ -388,9 +418,10 @@ def walk(robot, plan, *, ball: BallParams | None = None, ball_pos=None, control_
             rel = d.geom_xpos[robot_geoms] - bpos
             dist = np.sqrt(np.einsum("ij,ij->i", rel, rel)) - m.geom_rbound[robot_geoms] - ball.radius
             if dist.min() > BALL_CLEARANCE_M and float(np.dot(-rel.mean(axis=0), qvel[bd:bd + 3])) > 0.0:
+                ball_t0 = t_now
                 ball_rest, ball_time, _, _, wb = roll_ball_alone(
                     scene, ball, d, stop_speed=stop_speed, max_time=max_ball_time, control_rate=control_rate,
-                    start=ball_pos)
+                    start=ball_pos, on_tick=lambda b: ball_after.append(np.array(b)))
                 ball_warnings = {f"ball_scene.{kk}": v for kk, v in wb.items()}
                 # park the ball out of the robot's way; it has been rolled out on its own
                 qpos[bq:bq + 3] = (-5.0, 5.0, ball.radius)
@@ -437,4 +468,7 @@ def walk(robot, plan, *, ball: BallParams | None = None, ball_pos=None, control_
         kick_distance_m=distance if has_ball else math.nan, ball_start=ball_pos,
         max_torque_over_envelope=max_usage, warnings=warnings, wall_time=time.perf_counter() - wall0,
         t=rec_t[:n_ticks], trunk_tilt_deg=rec_tilt[:n_ticks], com=rec_com[:n_ticks], cop=rec_cop[:n_ticks],
-        kick_foot=rec_foot[:n_ticks], frames=np.array(frames), frame_times=np.array(frame_t))
+        kick_foot=rec_foot[:n_ticks], frames=np.array(frames), frame_times=np.array(frame_t),
+        ball_path=rec_ball[:n_ticks], ball_path_after=np.array(ball_after).reshape(-1, 3),
+        ball_alone_from=math.nan if ball_t0 is None else float(ball_t0), kick_start=float(t_kick0),
+        ball_params=ball, timestep=dt, trajectory_impact_time=float(kick.impact_time) if kick is not None else math.nan)

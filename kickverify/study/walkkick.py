@@ -94,7 +94,7 @@ def walk_kick(robot, spec, kick: str = "analytic", trials: int = 10, *, seed: in
         say(f"in-walk {kick} kick: trial {i + 1}/{trials}")
         pos = centre.copy()
         pos[:2] += errors[i]
-        res = walk(robot, plan, ball=ball, ball_pos=pos)
+        res = walk(robot, plan, ball=ball, ball_pos=pos, record_frames=keep_results and i == 0)
         if keep_results:
             results.append(res)
         rows.append(dict(
