@@ -1,0 +1,145 @@
+"""A Pinocchio model of the same robot rooted at another body: standing on one foot.
+
+In single support with the sole flat on the floor, the support foot is the robot's base: the
+whole robot is a tree hanging from that foot. :func:`reroot` builds that tree from the robot's own
+model (rooted at the trunk): a free-flyer at the support foot's body, the joints from the foot up to
+the trunk reversed, every other branch as it was. With the new root fixed (zero velocity and
+acceleration), the new model's inverse dynamics gives at once the joint torques of every joint and,
+in its free-flyer rows, the wrench the floor must apply on the foot (Pinocchio's convention: a
+spatial force in the foot joint's frame). That is the exact single-support dynamics, without
+contact constraints or a floating base to integrate.
+
+Reversing a joint. Pinocchio places a child joint frame at ``F_child = F_parent · M · X(q)`` (M the
+joint placement, X the joint motion). Going the other way, ``F_parent = F_child · X(q)⁻¹ · M⁻¹``,
+and for a revolute joint ``X(q)⁻¹`` is the rotation by q about the *negated* axis. So the reversed
+joint keeps its name, its coordinate q (same value, same limits, same armature on its degree of
+freedom: the couplings of a parallel leg stay exactly as they are), its axis negated, and the body
+that was its parent hangs from it at ``M⁻¹`` (the next reversed joint up the path is placed there
+too). Inertias, frames and side branches move with their bodies.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from kickverify.errors import RobotFileError
+
+
+def _reversed_joint(jm):
+    """The joint model moving by q about the negated axis (revolute and prismatic joints)."""
+    short = jm.shortname()
+    if short.startswith("JointModelR") and short[-1] in "XYZ" and "Unbounded" not in short:
+        axis = np.eye(3)["XYZ".index(short[-1])]
+        return pin.JointModelRevoluteUnaligned(*(-axis))
+    if short == "JointModelRevoluteUnaligned":
+        return pin.JointModelRevoluteUnaligned(*(-np.asarray(jm.axis, float)))
+    if short.startswith("JointModelP") and short[-1] in "XYZ":
+        axis = np.eye(3)["XYZ".index(short[-1])]
+        return pin.JointModelPrismaticUnaligned(*(-axis))
+    raise RobotFileError(f"cannot stand the model on this foot: joint type {short} on the path to the trunk "
+                         "cannot be reversed (revolute and prismatic joints only)")
+
+
+def reroot(model, frame: str):
+    """The model rooted at the body carrying ``frame`` (e.g. the support sole), with a free-flyer
+    named ``root`` whose frame is that body's joint frame. Returns (new model, joint id map
+    old -> new)."""
+    if not model.existFrame(frame):
+        raise RobotFileError(f"frame {frame!r} is not in the model")
+    jf = model.frames[model.getFrameId(frame)].parentJoint
+    if jf == 0:
+        raise RobotFileError(f"frame {frame!r} is fixed to the world")
+    # path from the foot's joint up to (not including) the old root joint
+    path = [jf]
+    while model.parents[path[-1]] != 0 and model.parents[model.parents[path[-1]]] != 0:
+        path.append(model.parents[path[-1]])
+    old_root = model.parents[path[-1]]  # the trunk's joint (free-flyer or fixed to the world)
+    on_path = set(path)
+    new = pin.Model()
+    new.name = model.name
+    new.gravity = model.gravity
+    jmap = {}
+    # where each old body ends up: (new joint, placement of the old joint frame in the new one)
+    body_at = {}
+    root = new.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
+    new.appendBodyToJoint(root, model.inertias[jf], pin.SE3.Identity())
+    body_at[jf] = (root, pin.SE3.Identity())
+    jmap[jf] = None  # the foot's own joint is gone: the foot is the base
+    prev = root
+    placement = pin.SE3.Identity()
+    for j in path:
+        parent_body = model.parents[j]
+        nj = new.addJoint(prev, _reversed_joint(model.joints[j]), placement, model.names[j])
+        _copy_joint_data(model, j, new, nj)
+        jmap[j] = nj
+        Minv = model.jointPlacements[j].inverse()
+        new.appendBodyToJoint(nj, model.inertias[parent_body], Minv)
+        body_at[parent_body] = (nj, Minv)
+        prev, placement = nj, Minv
+    # side branches of every body that moved, copied down as they were
+    for body, (nj, offset) in list(body_at.items()):
+        for child in range(1, model.njoints):
+            if model.parents[child] != body or child in on_path:
+                continue
+            _copy_subtree(model, child, new, nj, offset, jmap, body_at, exclude=on_path)
+    # frames
+    for f in model.frames:
+        if f.name == "universe" or f.parentJoint == 0:
+            continue
+        if f.type == pin.FrameType.JOINT and f.name in ("root",) and f.parentJoint == old_root:
+            continue
+        nj, offset = body_at[f.parentJoint]
+        ftype = f.type
+        if f.type == pin.FrameType.JOINT and f.parentJoint in on_path:
+            ftype = pin.FrameType.OP_FRAME  # a reversed joint's old frame is just a frame now
+        if new.existFrame(f.name) and ftype == pin.FrameType.JOINT:
+            continue
+        new.addFrame(pin.Frame(f.name, nj, offset * f.placement, ftype), False)
+    return new, jmap
+
+
+def _copy_joint_data(model, j, new, nj):
+    iq, iv = model.joints[j].idx_q, model.joints[j].idx_v
+    nq, nv = model.joints[j].nq, model.joints[j].nv
+    jq, jv = new.joints[nj].idx_q, new.joints[nj].idx_v
+    new.lowerPositionLimit[jq:jq + nq] = model.lowerPositionLimit[iq:iq + nq]
+    new.upperPositionLimit[jq:jq + nq] = model.upperPositionLimit[iq:iq + nq]
+    new.velocityLimit[jv:jv + nv] = model.velocityLimit[iv:iv + nv]
+    new.effortLimit[jv:jv + nv] = model.effortLimit[iv:iv + nv]
+    new.armature[jv:jv + nv] = model.armature[iv:iv + nv]
+
+
+def _copy_subtree(model, j, new, parent_new, offset, jmap, body_at, exclude):
+    nj = new.addJoint(parent_new, model.joints[j], offset * model.jointPlacements[j], model.names[j])
+    _copy_joint_data(model, j, new, nj)
+    new.appendBodyToJoint(nj, model.inertias[j], pin.SE3.Identity())
+    jmap[j] = nj
+    body_at[j] = (nj, pin.SE3.Identity())
+    for child in range(1, model.njoints):
+        if model.parents[child] == j and child not in exclude:
+            _copy_subtree(model, child, new, nj, pin.SE3.Identity(), jmap, body_at, exclude)
+
+
+def configuration(new, model, q_old, jmap, root_placement) -> np.ndarray:
+    """The new model's configuration for the old model's joint configuration ``q_old`` (its
+    free-flyer part ignored) with the new root at ``root_placement`` (pin.SE3, world)."""
+    q = pin.neutral(new)
+    q[:7] = pin.SE3ToXYZQUAT(root_placement)
+    for j_old, j_new in jmap.items():
+        if j_new is None:
+            continue
+        jo, jn = model.joints[j_old], new.joints[j_new]
+        q[jn.idx_q:jn.idx_q + jn.nq] = q_old[jo.idx_q:jo.idx_q + jo.nq]
+    return q
+
+
+def velocity(new, model, v_old, jmap) -> np.ndarray:
+    """The new model's velocity for the old joint velocities (the new root at rest)."""
+    v = np.zeros(new.nv)
+    for j_old, j_new in jmap.items():
+        if j_new is None:
+            continue
+        jo, jn = model.joints[j_old], new.joints[j_new]
+        v[jn.idx_v:jn.idx_v + jn.nv] = v_old[jo.idx_v:jo.idx_v + jo.nv]
+    return v
