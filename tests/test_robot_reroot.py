@@ -71,3 +71,23 @@ def test_rerooted_inverse_dynamics_is_the_original_with_the_foot_held(op2x, pair
 def test_reroot_names_a_bad_frame(op2x):
     with pytest.raises(RobotFileError, match="not in the model"):
         reroot(op2x.pin_model, "no_such_frame")
+
+
+def test_euclidean_root_at_the_sole_gives_the_floor_wrench_at_the_sole(op2x, pair):
+    """Six 1-DoF root joints at the sole frame: at rest their generalised forces are the wrench
+    that holds the robot up, at the sole: force m g up, moment (c − p_sole) × m g about the sole."""
+    m, _, jmap, q, _ = pair
+    new, jm = reroot(m, op2x.kick.support, root="euclidean", at_frame=True)
+    assert new.nq == new.nv == m.nv
+    qs = op2x.stance_configuration()
+    d = m.createData()
+    pin.framesForwardKinematics(m, d, qs)
+    sole = d.oMf[m.getFrameId(op2x.kick.support)]
+    assert np.allclose(sole.rotation, np.eye(3), atol=1e-12)  # the stance's sole is axis-aligned
+    qn = configuration(new, m, qs, jm)
+    tau = pin.rnea(new, new.createData(), qn, np.zeros(new.nv), np.zeros(new.nv))
+    c = pin.centerOfMass(m, d, qs)
+    mg = op2x.total_mass() * 9.81
+    expected_moment = np.cross(c - sole.translation, [0.0, 0.0, mg])
+    assert np.allclose(tau[:3], [0.0, 0.0, mg], atol=1e-9)
+    assert np.allclose(tau[3:6], expected_moment, atol=1e-9)

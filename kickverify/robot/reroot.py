@@ -41,10 +41,19 @@ def _reversed_joint(jm):
                          "cannot be reversed (revolute and prismatic joints only)")
 
 
-def reroot(model, frame: str):
-    """The model rooted at the body carrying ``frame`` (e.g. the support sole), with a free-flyer
-    named ``root`` whose frame is that body's joint frame. Returns (new model, joint id map
-    old -> new)."""
+EUCLIDEAN_ROOT = ("root_x", "root_y", "root_z", "root_roll", "root_pitch", "root_yaw")
+
+
+def reroot(model, frame: str, root: str = "free-flyer", at_frame: bool = False):
+    """The model rooted at the body carrying ``frame`` (e.g. the support sole). Returns (new
+    model, joint id map old -> new).
+
+    ``root``: ``"free-flyer"`` (one joint named ``root``) or ``"euclidean"``: six 1-DoF joints
+    (:data:`EUCLIDEAN_ROOT`: prismatic x, y, z, then revolute about x, y, z), so that configuration
+    and velocity have the same size; at zero they leave the root where it is, and their
+    generalised forces are the wrench on the foot at the root's origin in the root's axes (forces
+    along x, y, z; moments about them). ``at_frame``: the root's origin and axes are ``frame``
+    itself instead of the foot body's joint frame."""
     if not model.existFrame(frame):
         raise RobotFileError(f"frame {frame!r} is not in the model")
     jf = model.frames[model.getFrameId(frame)].parentJoint
@@ -62,12 +71,22 @@ def reroot(model, frame: str):
     jmap = {}
     # where each old body ends up: (new joint, placement of the old joint frame in the new one)
     body_at = {}
-    root = new.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
-    new.appendBodyToJoint(root, model.inertias[jf], pin.SE3.Identity())
-    body_at[jf] = (root, pin.SE3.Identity())
+    if root == "free-flyer":
+        top = new.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
+    elif root == "euclidean":
+        top = 0
+        for name, jm in zip(EUCLIDEAN_ROOT, (pin.JointModelPX(), pin.JointModelPY(), pin.JointModelPZ(),
+                                              pin.JointModelRX(), pin.JointModelRY(), pin.JointModelRZ())):
+            top = new.addJoint(top, jm, pin.SE3.Identity(), name)
+    else:
+        raise ValueError(f"root {root!r}: 'free-flyer' or 'euclidean'")
+    # the foot body's joint frame in the root's frame
+    to_foot = model.frames[model.getFrameId(frame)].placement.inverse() if at_frame else pin.SE3.Identity()
+    new.appendBodyToJoint(top, model.inertias[jf], to_foot)
+    body_at[jf] = (top, to_foot)
     jmap[jf] = None  # the foot's own joint is gone: the foot is the base
-    prev = root
-    placement = pin.SE3.Identity()
+    prev = top
+    placement = to_foot
     for j in path:
         parent_body = model.parents[j]
         nj = new.addJoint(prev, _reversed_joint(model.joints[j]), placement, model.names[j])
@@ -121,11 +140,13 @@ def _copy_subtree(model, j, new, parent_new, offset, jmap, body_at, exclude):
             _copy_subtree(model, child, new, nj, pin.SE3.Identity(), jmap, body_at, exclude)
 
 
-def configuration(new, model, q_old, jmap, root_placement) -> np.ndarray:
+def configuration(new, model, q_old, jmap, root_placement=None) -> np.ndarray:
     """The new model's configuration for the old model's joint configuration ``q_old`` (its
-    free-flyer part ignored) with the new root at ``root_placement`` (pin.SE3, world)."""
+    free-flyer part ignored) with a free-flyer root at ``root_placement`` (pin.SE3, world; a
+    Euclidean root stays at zero)."""
     q = pin.neutral(new)
-    q[:7] = pin.SE3ToXYZQUAT(root_placement)
+    if root_placement is not None:
+        q[:7] = pin.SE3ToXYZQUAT(root_placement)
     for j_old, j_new in jmap.items():
         if j_new is None:
             continue
