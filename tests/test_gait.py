@@ -11,7 +11,8 @@ import pytest
 
 from kickverify.errors import SpecError
 from kickverify.spec import KickSpec
-from kickverify.gait.ik import LegIK, leg_columns
+from kickverify.gait.ik import LegIK
+from kickverify.task.stance import leg_columns
 from kickverify.gait.lipm import GRAVITY, PreviewController
 from kickverify.gait.plan import GaitParams, footsteps, plan_walk
 from kickverify.gait.waveform import WaveformParams, lobe, offsets

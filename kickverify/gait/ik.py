@@ -1,7 +1,7 @@
 """Whole-leg inverse kinematics: sole poses relative to the trunk -> independent joint angles.
 
 Each leg is the chain of independent coordinates from the trunk to its sole frame
-(:func:`leg_columns`); the parallelogram couplings are inside the
+(:func:`kickverify.task.stance.leg_columns`); the parallelogram couplings are inside the
 Jacobian (``J_ind = J_tree · coupling``), so on the OP2X the foot's pitch cannot be commanded (it
 stays parallel to the trunk) and on a robot with an ankle pitch it can. The solver is damped
 Gauss-Newton on the 6-D error of the sole frame (position, and orientation weighted by
@@ -16,20 +16,13 @@ import numpy as np
 import pinocchio as pin
 
 from kickverify.errors import SpecError
-from kickverify.robot.model import joint_chain
+from kickverify.task.stance import leg_columns
 
 ORIENTATION_WEIGHT = 0.1
 """m per rad: weight of the orientation error against the position error."""
 TOLERANCE_M = 1e-6
 MAX_ITER = 30
 DAMPING = 1e-6
-
-
-def leg_columns(robot, frame) -> list[int]:
-    """Independent coordinates that move ``frame`` relative to the base (every coordinate a
-    tree joint of its chain depends on, through the couplings), in coordinate order."""
-    rows = [robot.tree_joints.index(j) for j in joint_chain(robot.pin_model, frame) if j in robot.tree_joints]
-    return sorted({int(c) for r in rows for c in np.flatnonzero(robot.coupling[r])})
 
 
 class LegIK:

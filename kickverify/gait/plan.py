@@ -33,13 +33,13 @@ from whole-leg IK (:mod:`kickverify.gait.ik`) of its sole target. Arms and head 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
 from kickverify.errors import SpecError
-from kickverify.gait.ik import LegIK, leg_columns
+from kickverify.gait.ik import LegIK
 from kickverify.gait.lipm import PreviewController
 from kickverify.task.stance import LIFT_M
 
@@ -502,4 +502,4 @@ def _kick_offsets(robot, kick):
     return _KickOffsets(robot, kick)
 
 
-__all__ = ["GaitParams", "Step", "WalkPlan", "footsteps", "plan_walk", "leg_columns", "replace"]
+__all__ = ["GaitParams", "Step", "WalkPlan", "footsteps", "plan_walk"]

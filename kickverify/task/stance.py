@@ -60,6 +60,14 @@ def leg_coordinates(robot, frame):
     return out
 
 
+def leg_columns(robot, frame) -> list[int]:
+    """Independent coordinates that move ``frame`` relative to the base: every coordinate a tree
+    joint of its chain depends on through the couplings (on the OP2X the knee, which no tree joint
+    follows alone), in coordinate order."""
+    rows = [robot.tree_joints.index(j) for j in joint_chain(robot.pin_model, frame) if j in robot.tree_joints]
+    return sorted({int(c) for r in rows for c in np.flatnonzero(robot.coupling[r])})
+
+
 def _pick(coords, axis_index, which):
     sel = [c for c, a in coords if abs(a[axis_index]) > 0.9]
     if not sel:
