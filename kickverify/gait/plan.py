@@ -41,7 +41,7 @@ import pinocchio as pin
 from kickverify.errors import SpecError
 from kickverify.gait.ik import LegIK
 from kickverify.gait.lipm import PreviewController
-from kickverify.task.stance import LIFT_M
+from kickverify.task.stance import LIFT_M, sole_rectangle
 
 KICK_LIFT_S = 0.04
 """s; the kicking foot's clearance is raised (lowered) over this time at the kick step's start (end)."""
@@ -238,48 +238,6 @@ def _stance_soles(robot) -> list[np.ndarray]:
     return [robot.frame_position(f, q) for f in (robot.kick.sole, robot.kick.support)]
 
 
-def _sole_box(robot):
-    """Half-size (x, y) of the sole's floor contact and its centre offset per foot (kicking side,
-    support side) relative to the sole frame, from the MuJoCo collision geoms of the foot bodies
-    at the stance (the geoms whose lowest point is within 2 mm of the floor)."""
-    import mujoco
-
-    m = robot.mj_model
-    d = mujoco.MjData(m)
-    d.qpos[:] = robot.mj_qpos(robot.stance, robot.stance_base_position())
-    mujoco.mj_forward(m, d)
-    half, centre = [], []
-    for sole in (robot.kick.sole, robot.kick.support):
-        site = m.site(sole).id
-        body = m.site_bodyid[site]
-        lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
-        for g in range(m.ngeom):
-            if m.geom_bodyid[g] != body or not (m.geom_contype[g] or m.geom_conaffinity[g]):
-                continue
-            aabb = _geom_aabb(m, d, g)
-            if aabb[0][2] > 0.002:
-                continue
-            lo = np.minimum(lo, aabb[0][:2])
-            hi = np.maximum(hi, aabb[1][:2])
-        if not np.all(np.isfinite(lo)):
-            raise SpecError(f"no collision geometry of {sole!r}'s body touches the floor in the stance")
-        half.append((hi - lo) / 2)
-        centre.append((hi + lo) / 2 - d.site_xpos[site][:2])
-    return np.minimum(*half), centre
-
-
-def _geom_aabb(m, d, g):
-    import mujoco
-
-    if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
-        R = d.geom_xmat[g].reshape(3, 3)
-        ext = np.abs(R) @ m.geom_size[g]
-    else:
-        ext = np.full(3, m.geom_rbound[g])
-    c = d.geom_xpos[g]
-    return c - ext, c + ext
-
-
 # ---------------------------------------------------------------------------------- the plan
 def plan_walk(robot, params: GaitParams | None = None, *, n_steps: int = 10, forward_speed: float = 0.0,
               kick=None, kick_step: int | None = None, waveform=None) -> WalkPlan:
@@ -308,7 +266,9 @@ def plan_walk(robot, params: GaitParams | None = None, *, n_steps: int = 10, for
     M = int(math.ceil(t_end / T)) + 1
     t = np.arange(M) * T
     soles = _stance_soles(robot)
-    sole_half, sole_centre = _sole_box(robot)
+    boxes = [sole_rectangle(robot, f) for f in (robot.kick.sole, robot.kick.support)]
+    sole_half = np.minimum(boxes[0][0], boxes[1][0])
+    sole_centre = [boxes[0][1], boxes[1][1]]
     ds = params.double_support / params.frequency
 
     # ---- exchange windows: (start, end) of the double support around each exchange

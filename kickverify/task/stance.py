@@ -123,3 +123,36 @@ def single_support_pose(robot) -> SingleSupportPose:
     return SingleSupportPose(q=robot.stance + phi * lean + lift, phi=phi, lean=lean, lift=lift,
                              support_hip_roll=idx["s_hr"], support_ankle_roll=idx["s_ar"],
                              support_hip_pitch=idx["s_hp"])
+
+
+def sole_rectangle(robot, sole: str):
+    """The sole's floor contact as a rectangle: (half sizes (x, y), centre offset (x, y) from the
+    ``sole`` frame), in m, from the robot's MuJoCo collision geoms of the sole's body whose lowest
+    point is within 2 mm of the floor in the stance (boxes exactly; other shapes by their bounding
+    sphere)."""
+    import mujoco
+
+    m = robot.mj_model
+    d = mujoco.MjData(m)
+    d.qpos[:] = robot.mj_qpos(robot.stance, robot.stance_base_position())
+    mujoco.mj_forward(m, d)
+    site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, sole)
+    if site < 0:
+        raise SpecError(f"{sole!r} is not a site of {robot.name}'s MuJoCo model")
+    body = m.site_bodyid[site]
+    lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
+    for g in range(m.ngeom):
+        if m.geom_bodyid[g] != body or not (m.geom_contype[g] or m.geom_conaffinity[g]):
+            continue
+        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
+            ext = np.abs(d.geom_xmat[g].reshape(3, 3)) @ m.geom_size[g]
+        else:
+            ext = np.full(3, m.geom_rbound[g])
+        c = d.geom_xpos[g]
+        if c[2] - ext[2] > 0.002:
+            continue
+        lo = np.minimum(lo, (c - ext)[:2])
+        hi = np.maximum(hi, (c + ext)[:2])
+    if not np.all(np.isfinite(lo)):
+        raise SpecError(f"no collision geometry of {sole!r}'s body touches the floor in the stance")
+    return (hi - lo) / 2, (hi + lo) / 2 - d.site_xpos[site][:2]
