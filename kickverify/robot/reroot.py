@@ -44,7 +44,7 @@ def _reversed_joint(jm):
 EUCLIDEAN_ROOT = ("root_x", "root_y", "root_z", "root_roll", "root_pitch", "root_yaw")
 
 
-def reroot(model, frame: str, root: str = "free-flyer", at_frame: bool = False):
+def reroot(model, frame: str, root: str = "free-flyer", at_frame: bool = False, root_placement=None):
     """The model rooted at the body carrying ``frame`` (e.g. the support sole). Returns (new
     model, joint id map old -> new).
 
@@ -53,7 +53,8 @@ def reroot(model, frame: str, root: str = "free-flyer", at_frame: bool = False):
     and velocity have the same size; at zero they leave the root where it is, and their
     generalised forces are the wrench on the foot at the root's origin in the root's axes (forces
     along x, y, z; moments about them). ``at_frame``: the root's origin and axes are ``frame``
-    itself instead of the foot body's joint frame."""
+    itself instead of the foot body's joint frame. ``root_placement`` (pin.SE3): where the root
+    is in the world at zero (default: the world's origin)."""
     if not model.existFrame(frame):
         raise RobotFileError(f"frame {frame!r} is not in the model")
     jf = model.frames[model.getFrameId(frame)].parentJoint
@@ -71,13 +72,14 @@ def reroot(model, frame: str, root: str = "free-flyer", at_frame: bool = False):
     jmap = {}
     # where each old body ends up: (new joint, placement of the old joint frame in the new one)
     body_at = {}
+    first = pin.SE3.Identity() if root_placement is None else root_placement
     if root == "free-flyer":
-        top = new.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
+        top = new.addJoint(0, pin.JointModelFreeFlyer(), first, "root")
     elif root == "euclidean":
         top = 0
         for name, jm in zip(EUCLIDEAN_ROOT, (pin.JointModelPX(), pin.JointModelPY(), pin.JointModelPZ(),
                                               pin.JointModelRX(), pin.JointModelRY(), pin.JointModelRZ())):
-            top = new.addJoint(top, jm, pin.SE3.Identity(), name)
+            top = new.addJoint(top, jm, first if top == 0 else pin.SE3.Identity(), name)
     else:
         raise ValueError(f"root {root!r}: 'free-flyer' or 'euclidean'")
     # the foot body's joint frame in the root's frame
