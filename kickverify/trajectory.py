@@ -1,8 +1,11 @@
 """KickTrajectory: the one contract between the parts (DESIGN.md, "Data flow").
 
-Joint motion of the kicking leg in the robot's independent coordinates, sampled on a time grid,
-with phase labels, the impact time and the parameters that made it. The rest of the robot holds
-its stance. Saved as a NumPy ``.npz`` with a JSON metadata entry.
+Joint motion in the robot's independent coordinates (the kicking leg's, or for a whole-body kick
+both legs'), sampled on a time grid, with phase labels, the impact time and the parameters that
+made it. The rest of the robot holds its stance. A whole-body trajectory adds the trunk's pose
+(``base``: x, y, z, yaw, pitch, roll, with R = R_z R_y R_x) and the planned wrench of the support
+sole (``contact_wrench``: force and torque in the sole frame). Saved as a NumPy ``.npz`` with a
+JSON metadata entry.
 """
 
 from __future__ import annotations
@@ -35,6 +38,8 @@ class KickTrajectory:
     source: str                   #: "analytic" or "ocp"
     robot: str
     parameters: dict = field(default_factory=dict)
+    base: np.ndarray | None = None            #: (N, 6) m, rad: whole-body kicks only
+    contact_wrench: np.ndarray | None = None  #: (N, 6) N, N m: whole-body kicks only
 
     def __post_init__(self):
         n = len(self.t)
@@ -43,8 +48,19 @@ class KickTrajectory:
             if arr.shape != (n, len(self.joint_names)):
                 raise ValueError(f"KickTrajectory.{name} has shape {arr.shape}, expected {(n, len(self.joint_names))}")
             setattr(self, name, arr)
+        for name in ("base", "contact_wrench"):
+            arr = getattr(self, name)
+            if arr is not None:
+                arr = np.asarray(arr, float)
+                if arr.shape != (n, 6):
+                    raise ValueError(f"KickTrajectory.{name} has shape {arr.shape}, expected {(n, 6)}")
+                setattr(self, name, arr)
         self.t = np.asarray(self.t, float)
         self.phase = np.asarray(self.phase, int)
+
+    @property
+    def whole_body(self) -> bool:
+        return self.base is not None
 
     @property
     def duration(self) -> float:
@@ -58,8 +74,9 @@ class KickTrajectory:
                     impact_foot_speed=self.impact_foot_speed, source=self.source, robot=self.robot,
                     parameters=self.parameters)
         buf = io.BytesIO()
+        extra = {k: getattr(self, k) for k in ("base", "contact_wrench") if getattr(self, k) is not None}
         np.savez_compressed(buf, t=self.t, q=self.q, v=self.v, a=self.a, tau=self.tau, phase=self.phase,
-                            meta=np.array(json.dumps(meta, sort_keys=True)))
+                            meta=np.array(json.dumps(meta, sort_keys=True)), **extra)
         write_atomic(path, buf.getvalue())
 
     @classmethod
@@ -71,6 +88,7 @@ class KickTrajectory:
             with np.load(path, allow_pickle=False) as z:
                 meta = json.loads(str(z["meta"]))
                 arrays = {k: z[k] for k in ("t", "q", "v", "a", "tau", "phase")}
+                arrays.update({k: z[k] for k in ("base", "contact_wrench") if k in z.files})
         except Exception as exc:  # not an npz, truncated, missing keys
             raise TrajectoryFileError(f"{path}: not a kickverify trajectory ({type(exc).__name__}); "
                                       "write one with 'kickverify analytic --out' or 'kickverify solve --out'") from None

@@ -175,7 +175,7 @@ def test_cli_render_filmstrip(kick_file, tmp_path):
     from matplotlib import image as mpimg
 
     img = mpimg.imread(target)
-    assert img.shape[0] == 240 and img.shape[1] >= 4 * 320
+    assert img.shape[0] == 2 * 240 and img.shape[1] >= 4 * 320  # side and front-side rows (sim/render.py)
     assert img[..., :3].std() > 0.05  # not a blank frame
 
 

@@ -143,3 +143,29 @@ def ball_paths(path, replays: dict):
     fig.tight_layout()
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
+
+
+# ------------------------------------------------------------------------------------ seeing a kick
+def replay_pictures(directory, robot, replays: dict, say=lambda message: None, animate: bool = True) -> list[dict]:
+    """For every replay ((kick, mode) -> ReplayResult): a filmstrip PNG (side and front-side
+    views around the impact, :func:`kickverify.sim.render.filmstrip`) and an animated WebP (real
+    time, then the impact at 1/10 speed, :func:`kickverify.sim.animate.animation`) in
+    ``directory``. One :class:`~kickverify.sim.render.Studio` for all (a scene and renderer per
+    replay mode). Returns [{"kick", "mode", "filmstrip", "animation", "frames"}] (file names)."""
+    from kickverify.sim import animate as anim
+    from kickverify.sim import render
+
+    out = []
+    with render.Studio() as studio:
+        for (kick, mode), result in replays.items():
+            strip = f"5_filmstrip_{kick}_{mode}.png"
+            say(f"rendering {strip}")
+            render.filmstrip(robot, result, directory / strip, studio=studio)
+            item = {"kick": kick, "mode": mode, "filmstrip": strip, "animation": None, "frames": 0}
+            if animate:
+                name = f"6_animation_{kick}_{mode}.webp"
+                say(f"rendering {name}")
+                item["frames"] = anim.animation(robot, result, directory / name, studio=studio)["frames"]
+                item["animation"] = name
+            out.append(item)
+    return out

@@ -3,7 +3,9 @@
 Run ``python -m kickverify.robot.op2x.build_mjcf`` to regenerate; a test checks that the committed
 file is what this script writes. Every number is either read from the team's released URDF
 (``nimbro_op2x_hull.urdf``, AIS-Bonn/humanoid_op_ros, BSD-3) or an estimate whose reasoning is in
-``README.md`` next to this file. The script only builds geometry and inertia; joint limits,
+``README.md`` next to this file. The visual geometry is the team's hull meshes (``meshes/``,
+placed as the URDF's <visual> elements place them: :func:`visual_meshes`); they carry no mass and
+no contacts. The script only builds geometry and inertia; joint limits,
 actuators, rotor inertia and the stance pose are in ``op2x.toml`` (one source for both engines).
 
 Mechanism (see README): each leg is a double parallelogram. The thigh bars (front and back) rotate
@@ -31,6 +33,9 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 OUT = HERE / "op2x.xml"
+MESH_DIR = "meshes"
+"""The team's hull meshes (``meshes/``, BSD-3, provenance in ``meshes/README.md``): VISUAL geometry
+only (class ``visual``: no contacts, no mass; every body has an explicit ``<inertial>``)."""
 
 # ---------------------------------------------------------------------------------------------
 # URDF data (nimbro_op2x_hull.urdf). Masses in kg, tensors in kg m^2 as written in the file
@@ -209,6 +214,48 @@ def part_inertial(part, side: float, body_origin):
     return inertial_xml(mass, com, inertia)
 
 
+# Visual meshes: MJCF body -> (STL of the URDF link it is, that link's origin in the body frame).
+# The URDF draws the legs with its parallel_* links (its serial thigh/shank/ankle/foot visuals are
+# commented out "Use parallel link visuals"); the MJCF bodies are those links (README, Mechanism).
+# The ankle body is parallel_*_ankle_link, whose visual the URDF places at (-0.0355, 0, 0.0139).
+ANKLE_VISUAL_ORIGIN = (-0.0355, 0.0, 0.0139)
+
+
+def visual_meshes() -> dict[str, tuple[str, tuple]]:
+    """{MJCF body: (mesh file stem, position of the mesh frame in the body)} as the URDF's
+    <visual> elements place them (all with rpy 0)."""
+    zero = (0.0, 0.0, 0.0)
+    out = {"trunk": ("trunk_link", zero), "neck_link": ("neck_link", zero), "head_link": ("head_link", zero)}
+    for s in ("right", "left"):
+        out.update({
+            f"{s}_hip_yaw_link": ("hip_yaw_link", zero),
+            f"{s}_hip_roll_link": (f"{s}_hip_link", zero),
+            f"{s}_thigh_front": ("thigh_front_link", zero),
+            f"{s}_thigh_back": ("thigh_back_link", zero),
+            f"{s}_knee_body": ("knee_link", zero),
+            f"{s}_shank_front": ("shank_front_link", zero),
+            f"{s}_shank_back": ("shank_back_link", zero),
+            f"{s}_ankle_body": (f"{s}_ankle_link", ANKLE_VISUAL_ORIGIN),
+            f"{s}_foot": (f"{s}_foot_link", zero),
+            f"{s}_shoulder_pitch_link": (f"{s}_shoulder_link", zero),
+            f"{s}_upper_arm_link": (f"{s}_upper_arm_link", zero),
+            f"{s}_lower_arm_link": (f"{s}_lower_arm_link", zero),
+        })
+    return out
+
+
+def visual(body: str) -> str:
+    mesh, pos = visual_meshes()[body]
+    cls = "visual_foot" if body.endswith("_foot") else "visual"
+    at = f' pos="{fmt(pos)}"' if any(pos) else ""
+    return f'<geom name="{body}_visual" class="{cls}" mesh="{mesh}"{at}/>'
+
+
+def mesh_assets() -> str:
+    names = sorted({m for m, _ in visual_meshes().values()})
+    return "\n    ".join(f'<mesh name="{n}" file="{MESH_DIR}/{n}.STL"/>' for n in names)
+
+
 def capsule(p0, p1, radius, name):
     return f'<geom name="{name}" class="collision" type="capsule" fromto="{fmt(p0)} {fmt(p1)}" size="{radius}"/>'
 
@@ -235,27 +282,34 @@ def leg_xml(side_name: str, side: float) -> str:
       <body name="{s}_hip_yaw_link" pos="0 {hip_y:g} 0.0005">
         <joint name="{s}_hip_yaw" axis="0 0 1"/>
         {body_inertial("hip_yaw", side)}
+        {visual(s + "_hip_yaw_link")}
         <geom name="{s}_hip_yaw_geom" class="collision" type="sphere" size="0.035" pos="0 0 -0.03"/>
         <body name="{s}_hip_roll_link" pos="0 0 -0.061">
           <joint name="{s}_hip_roll" axis="1 0 0"/>
           {body_inertial("hip_roll", side)}
+          {visual(s + "_hip_roll_link")}
           <body name="{s}_thigh_front" pos="{fmt(y(THIGH_FRONT_PIVOT))}">
             <joint name="{s}_thigh_pitch" axis="0 1 0"/>
             {part_inertial(thigh["thigh_front"], side, thigh_front_origin)}
+            {visual(s + "_thigh_front")}
             {capsule((0, 0, 0), (0, 0, -BAR), 0.03, s + "_thigh_geom")}
             <body name="{s}_knee_body" pos="0 0 {-BAR:g}">
               <joint name="{s}_knee_parallel" axis="0 1 0"/>
               {part_inertial(shank["knee_body"], side, knee_origin)}
+              {visual(s + "_knee_body")}
               <body name="{s}_shank_front" pos="{fmt(KNEE_FRONT_TO_SHANK_FRONT)}">
                 <joint name="{s}_shank_pitch" axis="0 1 0"/>
                 {part_inertial(shank["shank_front"], side, shank_front_origin)}
+                {visual(s + "_shank_front")}
                 {capsule((0, 0, 0), (0, 0, -BAR), 0.03, s + "_shank_geom")}
                 <body name="{s}_ankle_body" pos="0 0 {-BAR:g}">
                   <joint name="{s}_ankle_parallel" axis="0 1 0"/>
                   {body_inertial("ankle", side, ankle_front_in_ankle_link * -1)}
+                  {visual(s + "_ankle_body")}
                   <body name="{s}_foot" pos="{fmt(ANKLE_FRONT_TO_ROLL)}">
                     <joint name="{s}_ankle_roll" axis="1 0 0"/>
                     {body_inertial("foot", side)}
+                    {visual(s + "_foot")}
                     <geom name="{s}_sole_geom" class="collision" type="box" pos="{fmt(sole_center)}" size="{length / 2:g} {width / 2:g} {SOLE_THICKNESS / 2:g}"/>
                     <geom name="{s}_toe_geom" class="collision" type="box" pos="{fmt(toe_center)}" size="0.03 {width / 2 - 0.01:g} {TOE_HEIGHT / 2:g}"/>
                     <site name="{s}_sole" pos="{fmt(sole)}"/>
@@ -266,12 +320,14 @@ def leg_xml(side_name: str, side: float) -> str:
               <body name="{s}_shank_back" pos="{fmt(g["shank_back"] - g["knee_front"])}">
                 <joint name="{s}_shank_pitch_back" axis="0 1 0"/>
                 {part_inertial(shank["shank_back"], side, shank_back_origin)}
+                {visual(s + "_shank_back")}
               </body>
             </body>
           </body>
           <body name="{s}_thigh_back" pos="{fmt(y(THIGH_BACK_PIVOT))}">
             <joint name="{s}_thigh_pitch_back" axis="0 1 0"/>
             {part_inertial(thigh["thigh_back"], side, thigh_back_origin)}
+            {visual(s + "_thigh_back")}
           </body>
         </body>
       </body>"""
@@ -283,13 +339,16 @@ def arm_xml(s: str, side: float) -> str:
       <body name="{s}_shoulder_pitch_link" pos="0 {y:g} 0.236">
         <joint name="{s}_shoulder_pitch" axis="0 1 0"/>
         {body_inertial("shoulder", side)}
+        {visual(s + "_shoulder_pitch_link")}
         <body name="{s}_upper_arm_link" pos="0 {0.05575 * side:g} -0.015">
           <joint name="{s}_shoulder_roll" axis="1 0 0"/>
           {body_inertial("upper_arm", side)}
+          {visual(s + "_upper_arm_link")}
           {capsule((0, 0, 0), (0.04033, 0, -0.24891), 0.03, s + "_upper_arm_geom")}
           <body name="{s}_lower_arm_link" pos="0.04033 0 -0.24891">
             <joint name="{s}_elbow_pitch" axis="0 1 0"/>
             {body_inertial("lower_arm", side)}
+            {visual(s + "_lower_arm_link")}
             {capsule((0, 0, 0), (0, 0, -0.24), 0.03, s + "_lower_arm_geom")}
           </body>
         </body>
@@ -322,16 +381,26 @@ def model_xml() -> str:
   <default>
     <joint damping="0" frictionloss="0"/>
     <default class="collision">
-      <geom contype="2" conaffinity="1" condim="3" friction="1.0 0.005 0.0001" rgba="0.3 0.4 0.8 1" group="0"/>
+      <geom contype="2" conaffinity="1" condim="3" friction="1.0 0.005 0.0001" rgba="0.3 0.4 0.8 1" group="3"/>
+    </default>
+    <default class="visual">
+      <geom type="mesh" contype="0" conaffinity="0" density="0" group="2" rgba="0.78 0.79 0.82 1"/>
+      <default class="visual_foot">
+        <geom rgba="0.15 0.3 0.75 1"/>
+      </default>
     </default>
     <equality solref="0.002 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
   </default>
+  <asset>
+    {mesh_assets()}
+  </asset>
   <worldbody>
     <light name="sun" pos="0 0 4" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="2" condim="3" friction="1.0 0.005 0.0001" rgba="0.25 0.5 0.25 1"/>
     <body name="trunk" pos="0 0 {z0:.4f}">
       <freejoint name="root"/>
       {body_inertial("trunk", -1)}
+      {visual("trunk")}
       <geom name="trunk_geom" class="collision" type="box" pos="-0.01 0 0.16" size="0.09 0.13 0.15"/>
       <site name="imu" pos="0 0 0.1"/>
       {leg_xml("right", -1.0)}
@@ -341,9 +410,11 @@ def model_xml() -> str:
       <body name="neck_link" pos="0.04 0 0.3098">
         <joint name="neck_yaw" axis="0 0 1"/>
         {body_inertial("neck", -1)}
+        {visual("neck_link")}
         <body name="head_link" pos="0 0 0.04975">
           <joint name="head_pitch" axis="0 1 0"/>
           {body_inertial("head", -1)}
+          {visual("head_link")}
           <geom name="head_geom" class="collision" type="sphere" pos="0.02 0 0.07" size="0.085"/>
         </body>
       </body>

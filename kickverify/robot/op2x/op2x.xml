@@ -7,43 +7,80 @@
   <default>
     <joint damping="0" frictionloss="0"/>
     <default class="collision">
-      <geom contype="2" conaffinity="1" condim="3" friction="1.0 0.005 0.0001" rgba="0.3 0.4 0.8 1" group="0"/>
+      <geom contype="2" conaffinity="1" condim="3" friction="1.0 0.005 0.0001" rgba="0.3 0.4 0.8 1" group="3"/>
+    </default>
+    <default class="visual">
+      <geom type="mesh" contype="0" conaffinity="0" density="0" group="2" rgba="0.78 0.79 0.82 1"/>
+      <default class="visual_foot">
+        <geom rgba="0.15 0.3 0.75 1"/>
+      </default>
     </default>
     <equality solref="0.002 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
   </default>
+  <asset>
+    <mesh name="head_link" file="meshes/head_link.STL"/>
+    <mesh name="hip_yaw_link" file="meshes/hip_yaw_link.STL"/>
+    <mesh name="knee_link" file="meshes/knee_link.STL"/>
+    <mesh name="left_ankle_link" file="meshes/left_ankle_link.STL"/>
+    <mesh name="left_foot_link" file="meshes/left_foot_link.STL"/>
+    <mesh name="left_hip_link" file="meshes/left_hip_link.STL"/>
+    <mesh name="left_lower_arm_link" file="meshes/left_lower_arm_link.STL"/>
+    <mesh name="left_shoulder_link" file="meshes/left_shoulder_link.STL"/>
+    <mesh name="left_upper_arm_link" file="meshes/left_upper_arm_link.STL"/>
+    <mesh name="neck_link" file="meshes/neck_link.STL"/>
+    <mesh name="right_ankle_link" file="meshes/right_ankle_link.STL"/>
+    <mesh name="right_foot_link" file="meshes/right_foot_link.STL"/>
+    <mesh name="right_hip_link" file="meshes/right_hip_link.STL"/>
+    <mesh name="right_lower_arm_link" file="meshes/right_lower_arm_link.STL"/>
+    <mesh name="right_shoulder_link" file="meshes/right_shoulder_link.STL"/>
+    <mesh name="right_upper_arm_link" file="meshes/right_upper_arm_link.STL"/>
+    <mesh name="shank_back_link" file="meshes/shank_back_link.STL"/>
+    <mesh name="shank_front_link" file="meshes/shank_front_link.STL"/>
+    <mesh name="thigh_back_link" file="meshes/thigh_back_link.STL"/>
+    <mesh name="thigh_front_link" file="meshes/thigh_front_link.STL"/>
+    <mesh name="trunk_link" file="meshes/trunk_link.STL"/>
+  </asset>
   <worldbody>
     <light name="sun" pos="0 0 4" dir="0 0 -1" directional="true"/>
     <geom name="floor" type="plane" size="0 0 0.05" contype="1" conaffinity="2" condim="3" friction="1.0 0.005 0.0001" rgba="0.25 0.5 0.25 1"/>
     <body name="trunk" pos="0 0 0.7891">
       <freejoint name="root"/>
       <inertial pos="-0.0061 0 0.134" mass="5.066928" fullinertia="0.089447311 0.06952609 0.05051981 -3.477e-05 -1.2676955e-05 -0.00149697"/>
+      <geom name="trunk_visual" class="visual" mesh="trunk_link"/>
       <geom name="trunk_geom" class="collision" type="box" pos="-0.01 0 0.16" size="0.09 0.13 0.15"/>
       <site name="imu" pos="0 0 0.1"/>
       
       <body name="right_hip_yaw_link" pos="0 -0.08 0.0005">
         <joint name="right_hip_yaw" axis="0 0 1"/>
         <inertial pos="0 0 -0.03" mass="0.31538736" fullinertia="0.00054646138 0.0010378214 0.00121851 0 8.7e-07 0"/>
+        <geom name="right_hip_yaw_link_visual" class="visual" mesh="hip_yaw_link"/>
         <geom name="right_hip_yaw_geom" class="collision" type="sphere" size="0.035" pos="0 0 -0.03"/>
         <body name="right_hip_roll_link" pos="0 0 -0.061">
           <joint name="right_hip_roll" axis="1 0 0"/>
           <inertial pos="0 0 -0.017" mass="0.5268055" fullinertia="0.0010497532 0.0015136532 0.00112573 0 1.968e-05 -7.4e-06"/>
+          <geom name="right_hip_roll_link_visual" class="visual" mesh="right_hip_link"/>
           <body name="right_thigh_front" pos="0.0355 0 -0.01955">
             <joint name="right_thigh_pitch" axis="0 1 0"/>
             <inertial pos="0 0 -0.13" mass="0.27749587" fullinertia="0.0024660093 0.0021213072 0.00071779796 -2.35e-07 0.00011173776 1.1695e-05"/>
+            <geom name="right_thigh_front_visual" class="visual" mesh="thigh_front_link"/>
             <geom name="right_thigh_geom" class="collision" type="capsule" fromto="0 0 0 0 0 -0.26" size="0.03"/>
             <body name="right_knee_body" pos="0 0 -0.26">
               <joint name="right_knee_parallel" axis="0 1 0"/>
               <inertial pos="-0.0315 0 -0.05225" mass="0.4604569" fullinertia="0.0025400392 0.0021806267 0.00076587637 -3.5658247e-07 -0.00024340781 6.5892422e-06"/>
+              <geom name="right_knee_body_visual" class="visual" mesh="knee_link"/>
               <body name="right_shank_front" pos="0 0 -0.1045">
                 <joint name="right_shank_pitch" axis="0 1 0"/>
                 <inertial pos="0 0 -0.13" mass="0.68659845" fullinertia="0.0037875141 0.0032515854 0.0011420168 -5.3170877e-07 -0.00036295129 9.8253789e-06"/>
+                <geom name="right_shank_front_visual" class="visual" mesh="shank_front_link"/>
                 <geom name="right_shank_geom" class="collision" type="capsule" fromto="0 0 0 0 0 -0.26" size="0.03"/>
                 <body name="right_ankle_body" pos="0 0 -0.26">
                   <joint name="right_ankle_parallel" axis="0 1 0"/>
                   <inertial pos="-0.0355 0 -0.0031" mass="0.5268055" fullinertia="0.00039163321 0.00085553321 0.00112573 0 -1.644e-05 -1.64e-06"/>
+                  <geom name="right_ankle_body_visual" class="visual" mesh="right_ankle_link" pos="-0.0355 0 0.0139"/>
                   <body name="right_foot" pos="-0.0355 0 -0.01955">
                     <joint name="right_ankle_roll" axis="1 0 0"/>
                     <inertial pos="0.038 0 -0.025" mass="0.49970531" fullinertia="0.00157166 0.00509988 0.00557515 -8.685e-05 -0.00064756 5.307e-05"/>
+                    <geom name="right_foot_visual" class="visual_foot" mesh="right_foot_link"/>
                     <geom name="right_sole_geom" class="collision" type="box" pos="0.04562 -0.005 -0.045" size="0.15 0.08425 0.01"/>
                     <geom name="right_toe_geom" class="collision" type="box" pos="0.16562 -0.005 -0.03" size="0.03 0.07425 0.025"/>
                     <site name="right_sole" pos="0.04562 -0.005 -0.055"/>
@@ -54,12 +91,14 @@
               <body name="right_shank_back" pos="-0.0715 0 -0.0765">
                 <joint name="right_shank_pitch_back" axis="0 1 0"/>
                 <inertial pos="0 0 -0.13" mass="0.68659845" fullinertia="0.0037875141 0.0032515854 0.0011420168 -5.3170877e-07 -0.00036295129 9.8253789e-06"/>
+                <geom name="right_shank_back_visual" class="visual" mesh="shank_back_link"/>
               </body>
             </body>
           </body>
           <body name="right_thigh_back" pos="-0.036 0 -0.04755">
             <joint name="right_thigh_pitch_back" axis="0 1 0"/>
             <inertial pos="0 0 -0.13" mass="0.27749587" fullinertia="0.0024660093 0.0021213072 0.00071779796 -2.35e-07 0.00011173776 1.1695e-05"/>
+            <geom name="right_thigh_back_visual" class="visual" mesh="thigh_back_link"/>
           </body>
         </body>
       </body>
@@ -67,27 +106,34 @@
       <body name="left_hip_yaw_link" pos="0 0.08 0.0005">
         <joint name="left_hip_yaw" axis="0 0 1"/>
         <inertial pos="0 0 -0.03" mass="0.31538736" fullinertia="0.00054646138 0.0010378214 0.00121851 0 8.7e-07 0"/>
+        <geom name="left_hip_yaw_link_visual" class="visual" mesh="hip_yaw_link"/>
         <geom name="left_hip_yaw_geom" class="collision" type="sphere" size="0.035" pos="0 0 -0.03"/>
         <body name="left_hip_roll_link" pos="0 0 -0.061">
           <joint name="left_hip_roll" axis="1 0 0"/>
           <inertial pos="0 0 -0.017" mass="0.5268055" fullinertia="0.0010497532 0.0015136532 0.00112573 0 1.968e-05 7.4e-06"/>
+          <geom name="left_hip_roll_link_visual" class="visual" mesh="left_hip_link"/>
           <body name="left_thigh_front" pos="0.0355 0 -0.01955">
             <joint name="left_thigh_pitch" axis="0 1 0"/>
             <inertial pos="0 0 -0.13" mass="0.27749587" fullinertia="0.0024660093 0.0021213072 0.00071779796 2.35e-07 0.00011173776 -1.1695e-05"/>
+            <geom name="left_thigh_front_visual" class="visual" mesh="thigh_front_link"/>
             <geom name="left_thigh_geom" class="collision" type="capsule" fromto="0 0 0 0 0 -0.26" size="0.03"/>
             <body name="left_knee_body" pos="0 0 -0.26">
               <joint name="left_knee_parallel" axis="0 1 0"/>
               <inertial pos="-0.0315 0 -0.05225" mass="0.4604569" fullinertia="0.0025400392 0.0021806267 0.00076587637 3.5658247e-07 -0.00024340781 -6.5892422e-06"/>
+              <geom name="left_knee_body_visual" class="visual" mesh="knee_link"/>
               <body name="left_shank_front" pos="0 0 -0.1045">
                 <joint name="left_shank_pitch" axis="0 1 0"/>
                 <inertial pos="0 0 -0.13" mass="0.68659845" fullinertia="0.0037875141 0.0032515854 0.0011420168 5.3170877e-07 -0.00036295129 -9.8253789e-06"/>
+                <geom name="left_shank_front_visual" class="visual" mesh="shank_front_link"/>
                 <geom name="left_shank_geom" class="collision" type="capsule" fromto="0 0 0 0 0 -0.26" size="0.03"/>
                 <body name="left_ankle_body" pos="0 0 -0.26">
                   <joint name="left_ankle_parallel" axis="0 1 0"/>
                   <inertial pos="-0.0355 0 -0.0031" mass="0.5268055" fullinertia="0.00039163321 0.00085553321 0.00112573 0 -1.644e-05 1.64e-06"/>
+                  <geom name="left_ankle_body_visual" class="visual" mesh="left_ankle_link" pos="-0.0355 0 0.0139"/>
                   <body name="left_foot" pos="-0.0355 0 -0.01955">
                     <joint name="left_ankle_roll" axis="1 0 0"/>
                     <inertial pos="0.038 0 -0.025" mass="0.49970531" fullinertia="0.00157166 0.00509988 0.00557515 8.685e-05 -0.00064756 -5.307e-05"/>
+                    <geom name="left_foot_visual" class="visual_foot" mesh="left_foot_link"/>
                     <geom name="left_sole_geom" class="collision" type="box" pos="0.04562 0.005 -0.045" size="0.15 0.08425 0.01"/>
                     <geom name="left_toe_geom" class="collision" type="box" pos="0.16562 0.005 -0.03" size="0.03 0.07425 0.025"/>
                     <site name="left_sole" pos="0.04562 0.005 -0.055"/>
@@ -98,12 +144,14 @@
               <body name="left_shank_back" pos="-0.0715 0 -0.0765">
                 <joint name="left_shank_pitch_back" axis="0 1 0"/>
                 <inertial pos="0 0 -0.13" mass="0.68659845" fullinertia="0.0037875141 0.0032515854 0.0011420168 5.3170877e-07 -0.00036295129 -9.8253789e-06"/>
+                <geom name="left_shank_back_visual" class="visual" mesh="shank_back_link"/>
               </body>
             </body>
           </body>
           <body name="left_thigh_back" pos="-0.036 0 -0.04755">
             <joint name="left_thigh_pitch_back" axis="0 1 0"/>
             <inertial pos="0 0 -0.13" mass="0.27749587" fullinertia="0.0024660093 0.0021213072 0.00071779796 2.35e-07 0.00011173776 -1.1695e-05"/>
+            <geom name="left_thigh_back_visual" class="visual" mesh="thigh_back_link"/>
           </body>
         </body>
       </body>
@@ -111,13 +159,16 @@
       <body name="right_shoulder_pitch_link" pos="0 -0.1498 0.236">
         <joint name="right_shoulder_pitch" axis="0 1 0"/>
         <inertial pos="0 -0.03 -0.008" mass="0.15970499" fullinertia="0.00014857439 0.00023054888 0.00021179551 -4.07e-06 1.1e-07 5.9891976e-06"/>
+        <geom name="right_shoulder_pitch_link_visual" class="visual" mesh="right_shoulder_link"/>
         <body name="right_upper_arm_link" pos="0 -0.05575 -0.015">
           <joint name="right_shoulder_roll" axis="1 0 0"/>
           <inertial pos="0.02 0 -0.124" mass="0.52300771" fullinertia="0.00862891 0.00859246 0.00061847 -2.37e-06 -0.00039851 2.156e-05"/>
+          <geom name="right_upper_arm_link_visual" class="visual" mesh="right_upper_arm_link"/>
           <geom name="right_upper_arm_geom" class="collision" type="capsule" fromto="0 0 0 0.04033 0 -0.24891" size="0.03"/>
           <body name="right_lower_arm_link" pos="0.04033 0 -0.24891">
             <joint name="right_elbow_pitch" axis="0 1 0"/>
             <inertial pos="0 0 -0.12" mass="0.47523964" fullinertia="0.0016791992 0.0016545492 0.00044576 0 -4e-08 0.00026661"/>
+            <geom name="right_lower_arm_link_visual" class="visual" mesh="right_lower_arm_link"/>
             <geom name="right_lower_arm_geom" class="collision" type="capsule" fromto="0 0 0 0 0 -0.24" size="0.03"/>
           </body>
         </body>
@@ -126,13 +177,16 @@
       <body name="left_shoulder_pitch_link" pos="0 0.1498 0.236">
         <joint name="left_shoulder_pitch" axis="0 1 0"/>
         <inertial pos="0 0.03 -0.008" mass="0.15970499" fullinertia="0.00014857439 0.00023054888 0.00021179551 4.07e-06 1.1e-07 -5.9891976e-06"/>
+        <geom name="left_shoulder_pitch_link_visual" class="visual" mesh="left_shoulder_link"/>
         <body name="left_upper_arm_link" pos="0 0.05575 -0.015">
           <joint name="left_shoulder_roll" axis="1 0 0"/>
           <inertial pos="0.02 0 -0.124" mass="0.52300771" fullinertia="0.00862891 0.00859246 0.00061847 2.37e-06 -0.00039851 -2.156e-05"/>
+          <geom name="left_upper_arm_link_visual" class="visual" mesh="left_upper_arm_link"/>
           <geom name="left_upper_arm_geom" class="collision" type="capsule" fromto="0 0 0 0.04033 0 -0.24891" size="0.03"/>
           <body name="left_lower_arm_link" pos="0.04033 0 -0.24891">
             <joint name="left_elbow_pitch" axis="0 1 0"/>
             <inertial pos="0 0 -0.12" mass="0.47523964" fullinertia="0.0016791992 0.0016545492 0.00044576 0 -4e-08 -0.00026661"/>
+            <geom name="left_lower_arm_link_visual" class="visual" mesh="left_lower_arm_link"/>
             <geom name="left_lower_arm_geom" class="collision" type="capsule" fromto="0 0 0 0 0 -0.24" size="0.03"/>
           </body>
         </body>
@@ -140,9 +194,11 @@
       <body name="neck_link" pos="0.04 0 0.3098">
         <joint name="neck_yaw" axis="0 0 1"/>
         <inertial pos="0 0 0.025" mass="0.19581279" fullinertia="0.00017986701 0.00016712701 6.618e-05 0 -1.219e-05 4.73e-06"/>
+        <geom name="neck_link_visual" class="visual" mesh="neck_link"/>
         <body name="head_link" pos="0 0 0.04975">
           <joint name="head_pitch" axis="0 1 0"/>
           <inertial pos="0.02 0 0.06" mass="0.52270194" fullinertia="0.004066263 0.0044842422 0.0027331692 -7.04e-06 0.00035143233 -2.352e-05"/>
+          <geom name="head_link_visual" class="visual" mesh="head_link"/>
           <geom name="head_geom" class="collision" type="sphere" pos="0.02 0 0.07" size="0.085"/>
         </body>
       </body>
