@@ -31,7 +31,12 @@ def run(robot, spec, trials: int = 10, say=lambda message: None) -> dict:
 
 def json_part(data: dict) -> dict:
     """What results.json keeps (no simulation objects)."""
-    keep = {k: {kk: vv for kk, vv in v.items() if not kk.startswith("_")} for k, v in data.items() if k in KICKS}
+    keep = {}
+    for k in KICKS:  # without the simulation objects and the wall-clock figures (results.json is deterministic)
+        part = {kk: vv for kk, vv in data[k].items() if not kk.startswith("_")}
+        part["setup"] = {kk: vv for kk, vv in part["setup"].items() if kk != "plan_s"}
+        part["trials"] = [{kk: vv for kk, vv in t.items() if kk != "real_time_factor"} for t in part["trials"]]
+        keep[k] = part
     keep["ratio_analytic_over_waveform"] = data["ratio_analytic_over_waveform"]
     keep["paper_table_1"] = {k: dict(zip(("mean_m", "sd_m", "min_m", "max_m"), v)) for k, v in PAPER.items()}
     keep["paper_ratio"] = PAPER_RATIO
