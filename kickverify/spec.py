@@ -36,7 +36,7 @@ class KickSpec:
     inertia_leg: float | None = None  #: I_l, kg m²: None = full model at the impact pose
     on_the_way: str = "reduce-acceleration"  #: prepare option if θ_pre ≥ 0 (§II-B)
     knee_flex: float = 0.0           #: knee flexion of the backswing modifier, rad (0: off)
-    envelope_fraction: float = 0.85  #: ω_k = fraction × no-load speed when omega_kick is None
+    envelope_fraction: float = 0.85  #: ω_k = fraction × no-load speed when omega_kick is None (lowered, and said, if a phase leaves a joint range)
     target_speed: float | None = None  #: m/s, foot speed the min-time OCP must reach
     restitution: float = 0.8         #: foot-ball coefficient of restitution (ball-speed figure)
     rate_hz: float = 1000.0          #: sample rate of the trajectory

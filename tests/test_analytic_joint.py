@@ -213,13 +213,18 @@ def test_joint_limit_is_named():
     robot = load_robot("op2x")  # a private copy: its leg model is changed below
     leg = robot.leg_model()
     leg.lower[leg.index("right_knee_pitch")] = 0.5
+    explicit = KickSpec(omega_kick=0.85 * 3.87)  # the default ω_k, given: never changed (issue 16)
     with pytest.raises(SpecError) as info:
-        generate(robot, KickSpec())
+        generate(robot, explicit)
     message = str(info.value)
     assert message.startswith("joint limit:") and "\n" not in message
     assert "right_knee_pitch would need" in message and "beyond its lower limit 0.5 rad" in message
     assert "theta_post = 0.5602 rad" in message
-    assert circle_within_reach(robot, KickSpec()) == (False, message)
+    assert circle_within_reach(robot, explicit) == (False, message)
+    # left to the defaults, ω_k is lowered until the circle stays inside the limit, and said
+    fitted = generate(robot, KickSpec())
+    assert fitted.defaults_used["omega_kick"].startswith("LOWERED") and message in fitted.defaults_used["omega_kick"]
+    assert fitted.plan.omega_kick < 0.85 * 3.87
 
 
 def test_impact_out_of_reach_is_named(op2x):

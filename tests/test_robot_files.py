@@ -16,6 +16,8 @@ OP2X = Path(build_mjcf.HERE)
 def write_robot(tmp_path, toml_text=None, xml_text=None):
     xml = (OP2X / "op2x.xml").read_text() if xml_text is None else xml_text
     (tmp_path / "op2x.xml").write_text(xml)
+    if not (tmp_path / "meshes").exists():  # op2x.xml's visual meshes, relative to it
+        (tmp_path / "meshes").symlink_to(OP2X / "meshes")
     text = (OP2X / "op2x.toml").read_text() if toml_text is None else toml_text
     path = tmp_path / "robot.toml"
     path.write_text(text)

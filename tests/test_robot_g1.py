@@ -146,10 +146,14 @@ def test_g1_analytic_kick():
     from kickverify.spec import KickSpec, load_spec
 
     robot = load_robot(G1_TOML)
-    # the defaults put ω_k at 0.85 of the hip's 32 rad/s no-load speed, where the envelope leaves
-    # 15 % of the stall torque: the swing would need tens of radians
+    # 0.85 of the hip's 32 rad/s no-load speed leaves 15 % of the stall torque on the envelope:
+    # the swing would need tens of radians. Given explicitly, that ω_k is an error ...
     with pytest.raises(SpecError, match="theta_pre"):
-        generate(robot, KickSpec())
+        generate(robot, KickSpec(omega_kick=0.85 * 32.0))
+    # ... left to the defaults, ω_k is lowered to the largest that fits, and said (issue 16)
+    fitted = generate(robot, KickSpec())
+    assert fitted.defaults_used["omega_kick"].startswith("LOWERED")
+    assert fitted.figures()["omega_kick"] == pytest.approx(9.6, abs=0.1)
     kick = generate(robot, load_spec(G1_SPEC))
     traj = kick.trajectory
     leg = robot.leg_model()

@@ -19,7 +19,13 @@ rectangle of the paper's swing under that line:
     ω_k = f · ω_max,  τ_h = τ_env(ω_k)     (f = ``spec.envelope_fraction``, default 0.85)
 
 so the hip can hold τ_h at every speed up to ω_k. f trades peak speed (the kick's goal) against
-acceleration (swing angle and time); 0.85 keeps θ_pre inside the OP2X's backward hip range. The
+acceleration (swing angle and time); 0.85 keeps θ_pre inside the OP2X's backward hip range. On
+other robots it may not (the G1's θ_pre would be −24 rad, TALOS's ankle pitch would leave its
+range at θ_post): when the spec leaves ω_k to the robot and the default puts a phase outside a
+joint range, ``generate`` uses the largest ω_k below it that keeps every phase inside the ranges
+(bisection, τ_h = τ_env at that ω_k) and says so in ``defaults_used["omega_kick"]`` ("LOWERED to
+..., the default ... fails: <the reason>"); an explicit ω_k is never changed. Hip-range failures
+name the hip pitch angle a phase needs, q = q_stance + s θ_l, and the joint's own range. The
 audit shows what the choice costs: gravity is not in the paper's τ_h, and the OCP uses the whole
 envelope rather than one rectangle under it.
 
@@ -351,7 +357,9 @@ class _CircleFailure:
     detail: str                  #: the joints at their limits, or the joint beyond its limit
 
 
-def _setup(robot, spec: KickSpec) -> _Setup:
+def _setup(robot, spec: KickSpec, omega_default: float | None = None) -> _Setup:
+    """Everything before the trajectory. ``omega_default``: the ω_k to use when the spec leaves it
+    to the robot (None: ``envelope_fraction`` × ω_max)."""
     leg = robot.leg_model()
     kin = LegKinematics(leg)
     used = {}
@@ -373,6 +381,9 @@ def _setup(robot, spec: KickSpec) -> _Setup:
         if omega_k >= omega_max:
             raise SpecError(f"omega_kick = {omega_k:g} rad/s is not below the hip's no-load speed {omega_max:.3g} rad/s: "
                             "the actuators cannot reach it; give a smaller --omega")
+    elif omega_default is not None:
+        omega_k = float(omega_default)
+        used["omega_kick"] = f"{omega_k / omega_max:.4g} x hip no-load speed {omega_max:.3f} rad/s"
     else:
         omega_k = spec.envelope_fraction * omega_max
         used["omega_kick"] = f"{spec.envelope_fraction:g} x hip no-load speed {omega_max:.3f} rad/s"
@@ -413,14 +424,77 @@ def _setup(robot, spec: KickSpec) -> _Setup:
     except SpecError as exc:
         if "outside theta_range" not in str(exc):
             raise
-        i = leg.index(leg.hip_pitch)
-        raise SpecError(f"joint limit: {leg.hip_pitch} range [{leg.lower[i]:.4g}, {leg.upper[i]:.4g}] rad about its "
-                        f"stance {leg.q_stance[i]:.4g} rad allows theta_l in [{theta_range[0]:.4g}, "
-                        f"{theta_range[1]:.4g}] rad; {exc}") from None
+        free = plan_phases(spec.ball_radius, spec.ball_distance, hip_height, omega_k, tau_h, inertia,
+                           theta_ext=spec.theta_ext, t_ext=spec.t_ext, on_the_way=spec.on_the_way,
+                           contact_height=contact_height)
+        raise SpecError(_hip_range_message(leg, free, str(exc))) from None
     return _Setup(leg=leg, kin=kin, used=used, hip_height=hip_height, contact_height=contact_height,
                   omega_max=omega_max, torque_env=torque_env, length=length, sole_target=sole_target,
                   q_impact=q_impact, inertia_full=inertia_full, inertia_links=inertia_links,
                   inertia_five=inertia_five, plan=plan)
+
+
+def _hip_range_message(leg, plan: PhasePlan, detail: str) -> str:
+    """The hip-range failure of ``plan`` in joint coordinates: the phase angle θ_l, the hip pitch
+    angle q = q_stance + s θ_l it needs (s = hip_forward_sign) and the joint's own range."""
+    i = leg.index(leg.hip_pitch)
+    s, q0, lo, hi = leg.hip_forward_sign, leg.q_stance[i], leg.lower[i], leg.upper[i]
+    checks = ([("theta_pre (the backswing, eq 3)", plan.theta_pre)] if plan.prepare_case == "swing-up" else [])
+    checks += [("theta_k (the impact, eq 1)", plan.theta_kick), ("theta_post (the end of the continue phase, eq 7)",
+                                                                 plan.theta_post)]
+    fix = detail.split(": ", 1)[1] if ": " in detail else detail
+    for name, theta in checks:
+        q = q0 + s * theta
+        if not lo - LIMIT_TOL <= q <= hi + LIMIT_TOL:
+            return (f"joint limit: {name} = {theta:.4g} rad of swing would put {leg.hip_pitch} at {q:.4g} rad "
+                    f"(stance {q0:.4g} rad {'+' if s > 0 else '-'} theta_l), outside its range "
+                    f"[{lo:.4g}, {hi:.4g}] rad: {fix}")
+    return f"joint limit: {leg.hip_pitch} range [{lo:.4g}, {hi:.4g}] rad: {detail}"
+
+
+OMEGA_FIT_REL_TOL = 1e-4
+"""Relative resolution of the largest ω_k that keeps every phase inside the joint ranges."""
+OMEGA_FIT_MIN = 1e-3
+"""Smallest ω_k tried, as a share of the default: below it the failure is not the swing's."""
+
+
+def _fitted_setup(robot, spec: KickSpec) -> _Setup:
+    """_setup and the circle check; when the spec leaves ω_k to the robot and the default
+    (``envelope_fraction`` × ω_max) puts a phase outside a joint range ("joint limit:" failures:
+    the hip range, or a leg joint along the eq-(10) circle), the largest ω_k below it that keeps
+    every phase inside the ranges and the leg's reach (bisection: θ_sw = I_l ω_k² / (2 τ_h),
+    eq 2, grows with ω_k, and with it θ_pre and θ_post move out, eqs 3 and 7), with τ_h the envelope
+    at that ω_k unless the spec gives it. Explicit ω_k is never changed: its failure is raised."""
+    def attempt(omega):
+        try:
+            setup = _setup(robot, spec, omega)
+            return setup, _check_circle(setup, spec)
+        except SpecError as exc:
+            return None, str(exc)
+
+    setup, reason = attempt(None)
+    if reason is None:
+        return setup
+    if spec.omega_kick is not None or not reason.startswith("joint limit:"):
+        raise SpecError(reason)  # explicit ω_k, or not a joint range (the reach, the ball): its own fix
+    omega_max, _ = hip_envelope(robot.leg_model())
+    top = spec.envelope_fraction * omega_max
+    lo_setup, why = attempt(OMEGA_FIT_MIN * top)
+    if why is not None:
+        raise SpecError(reason)  # not the swing's size: a smaller omega_k cannot help
+    lo, hi = OMEGA_FIT_MIN * top, top
+    while hi - lo > OMEGA_FIT_REL_TOL * top:
+        mid = 0.5 * (lo + hi)
+        s_mid, why = attempt(mid)
+        if why is None:
+            lo, lo_setup = mid, s_mid
+        else:
+            hi = mid
+    lo_setup.used["omega_kick"] = (
+        f"LOWERED to {lo:.4f} rad/s = {lo / omega_max:.4f} x hip no-load speed {omega_max:.3f} rad/s, the largest "
+        f"that keeps every phase inside the joint ranges (the default {spec.envelope_fraction:g} x no-load speed "
+        f"= {top:.4f} rad/s fails: {reason})")
+    return lo_setup
 
 
 def visited_swing_range(plan: PhasePlan) -> tuple[float, float]:
@@ -569,12 +643,9 @@ def circle_within_reach(robot, spec: KickSpec | None = None) -> tuple[bool, str]
     """
     spec = spec or KickSpec()
     try:
-        setup = _setup(robot, spec)
-        reason = _check_circle(setup, spec)
+        setup = _fitted_setup(robot, spec)
     except SpecError as exc:
         return False, str(exc)
-    if reason is not None:
-        return False, reason
     lo, hi = visited_swing_range(setup.plan)
     return True, (f"in reach: the eq-(10) circle (L = {setup.length:.4g} m) keeps the sole inside the leg's reach "
                   f"and joint limits for theta_l in [{lo:.4f}, {hi:.4f}] rad")
@@ -586,10 +657,7 @@ def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:
     SpecError (one line) if the spec is invalid or the paper's design cannot be built on the robot:
     :func:`circle_within_reach` names the reach or joint limit, the swing angle and the fix."""
     spec = spec or KickSpec()
-    setup = _setup(robot, spec)
-    reason = _check_circle(setup, spec)
-    if reason is not None:
-        raise SpecError(reason)
+    setup = _fitted_setup(robot, spec)
     plan = setup.plan
     traj = _joint_trajectory(robot, setup.leg, setup.kin, plan, spec, setup.sole_target, setup.length)
     return AnalyticKick(plan=plan, trajectory=traj, spec=spec, inertia_full=setup.inertia_full,

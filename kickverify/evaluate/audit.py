@@ -14,11 +14,12 @@ actuator speeds from ω_act = A dq, with A the leg's actuation matrix (``RobotMo
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
 from kickverify.errors import TrajectoryFileError
-from kickverify.task.actuator import ENVELOPE_TOL, ActuatorModel, envelope_excess
+from kickverify.task.actuator import ENVELOPE_TOL, ActuatorModel, actuators_of, envelope_excess
 
 TOL = 1e-9  #: rad, joint range tolerance; the envelope's is task.actuator.ENVELOPE_TOL (of stall)
 __all__ = ["ENVELOPE_TOL", "Audit", "Check", "audit"]
@@ -65,11 +66,18 @@ class Audit:
 
 def audit(robot, trajectory) -> Audit:
     """Check a kick against the robot's limits along the whole motion."""
-    leg = robot.leg_model()
-    if list(trajectory.joint_names) != list(leg.joint_names):
+    kicking = list(robot.kick.joints)
+    names = list(trajectory.joint_names)
+    try:  # the kicking leg, or (a whole-body kick) both legs
+        if names[:len(kicking)] != kicking:
+            raise ValueError("the kicking leg's coordinates do not lead")
+        actuators, actuation = actuators_of(robot, names)
+    except ValueError as exc:
         raise TrajectoryFileError(f"trajectory joints {trajectory.joint_names} are not robot {robot.name}'s kicking leg "
-                                  f"{leg.joint_names}; give the --robot the trajectory was made for")
-    model = ActuatorModel.of(leg.actuators, leg.actuation)
+                                  f"{kicking} (or its legs; {exc}); give the --robot the trajectory was made for") from None
+    cols = [robot.index(n) for n in names]
+    leg = SimpleNamespace(actuators=actuators, joint_names=names, lower=robot.lower[cols], upper=robot.upper[cols])
+    model = ActuatorModel.of(actuators, actuation)
     tau_act = model.torques(trajectory.tau)  # (N, n_act)
     speed_act = model.speeds(trajectory.v)
     usage_all = model.usage(tau_act, speed_act)

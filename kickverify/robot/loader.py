@@ -6,6 +6,7 @@ and the fix. The TOML format is specified in the repository README ("Robot files
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import xml.etree.ElementTree as ET
@@ -15,10 +16,18 @@ import numpy as np
 
 from kickverify.io import read_toml
 from kickverify.errors import RobotFileError
+from kickverify.robot.collada import collada_vertices as _collada_vertices
+from kickverify.robot import collisions as selfcollision
 from kickverify.robot.model import Actuator, KickLeg, RobotModel, joint_chain
 
 
 BUILTIN = {"op2x": Path(__file__).resolve().parent / "op2x" / "op2x.toml"}
+
+BALANCE_KEYS = ("settle_s", "shift_s", "lift_s", "k_dcm", "k_com_lateral", "k_com_sagittal", "k_roll", "d_roll",
+                "k_pitch", "d_pitch", "sagittal", "cop_margin", "shift_zmp_margin", "clip_cop",
+                "track_shift")
+"""Keys of a robot TOML's ``[balance]`` table: the standing controller's figures
+(``kickverify.sim.balance``); every one is optional, what is missing is derived from the model."""
 
 
 def builtin_names() -> list[str]:
@@ -57,8 +66,9 @@ def _number(value, path: Path, what: str, positive: bool = False, nonnegative: b
     return value
 
 
-def _check_description(desc: Path, toml_path: Path) -> str:
-    """Parse the XML ourselves first: clear errors for malformed files and non-positive masses."""
+def _check_description(desc: Path, toml_path: Path) -> tuple[str, list[str]]:
+    """Parse the XML ourselves first: clear errors for malformed files and missing masses.
+    Returns the kind ("urdf" or "mjcf") and the zero-mass links merged into their parents."""
     if not desc.exists():
         raise RobotFileError(f"{toml_path}: description {desc} not found; fix [robot] description")
     kind = desc.suffix.lower()
@@ -69,18 +79,62 @@ def _check_description(desc: Path, toml_path: Path) -> str:
     except ET.ParseError as exc:
         raise RobotFileError(f"{desc}: malformed XML ({exc}); fix the file") from None
     if root.tag == "robot":
-        for link in root.iter("link"):
-            mass = link.find("inertial/mass")
-            if mass is not None and float(mass.get("value", "0")) <= 0:
-                raise RobotFileError(f"{desc}: link {link.get('name')} has mass {mass.get('value')}; masses must be positive")
-        return "urdf"
+        return "urdf", _check_urdf_masses(root, desc)
     if root.tag == "mujoco":
         for tag in ("inertial", "geom"):
             for el in root.iter(tag):
                 if el.get("mass") is not None and float(el.get("mass")) <= 0 and tag == "inertial":
                     raise RobotFileError(f"{desc}: an <inertial> has mass {el.get('mass')}; masses must be positive")
-        return "mjcf"
+        return "mjcf", []
     raise RobotFileError(f"{desc}: root element <{root.tag}> is neither <robot> (URDF) nor <mujoco> (MJCF)")
+
+
+def _urdf_mass(link, desc: Path) -> float:
+    mass = link.find("inertial/mass")
+    if mass is None:
+        return 0.0
+    try:
+        value = float(mass.get("value", "0"))
+    except ValueError:
+        raise RobotFileError(f"{desc}: link {link.get('name')} has mass {mass.get('value')!r}, not a number; "
+                             "fix its <inertial><mass value>") from None
+    if not math.isfinite(value) or value < 0:
+        raise RobotFileError(f"{desc}: link {link.get('name')} has mass {value:g}; masses must not be negative")
+    return value
+
+
+def _check_urdf_masses(root, desc: Path) -> list[str]:
+    """Zero-mass links are fine where they do not move on their own: a link on a fixed joint is
+    merged into its parent by both engines (Pinocchio appends its inertia, zero, to the parent's
+    joint; MuJoCo fuses it into the parent body), as is common for ROS sensor frames. A body that
+    moves, a link on a moving joint together with every link fixed to it, needs mass; if it has
+    none, RobotFileError names the link and the fix. Returns the merged zero-mass links."""
+    links = {l.get("name"): l for l in root.findall("link")}
+    children: dict[str, list[tuple[str, str]]] = {}
+    parent_joint: dict[str, tuple[str, str]] = {}
+    for j in root.findall("joint"):
+        parent, child = j.find("parent"), j.find("child")
+        if parent is None or child is None:
+            continue
+        children.setdefault(parent.get("link"), []).append((child.get("link"), j.get("type", "fixed")))
+        parent_joint[child.get("link")] = (j.get("name"), j.get("type", "fixed"))
+    mass = {name: _urdf_mass(link, desc) for name, link in links.items()}
+
+    def fused_mass(name, seen=()):
+        total = mass.get(name, 0.0)
+        for child, kind in children.get(name, []):
+            if kind == "fixed" and child not in seen:
+                total += fused_mass(child, (*seen, name))
+        return total
+
+    for name in links:
+        joint = parent_joint.get(name)
+        if joint is not None and joint[1] != "fixed" and not fused_mass(name) > 0:
+            raise RobotFileError(
+                f"{desc}: link {name} moves on {joint[1]} joint {joint[0]} but has no mass (nor has any link fixed "
+                f"to it); give it an <inertial> with a positive mass and inertia, or make {joint[0]} fixed")
+    return sorted(n for n, l in links.items() if l.find("inertial/mass") is not None and mass[n] == 0.0
+                  and parent_joint.get(n, ("", "fixed"))[1] == "fixed" and n in parent_joint)
 
 
 def _description_path(path: Path, robot: dict) -> Path:
@@ -162,7 +216,28 @@ def _site_placements(pm, names) -> list:
     return out
 
 
-def _load_engines(desc: Path, kind: str, floating: bool, frames: dict, site_names, path: Path):
+def _balanced_inertias(pm, mm) -> list[str]:
+    """'link (principal moments A, B, C -> A', B', C' kg m²)' for every MuJoCo body whose principal
+    moments differ from Pinocchio's (same name: the body's own joint) by more than 0.1 % of the trace."""
+    import mujoco
+
+    out = []
+    for b in range(1, mm.nbody):
+        name = mujoco.mj_id2name(mm, mujoco.mjtObj.mjOBJ_BODY, b)
+        if not pm.existFrame(name):
+            continue
+        f = pm.frames[pm.getFrameId(name)]
+        pin_moments = np.linalg.eigvalsh(pm.inertias[f.parentJoint].inertia)
+        mj_moments = np.sort(np.asarray(mm.body_inertia[b], float))
+        trace = float(np.sum(pin_moments))
+        if trace > 0 and np.max(np.abs(pin_moments - mj_moments)) > 1e-3 * trace:
+            out.append(f"{name} (principal moments {', '.join(f'{x:.3g}' for x in pin_moments)} -> "
+                       f"{', '.join(f'{x:.3g}' for x in mj_moments)} kg m^2)")
+    return out
+
+
+def _load_engines(desc: Path, kind: str, floating: bool, frames: dict, site_names, path: Path,
+                  balanced_links: list):
     import mujoco
     import pinocchio as pin
 
@@ -192,15 +267,29 @@ def _load_engines(desc: Path, kind: str, floating: bool, frames: dict, site_name
             mujoco.mju_mat2Quat(quat, np.ascontiguousarray(placement.rotation).reshape(-1))
             sites.append((name, body, np.array(placement.translation), quat))
 
+        balance = []  # set once: MuJoCo must balance inertias the URDF gives against A + B >= C
+
         def build_spec():
             """A fresh MjSpec of the robot exactly as the RobotModel's MuJoCo model was built
             (meshes resolved, free joint, floor, sites): for scenes that add to it."""
             fresh = _mujoco_base_spec(desc, kind, floating, root_joint)
             for name, body, pos, q in sites:
                 (fresh.worldbody if body is None else fresh.body(body)).add_site(name=name, pos=pos, quat=q)
+            if balance:
+                fresh.compiler.balanceinertia = True
             return fresh
 
-        mm = build_spec().compile()
+        try:
+            mm = build_spec().compile()
+        except ValueError as exc:
+            # a URDF inertia that no rigid body has (principal moments violate A + B >= C):
+            # MuJoCo refuses it, Pinocchio takes it. MuJoCo's balanceinertia replaces the moments
+            # of such a body by their mean; the note names the links and both sets of moments.
+            if kind != "urdf" or "balanceinertia" not in str(exc):
+                raise
+            balance.append(True)
+            mm = build_spec().compile()
+            balanced_links.extend(_balanced_inertias(pm, mm))
     except RobotFileError:
         raise
     except Exception as exc:
@@ -215,6 +304,16 @@ def _mujoco_base_spec(desc: Path, kind: str, floating: bool, root_joint):
     if kind == "mjcf":
         return mujoco.MjSpec.from_file(str(desc))
     return _mujoco_spec_from_urdf(desc, floating, root_joint)
+
+
+@functools.lru_cache(maxsize=512)
+def _collada_cached(path: str, mtime_ns: int) -> np.ndarray:
+    return _collada_vertices(path)
+
+
+def collada_vertices(path) -> np.ndarray:
+    """The COLLADA reader's vertices, parsed once per file version (specs are rebuilt often)."""
+    return _collada_cached(str(path), os.stat(path).st_mtime_ns)
 
 
 def _mesh_file(uri: str, desc: Path) -> str:
@@ -247,6 +346,17 @@ def _mujoco_spec_from_urdf(desc: Path, floating: bool, root_joint: str | None):
     spec.compiler.discardvisual = True
     for mesh in spec.meshes:
         mesh.file = _mesh_file(mesh.file, desc)
+        if mesh.file.lower().endswith(".dae"):
+            # MuJoCo reads no COLLADA; it collides a mesh as its convex hull, so the vertices do
+            path = Path(mesh.file) if Path(mesh.file).is_absolute() else desc.parent / mesh.file
+            try:
+                vertices = collada_vertices(path)
+            except (OSError, ValueError, ET.ParseError) as exc:
+                raise RobotFileError(f"{desc}: collision mesh {mesh.file} cannot be read ({exc}); "
+                                     "convert it to STL or OBJ") from None
+            mesh.file = ""
+            mesh.uservert = (vertices * np.asarray(mesh.scale, float)).reshape(-1).tolist()
+            mesh.scale = [1.0, 1.0, 1.0]
     spec.option.timestep = 0.001
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     root = spec.worldbody.first_body()
@@ -266,12 +376,13 @@ def _build(path: Path, spec: dict) -> RobotModel:
     if base not in ("floating", "fixed"):
         raise RobotFileError(f"{path}: [robot] base = {base!r}; use 'floating' or 'fixed'")
     floating = base == "floating"
-    kind = _check_description(desc, path)
+    kind, massless = _check_description(desc, path)
     kick_table = spec.get("kick") if isinstance(spec.get("kick"), dict) else {}
     frames_table = spec.get("frames", {})
     site_names = list(frames_table) if isinstance(frames_table, dict) else []
     site_names += [str(kick_table[r]) for r in ("sole", "contact", "support") if r in kick_table]
-    pm, mm, build_spec = _load_engines(desc, kind, floating, frames_table, site_names, path)
+    balanced = []
+    pm, mm, build_spec = _load_engines(desc, kind, floating, frames_table, site_names, path, balanced)
 
     import mujoco
 
@@ -366,10 +477,6 @@ def _build(path: Path, spec: dict) -> RobotModel:
         ))
     if len({a.joint for a in actuators}) != len(actuators):
         raise RobotFileError(f"{path}: two actuators drive the same joint; give each joint one actuator group")
-    # reflected rotor inertia goes into both engines from this one place
-    for a in actuators:
-        pm.armature[pm.joints[pm.getJointId(a.joint)].idx_v] = a.armature
-        mm.dof_armature[mm.jnt_dofadr[mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_JOINT, a.joint)]] = a.armature
 
     # the kicking leg
     kick = spec.get("kick")
@@ -410,11 +517,98 @@ def _build(path: Path, spec: dict) -> RobotModel:
         if not lower[i] <= stance[i] <= upper[i]:
             raise RobotFileError(f"{path}: stance {n} = {stance[i]:g} is outside its limits [{lower[i]:g}, {upper[i]:g}]")
 
+    # self-collision (kickverify.robot.collisions): pairs that touch in the stance or in most poses
+    notes = []
+    if massless:
+        notes.append(f"{len(massless)} zero-mass link(s) on fixed joints merged into their parents: "
+                     f"{', '.join(massless)}")
+    if balanced:
+        notes.append("the URDF's inertia of " + ", ".join(balanced) + " violates A + B >= C; MuJoCo balances it "
+                     "(compiler balanceinertia), Pinocchio uses it as given")
+    settings = selfcollision.settings_from_table(spec.get("collisions"), path)
+    poses = selfcollision.sample_poses(C, lower, upper, stance, settings.samples if settings.detect else 0)
+    self_collisions = selfcollision.decide(build_spec, tree, poses, settings, path)
+    if self_collisions.excluded:
+        build_spec = selfcollision.exclusion_builder(build_spec, self_collisions.excluded)
+        try:
+            mm = build_spec().compile()
+        except Exception as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise RobotFileError(f"{desc}: MuJoCo cannot compile it with the self-collision exclusions ({first})") from None
+        notes.append(self_collisions.notice())
+    # reflected rotor inertia goes into both engines from this one place
+    for a in actuators:
+        pm.armature[pm.joints[pm.getJointId(a.joint)].idx_v] = a.armature
+        mm.dof_armature[mm.jnt_dofadr[mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_JOINT, a.joint)]] = a.armature
+
     base_body = pm.frames[pm.getFrameId(pm.names[1])].name if floating else "universe"
-    return RobotModel(name=name, source=path, description=desc, floating=floating, pin_model=pm, mj_model=mm,
+    model = RobotModel(name=name, source=path, description=desc, floating=floating, pin_model=pm, mj_model=mm,
                       joint_names=names, tree_joints=tree, coupling=C, lower=lower, upper=upper,
                       velocity_limit=vel, actuators=actuators, kick=kick_leg, stance=stance, base_body=base_body,
-                      mj_spec_builder=build_spec)
+                      mj_spec_builder=build_spec, notes=notes, self_collisions=self_collisions,
+                      balance=_balance_table(spec.get("balance"), path))
+    model.notes.extend(_sole_notes(model))
+    return model
+
+
+SOLE_TOL_M = 2e-4
+"""m; a foot's collision geometry reaching further below its sole frame than this gets a note."""
+
+
+def _sole_notes(robot) -> list[str]:
+    """A note for each [kick] sole frame the foot's collision geometry reaches below in the stance:
+    the stance puts the frames on the floor, so that foot starts inside it (a kicking foot then
+    drags on the floor with the trunk fixed)."""
+    import mujoco
+
+    m = robot.mj_model
+    d = mujoco.MjData(m)
+    d.qpos[:] = robot.mj_qpos(robot.stance, robot.stance_base_position() if robot.floating else (0, 0, 0))
+    mujoco.mj_kinematics(m, d)
+    out = []
+    for role, frame in (("sole", robot.kick.sole), ("support", robot.kick.support)):
+        site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, frame)
+        if site < 0:
+            continue
+        pts = selfcollision.geom_points(m, d, m.site_bodyid[site])
+        if len(pts):
+            below = float(d.site_xpos[site][2] - pts[:, 2].min())
+            if below > SOLE_TOL_M:
+                out.append(f"[kick] {role} = {frame} is {below * 1e3:.1f} mm above the lowest point of its foot's "
+                           "collision geometry: in the stance that foot starts inside the floor; put the frame "
+                           "at the bottom of the foot (a [frames] entry)")
+    return out
+
+
+def _balance_table(table, path: Path) -> dict:
+    """``[balance]``: overrides of the standing controller's derived figures (see BALANCE_KEYS)."""
+    if table is None:
+        return {}
+    if not isinstance(table, dict):
+        raise RobotFileError(f"{path}: [balance] must be a table of {', '.join(BALANCE_KEYS)}")
+    unknown = sorted(set(table) - set(BALANCE_KEYS))
+    if unknown:
+        raise RobotFileError(f"{path}: [balance] has unknown key {unknown[0]!r}; keys: {', '.join(BALANCE_KEYS)}")
+    out = {}
+    for k, v in table.items():
+        if k in ("clip_cop", "track_shift"):
+            if not isinstance(v, bool):
+                raise RobotFileError(f"{path}: [balance] clip_cop = {v!r} must be true or false")
+            out[k] = v
+        elif k == "sagittal":
+            if v not in ("ankle", "hip"):
+                raise RobotFileError(f"{path}: [balance] sagittal = {v!r}; use 'ankle' or 'hip'")
+            out[k] = v
+        elif k in ("cop_margin", "shift_zmp_margin"):
+            x = _number(v, path, f"balance.{k}", positive=True)
+            if x > 1.0:
+                raise RobotFileError(f"{path}: [balance] {k} = {x:g} must lie in (0, 1]")
+            out[k] = x
+        elif k.endswith("_s") or k == "k_dcm":
+            out[k] = _number(v, path, f"balance.{k}", positive=True)
+        else:
+            out[k] = _number(v, path, f"balance.{k}", nonnegative=True)
+    return out
 
 
 def _check_chain(path, pm, tree, C, names, leg, frames):

@@ -119,6 +119,8 @@ class RobotModel:
     base_body: str
     notes: list[str] = field(default_factory=list)
     mj_spec_builder: object = None  #: () -> a fresh mujoco.MjSpec of the robot as mj_model was built
+    self_collisions: object = None  #: kickverify.robot.collisions.SelfCollisions: the pairs MuJoCo does not collide
+    balance: dict = field(default_factory=dict)  #: [balance] of the robot TOML (kickverify.sim.balance: the rest derived)
 
     def mj_spec(self):
         """A fresh ``mujoco.MjSpec`` of the robot, built exactly as ``mj_model`` was (resolved
@@ -258,9 +260,11 @@ class RobotModel:
         mujoco.mj_kinematics(m, d)
         sole_z = min(d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, s)][2]
                      for s in (self.kick.sole, self.kick.support)) if self._has_sites() else None
-        top = max(d.geom_xpos[g][2] + m.geom_rbound[g] for g in range(m.ngeom) if m.geom_bodyid[g] > 0)
+        collision = [g for g in range(m.ngeom)  # visual geoms (no contacts) are not the robot's extent
+                     if m.geom_bodyid[g] > 0 and (m.geom_contype[g] or m.geom_conaffinity[g])]
+        top = max(d.geom_xpos[g][2] + m.geom_rbound[g] for g in collision)
         if sole_z is None:
-            sole_z = min(d.geom_xpos[g][2] - m.geom_rbound[g] for g in range(m.ngeom) if m.geom_bodyid[g] > 0)
+            sole_z = min(d.geom_xpos[g][2] - m.geom_rbound[g] for g in collision)
         return float(top - sole_z)
 
     def _has_sites(self) -> bool:
@@ -304,6 +308,7 @@ class RobotModel:
             leg_inertia_hip_kgm2=self.leg_inertia_about_hip(),
             leg_inertia_hip_with_rotors_kgm2=self.leg_inertia_about_hip(include_rotor=True),
             notes=list(self.notes),
+            excluded_collision_pairs=[list(p) for p in getattr(self.self_collisions, "excluded", ())],
         )
 
 

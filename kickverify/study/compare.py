@@ -280,9 +280,13 @@ def findings(chain: Chain) -> list[str]:
                    f"(ratio {ta.impact_foot_speed / to.impact_foot_speed:.3f}).")
     ft, st = chain.replays.get(("analytic", "fixed-trunk")), chain.replays.get(("analytic", "standing"))
     if ft is not None and st is not None:
-        loss = 1 - st.kick_distance_m / ft.kick_distance_m if ft.kick_distance_m else float("nan")
+        # a share lost only against a positive baseline, and only between two kicks that happened
+        valid = not getattr(ft, "problems", ()) and not getattr(st, "problems", ())
+        lost = (f"{1 - st.kick_distance_m / ft.kick_distance_m:+.0%} lost" if valid and ft.kick_distance_m > 0
+                else "no share lost given: " + ("a replay is not a kick, see above" if not valid
+                                                else "the fixed-trunk ball did not move"))
         out.append(f"**Balance.** Standing on one leg instead of a fixed trunk, the analytic kick sends the ball "
-                   f"{st.kick_distance_m:.2f} m instead of {ft.kick_distance_m:.2f} m ({loss:+.0%} lost); the robot "
+                   f"{st.kick_distance_m:.2f} m instead of {ft.kick_distance_m:.2f} m ({lost}); the robot "
                    f"{'fell' if st.fell else 'did not fall'} (tilt up to {st.max_trunk_tilt_deg:.1f}°, support foot slip "
                    f"{st.support_slip_m * 1000:.1f} mm).")
     if chain.bound:
@@ -337,7 +341,9 @@ def replay_notes(chain: Chain) -> list[str]:
     """Replays whose numbers do not describe the planned kick, and why."""
     out = []
     for (kick, mode), r in chain.replays.items():
-        if r.ball_contacts == 0:
+        for problem in getattr(r, "problems", ()):
+            out.append(f"**Replay {kick}, {mode}: NOT A KICK.** {problem[0].upper()}{problem[1:]}.")
+        if r.ball_contacts == 0 and not getattr(r, "problems", ()):
             out.append(f"**Replay {kick}, {mode}.** The foot never touched the ball in MuJoCo (planned impact at "
                        f"{r.trajectory_impact_time:.3f} s): check the robot's collision shapes at the contact frame.")
         elif math.isfinite(r.impact_time) and r.impact_time < 0:

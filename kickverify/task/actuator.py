@@ -109,3 +109,25 @@ class ActuatorModel:
         ``|u| ≤ margin`` belongs in the variables' bounds. ``margin`` < 1 shrinks the envelope
         about its centre (numerical head-room only; 1 is the model)."""
         return u + margin * w, -margin, margin
+
+
+def actuators_of(robot, joint_names):
+    """The actuator groups that drive the independent coordinates ``joint_names`` of ``robot``
+    (robot order) and their actuation over those coordinates; ValueError naming the problem when
+    a name is not a coordinate or a group also drives coordinates outside the set."""
+    names = list(joint_names)
+    unknown = [n for n in names if n not in robot.joint_names]
+    if unknown:
+        raise ValueError(f"{unknown[0]!r} is not an independent coordinate of {robot.name}")
+    cols = [robot.index(n) for n in names]
+    acts, rows = [], []
+    for a in robot.actuators:
+        t = np.asarray(a.transmission, float)
+        inside = t[cols]
+        if not np.any(inside):
+            continue
+        if np.any(np.delete(t, cols)):
+            raise ValueError(f"actuator {a.name} also drives coordinates outside {names}")
+        acts.append(a)
+        rows.append(inside)
+    return acts, np.array(rows).reshape(len(acts), len(cols))
