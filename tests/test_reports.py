@@ -9,6 +9,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import jsonschema
+import numpy as np
 import pytest
 
 from kickverify.reports import SCHEMA_FILE
@@ -24,7 +25,7 @@ def run(*args, **kw):
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     out = tmp_path_factory.mktemp("rep") / "report"
-    r = run("report", "--out", out)
+    r = run("report", "--out", out, "--in-walk-trials", "2")  # the report's 10 trials: make report
     assert r.returncode == 0, r.stderr
     return out
 
@@ -46,6 +47,46 @@ def test_report_files_and_schema(report):
     names = " ".join(data["figures"])
     for needed in ("joint_trajectories", "torque_speed", "foot_speed", "ball_paths", "filmstrip"):
         assert needed in names
+
+
+def webp_frame_durations_ms(blob: bytes) -> list[int]:
+    """Frame durations read from an animated WebP's ANMF chunks (RIFF container, WebP spec:
+    X, Y, width-1, height-1, duration as 24-bit little-endian, then flags)."""
+    assert blob[:4] == b"RIFF" and blob[8:12] == b"WEBP"
+    out, pos = [], 12
+    while pos + 8 <= len(blob):
+        tag, size = blob[pos:pos + 4], int.from_bytes(blob[pos + 4:pos + 8], "little")
+        if tag == b"ANMF":
+            out.append(int.from_bytes(blob[pos + 8 + 12:pos + 8 + 15], "little"))
+        pos += 8 + size + (size & 1)
+    return out
+
+
+def test_report_animations(report):
+    """One animated WebP per replay, beside its filmstrip: decodes, plays (> 1 frame), real time
+    then 1/10 speed (frames shown 1/fps s; the slow part's frames 1/(10 fps) s of replay apart)."""
+    from PIL import Image
+
+    from kickverify.sim.animate import REAL_TIME_FPS
+
+    data = json.loads((report / "results.json").read_text())
+    assert len(data["animations"]) == len(data["replays"]) >= 10
+    for rel in data["animations"]:
+        kick_mode = rel.split("6_animation_", 1)[1].rsplit(".", 1)[0]
+        assert f"figures/5_filmstrip_{kick_mode}.png" in data["figures"], rel
+        with Image.open(report / rel) as im:
+            assert im.format == "WEBP" and im.is_animated and im.n_frames > 20, rel
+            for k in (0, im.n_frames - 1):
+                im.seek(k)
+                frame = np.asarray(im.convert("RGB"))
+                assert frame.shape[0] >= 200 and frame.std() > 10, rel  # a picture, not a blank
+            durations = webp_frame_durations_ms((report / rel).read_bytes())
+            assert len(durations) == im.n_frames, rel
+        assert durations[0] == round(1000 / REAL_TIME_FPS) and max(durations) > durations[0], rel  # the loop's pause
+    md = (report / "report.md").read_text()
+    html = (report / "report.html").read_text()
+    assert all(f"]({rel})" in md for rel in data["animations"])
+    assert html.count("<img src='data:image/webp;base64,") == len(data["animations"])
 
 
 def test_report_content(report):
@@ -70,7 +111,7 @@ def test_report_content(report):
 def test_report_is_deterministic(report, tmp_path):
     """Same inputs, same results.json (apart from the wall-clock figures)."""
     out = tmp_path / "again"
-    assert run("report", "--out", out, "--quiet").returncode == 0
+    assert run("report", "--out", out, "--quiet", "--in-walk-trials", "2").returncode == 0
 
     def strip(d):
         d = json.loads(d)
@@ -86,7 +127,8 @@ def test_report_is_deterministic(report, tmp_path):
 
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium is not installed (make test installs it)")
 def test_report_in_headless_chromium(report, tmp_path):
-    """Every image loads in a real browser and the summary table is there."""
+    """Every image loads in a real browser, every animation decodes and has more than one frame,
+    and the summary table is there."""
     shot = tmp_path / "screenshot.png"
     dump = subprocess.run(["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=5000",
                            "--run-all-compositor-stages-before-draw", "--dump-dom", (report / "report.html").as_uri()],
@@ -102,6 +144,27 @@ def test_report_in_headless_chromium(report, tmp_path):
     res = subprocess.run(["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=5000",
                           "--dump-dom", probe.as_uri()], capture_output=True, text=True, timeout=120)
     assert "IMAGES-OK" in res.stdout
+    # every animation decodes in the browser and plays: WebCodecs' ImageDecoder counts its frames
+    # and decodes the last one
+    n_anim = len(json.loads((report / "results.json").read_text())["animations"])
+    probe.write_text((report / "report.html").read_text().replace("</body>", """<script>
+    // all at once: headless Chromium's virtual time runs on while decoders work off the main thread
+    Promise.all(Array.from(document.images).filter(i => i.src.startsWith('data:image/webp')).map(async img => {
+        const bin = atob(img.src.split(',')[1]);
+        const bytes = new Uint8Array(bin.length);
+        for (let k = 0; k < bin.length; k++) bytes[k] = bin.charCodeAt(k);
+        const dec = new ImageDecoder({data: bytes, type: 'image/webp'});
+        await dec.tracks.ready;
+        const n = dec.tracks.selectedTrack.frameCount;
+        const last = await dec.decode({frameIndex: n - 1});
+        return last.image.displayWidth > 0 && img.naturalWidth > 0 ? n : 0;
+    })).then(counts => { document.title = 'ANIM ' + counts.length + ' ' + Math.min(...counts); })
+       .catch(e => { document.title = 'ANIM-ERROR ' + e; });
+    </script></body>"""))
+    res = subprocess.run(["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=20000",
+                          "--dump-dom", probe.as_uri()], capture_output=True, text=True, timeout=120)
+    title = res.stdout.split("<title>", 1)[1].split("</title>", 1)[0]
+    assert title.startswith(f"ANIM {n_anim} ") and int(title.split()[-1]) > 1, title
     subprocess.run(["chromium", "--headless", "--no-sandbox", "--disable-gpu", f"--screenshot={shot}",
                     "--window-size=1200,2000", (report / "report.html").as_uri()], capture_output=True, timeout=120)
     assert shot.exists() and shot.read_bytes()[:8] == PNG
@@ -139,17 +202,18 @@ def test_check_bad_input():
 
 @pytest.mark.slow
 def test_report_for_the_g1(tmp_path):
-    """A second robot end to end: the report is written, and a stage that cannot run for the
-    default spec (the analytic kick) is named with the reason."""
+    """A second robot end to end: the report is written, and the analytic kick's default ω_k,
+    which puts θ_pre outside the G1's hip range, is lowered and said so. (No in-walk section: the
+    gait is tuned for the OP2X, README "In-walk kicks".)"""
     out = tmp_path / "g1"
-    r = run("report", "--robot", ROOT / "examples" / "g1.toml", "--out", out, "--quiet")
+    r = run("report", "--robot", ROOT / "examples" / "g1.toml", "--out", out, "--quiet", "--in-walk-trials", "0")
     assert r.returncode == 0, r.stderr
     data = json.loads((out / "results.json").read_text())
     jsonschema.validate(data, json.loads(SCHEMA_FILE.read_text()))
     assert data["robot"]["name"] == "g1"
-    assert "analytic" in data["skipped"] and "theta_pre" in data["skipped"]["analytic"]
+    assert "analytic" not in data["skipped"]
+    assert "LOWERED" in str(data["analytic"]["defaults_used"]["omega_kick"])
     assert set(data["ocp"]) == {"foot-speed", "ball-speed", "distance"}
-    assert "Stages not run" in (out / "report.md").read_text()
 
 
 # The figures the README quotes for the OP2X default spec (README "What it finds"), pinned so that

@@ -6,7 +6,8 @@ and ``standing`` mode, the upper bound; a stage that cannot run is recorded with
 report says so instead of showing numbers) is ``study.run_chain``; its numbers are
 ``study.results_json``. This module adds the figures and writes, into a temporary directory moved
 into place in one step: ``report.html`` (self-contained), ``report.md``, ``results.json`` (schema
-``results.schema.json``), ``figures/*.png``.
+``results.schema.json``), ``figures/*.png`` and ``figures/*.webp`` (one animation per replay,
+embedded in the HTML; the Markdown links it below its filmstrip, the still fallback).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from kickverify.study.compare import (KICKS, MODES, OBJECTIVES, SCHEMA_VERSION, 
                                       results_json, run_chain, summary_rows)
 
 SCHEMA_FILE = Path(__file__).resolve().parent / "results.schema.json"
+ANIMATION_SUFFIX = ".webp"
 
 
 class Progress:
@@ -50,9 +52,11 @@ def summary_table(rows) -> list[list[str]]:
     table = [head]
     for r in rows:
         v = r["values"]
-        ratio = "–" if r["ratio"] is None or r["unit"] == "bool" else f"{r['ratio']:.3f} (vs {r['optimal']})"
         imp, opt = v.get("improved"), v.get(r["optimal"])
-        ratio_imp = ("–" if imp is None or opt in (None, 0.0) or r["unit"] == "bool"
+        positive = opt is not None and opt > 0  # a ratio only against a positive baseline
+        ratio = ("–" if r["ratio"] is None or r["unit"] == "bool" or not positive
+                 else f"{r['ratio']:.3f} (vs {r['optimal']})")
+        ratio_imp = ("–" if imp is None or not positive or r["unit"] == "bool"
                      else f"{imp / opt:.3f} (vs {r['optimal']})")
         table.append([r["label"], r["unit"], _fmt(v.get("analytic"), r["unit"]), _fmt(imp, r["unit"]),
                       _fmt(v.get("foot-speed"), r["unit"]), _fmt(v.get("ball-speed"), r["unit"]),
@@ -86,7 +90,8 @@ def _md_inline(text: str) -> str:
     return "".join(f"<strong>{p}</strong>" if i % 2 else p for i, p in enumerate(parts))
 
 
-def write_documents(tmp: Path, chain: Chain, data: dict, figures: list[tuple[str, str]]) -> None:
+def write_documents(tmp: Path, chain: Chain, data: dict, figures: list[tuple[str, str]], sections=()) -> None:
+    """``sections``: extra (markdown lines, html parts) after the figures (the in-walk section)."""
     s = data["robot"]
     spec = chain.spec
     table = summary_table(data["summary"])
@@ -119,7 +124,12 @@ def write_documents(tmp: Path, chain: Chain, data: dict, figures: list[tuple[str
            "## Where the analytic design loses", ""] + [f"- {x}" for x in data["findings"]] + [""]
     md += ["## Figures", ""]
     for name, caption in figures:
+        if name.endswith(ANIMATION_SUFFIX):  # the still fallback is the replay's filmstrip, just above
+            md += [f"*{caption}: [animation](figures/{name}) (animated WebP)*", ""]
+            continue
         md += [f"![{caption}](figures/{name})", "", f"*{caption}*", ""]
+    for md_part, _ in sections:
+        md += md_part
     md += ["## Optimal control", "", markdown_table(solver), "",
            "## Robot", "", markdown_table(facts), "", markdown_table(robot_table(s)), "",
            "## Stage times", "", markdown_table([["stage", "time (s)"]] + [[k, f"{v:.2f}"] for k, v in chain.timings.items()]),
@@ -139,8 +149,11 @@ def write_documents(tmp: Path, chain: Chain, data: dict, figures: list[tuple[str
              "<h2>Figures</h2>"]
     for name, caption in figures:
         b64 = base64.b64encode((tmp / "figures" / name).read_bytes()).decode()
-        body.append(f"<figure><img src='data:image/png;base64,{b64}' alt='{html.escape(caption)}'>"
+        mime = "image/webp" if name.endswith(ANIMATION_SUFFIX) else "image/png"
+        body.append(f"<figure><img src='data:{mime};base64,{b64}' alt='{html.escape(caption)}'>"
                     f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+    for _, html_part in sections:
+        body += html_part
     body += ["<h2>Optimal control</h2>", html_table(solver), "<h2>Robot</h2>", html_table(facts), html_table(robot_table(s)),
              "<h2>Stage times</h2>", html_table([["stage", "time (s)"]] + [[k, f"{v:.2f}"] for k, v in chain.timings.items()])]
     page = ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>kickverify report: "
@@ -175,21 +188,42 @@ def make_figures(tmp: Path, chain: Chain, say) -> list[tuple[str, str]]:
 
 
 def _filmstrips(d: Path, chain: Chain, say) -> list[tuple[str, str]]:
+    """Per replay a filmstrip (PNG) and an animation (WebP; ``ANIMATION_SUFFIX``)."""
+    from kickverify.reports import figures as fig
     from kickverify.sim import render
 
     if not render.osmesa_available():
         chain.skipped["filmstrips"] = "MuJoCo's offscreen renderer needs Debian's libosmesa6 (make test installs it)"
         return []
     out = []
-    for (kick, mode), r in chain.replays.items():
-        name = f"5_filmstrip_{kick}_{mode}.png"
-        say(f"rendering {name}")
-        render.filmstrip(chain.robot, r, d / name)
-        out.append((name, f"Filmstrip of the {kick} kick, {mode} replay, from before impact to after"))
+    for item in fig.replay_pictures(d, chain.robot, chain.replays, say):
+        kick, mode = item["kick"], item["mode"]
+        out.append((item["filmstrip"], f"The {kick} kick, {mode} replay: side view (top) and front-side view "
+                                       "(bottom) around the impact, the ball's trace in orange"))
+        if item["animation"]:
+            out.append((item["animation"], f"The {kick} kick, {mode} replay at real time, then the impact "
+                                           "at 1/10 speed"))
     return out
 
 
-def run_report(robot="op2x", spec=None, out="report", progress=True, render=True) -> dict:
+def _in_walk(robot, spec, chain: Chain, say, trials):
+    """The in-walk experiment (reports.inwalk), or None with the reason in ``chain.skipped``."""
+    from kickverify.errors import KickverifyError
+    from kickverify.reports import inwalk
+
+    if not trials:
+        return None
+    t0 = time.perf_counter()
+    try:
+        out = inwalk.run(robot, spec, trials, say)
+    except KickverifyError as exc:
+        chain.skipped["in-walk kicks"] = str(exc)
+        return None
+    chain.timings["in-walk kicks"] = time.perf_counter() - t0
+    return out
+
+
+def run_report(robot="op2x", spec=None, out="report", progress=True, render=True, in_walk_trials=10) -> dict:
     from kickverify.robot import load_robot
     from kickverify.spec import load_spec
 
@@ -204,15 +238,28 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
     spec_obj = load_spec(spec)
     say(f"robot {model.name} loaded")
     chain = run_chain(model, spec_obj, KICKS, MODES, progress=say)
+    walking = _in_walk(model, spec_obj, chain, say, in_walk_trials)
     summary = model.summary()
     with staged_dir(out) as tmp:
         t0 = time.perf_counter()
         say("figures ...")
         figs = make_figures(tmp, chain, say) if render else []
+        sections = []
+        if walking is not None:
+            from kickverify.reports import inwalk
+
+            walk_figs = inwalk.figures(tmp / "figures", walking, model) if render else []
+            sections.append((inwalk.markdown(walking, walk_figs), inwalk.html_part(walking, walk_figs, tmp)))
+            figs_all = figs + walk_figs
+        else:
+            figs_all = figs
         chain.timings["figures"] = time.perf_counter() - t0
         data = results_json(chain, summary)
-        data["figures"] = [f"figures/{n}" for n, _ in figs]
-        write_documents(tmp, chain, data, figs)
+        if walking is not None:
+            data["in_walk"] = inwalk.json_part(walking)
+        data["figures"] = [f"figures/{n}" for n, _ in figs_all if not n.endswith(ANIMATION_SUFFIX)]
+        data["animations"] = [f"figures/{n}" for n, _ in figs if n.endswith(ANIMATION_SUFFIX)]
+        write_documents(tmp, chain, data, figs, sections)
         (tmp / "results.json").write_text(json.dumps(data, indent=2, sort_keys=True))
     say(f"report written to {out}/ (report.html, report.md, results.json, figures/)")
     return data

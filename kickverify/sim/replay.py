@@ -75,7 +75,7 @@ Metrics (``ReplayResult``)
   at the trajectory's start, while the robot was simulated.
 - MuJoCo warnings of both models.
 Time series (control rate): ``t`` (trajectory clock), ``ball_xy``, ``foot_speed``,
-``trunk_height``; ``frames``: qpos of the full scene every ``FRAME_PERIOD_S`` for rendering.
+``trunk_height``, ``ball_z``; ``frames``: qpos of the full scene every ``FRAME_PERIOD_S`` for rendering.
 """
 
 from __future__ import annotations
@@ -107,8 +107,9 @@ HOLD_AFTER_KICK_S = 1.0
 """s; standing mode simulates the robot at least this long after the trajectory ends."""
 FIXED_LEAD_S = 0.1
 """s; fixed-trunk mode holds the stance this long before the trajectory starts."""
-FRAME_PERIOD_S = 0.01
-"""s; period of the stored scene states (``ReplayResult.frames``) for rendering."""
+FRAME_PERIOD_S = 0.002
+"""s; period of the stored scene states (``ReplayResult.frames``) for rendering (2 ms: the ball is
+on the foot for about 10 ms, and the animation shows the impact at 1/10 speed)."""
 STOP_SPEED = 0.01
 """m/s; the ball is at rest below this speed."""
 MAX_TIME_S = 30.0
@@ -167,7 +168,16 @@ class ReplayResult:
     trunk_height: np.ndarray = field(repr=False)  #: (N,) m, nan once the robot stops
     frame_times: np.ndarray = field(repr=False)   #: (F,) s, trajectory clock
     frames: np.ndarray = field(repr=False)        #: (F, nq) qpos of the full scene
+    ball_z: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)  #: (N,) m, ball centre height (as ball_xy)
     wall_time: float = field(default=float("nan"), compare=False)  #: s, not part of the result
+    foot_touched_ball: bool = True    #: the kicking foot touched the ball (False: no impact, no kick)
+    self_contact_at_kick: tuple = ()  #: ("body-body", ...): the robot touching itself when the trajectory starts
+    problems: tuple = ()              #: one line each: why the figures above are not a kick's
+
+    @property
+    def valid_kick(self) -> bool:
+        """The foot met the ball and the robot was free of itself at the start: the figures are a kick's."""
+        return not self.problems
 
     @property
     def real_time_factor(self) -> float:
@@ -211,6 +221,9 @@ class ReplayResult:
                        for n, u, s in zip(self.actuator_names, self.torque_over_envelope,
                                           self.saturation_fraction)},
             warnings=dict(self.warnings),
+            foot_touched_ball=bool(self.foot_touched_ball),
+            self_contact_at_kick=", ".join(self.self_contact_at_kick),  # scalars only: "" for none
+            problems="; ".join(self.problems),
         )
 
     def __eq__(self, other):  # numpy fields: compare element-wise, nan equal to nan
@@ -276,6 +289,7 @@ def build_scene(robot, mode: str, ball: BallParams, ball_pos, timestep: float | 
             spec.delete(joint)
         root.pos = list(robot.stance_base_position())
         root.quat = [1.0, 0.0, 0.0, 0.0]
+        _keep_trunk_filter(spec, root)
     add_ball(spec, ball, pos=ball_pos)
     spec.compiler.fusestatic = False  # keep the (now jointless) trunk a body of its own in fixed-trunk mode
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
@@ -318,6 +332,23 @@ def build_scene(robot, mode: str, ball: BallParams, ball_pos, timestep: float | 
                  contact_site=site(robot.kick.contact), support_site=site(robot.kick.support),
                  joint_qpos=np.array([model.jnt_qposadr[i] for i in jid]),
                  joint_dof=np.array([model.jnt_dofadr[i] for i in jid]))
+
+
+def _keep_trunk_filter(spec, root) -> None:
+    """With its free joint gone the trunk is welded to the world, and MuJoCo's parent-child filter
+    skips bodies welded to the world: the trunk would collide with the links hanging on it (hip
+    and waist housings that overlap it by construction). Exclude those pairs as the filter did:
+    every body of the trunk's weld group (the trunk and its jointless descendants) with each
+    jointed child of one of them."""
+    group, stack = [], [root]
+    while stack:
+        b = stack.pop()
+        group.append(b)
+        stack.extend(c for c in b.bodies if c.first_joint() is None)
+    children = [c for b in group for c in b.bodies if c.first_joint() is not None]
+    for b in group:
+        for c in children:
+            spec.add_exclude(bodyname1=b.name, bodyname2=c.name)
 
 
 class FastTurfResistance(TurfResistance):
@@ -506,6 +537,13 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
             q_hold[cols] = trajectory.q[k_end]
             T[mask, :] = 0.0
             T[np.ix_(mask, cols)] = gravity_torque(robot, q_hold)[cols]
+    if trajectory.contact_wrench is not None:
+        # a whole-body kick standing on one leg (ocp.standing) moves both legs from the balanced
+        # single-support pose and back; the balance plan adds that pose's lean and lift itself
+        if plan is None:
+            raise SpecError("a whole-body standing kick (it has a planned contact wrench) replays in standing mode")
+        Q[:, cols] -= (plan.phi * plan.lean + plan.lift)[cols]
+        plan.capture_ref = _planned_capture_offset(robot, trajectory, t_rel, inside)
     others = [i for i in range(robot.nq) if i not in cols]
     if plan is None:
         T[:, others] = gravity_torque(robot, robot.stance)[others]
@@ -538,6 +576,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     rec_req = np.zeros((n_ref, ctrl.n))
     rec_sat = np.zeros((n_ref, ctrl.n), bool)
     ts_ball = np.full((cap_ticks, 2), np.nan)
+    ts_ball_z = np.full(cap_ticks, np.nan)
     ts_foot = np.full(cap_ticks, np.nan)
     ts_trunk = np.full(cap_ticks, np.nan)
     frame_every = max(1, int(round(FRAME_PERIOD_S / tick)))
@@ -549,6 +588,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     z0 = float(d.xpos[trunk][2])
     min_height, max_tilt = z0, 0.0
     support0 = None
+    self_contact = ()
     slip = 0.0
     impact_time = impact_speed = math.nan
     in_contact = False
@@ -622,6 +662,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         # ---- per tick records (state after the tick)
         if k < cap_ticks:
             ts_ball[k] = qpos[bq:bq + 2]
+            ts_ball_z[k] = qpos[bq + 2]
             mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, csite, vel6, 0)
             ts_foot[k] = vel6[3]
             ts_trunk[k] = d.xpos[trunk][2]
@@ -631,6 +672,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         max_tilt = max(max_tilt, math.degrees(math.acos(max(-1.0, min(1.0, up)))))
         if support0 is None and t_now >= lead - 1e-12:
             support0 = np.array(d.site_xpos[ssite][:2])
+            self_contact = _self_contacts(m, d, robot_geoms)
         elif support0 is not None:
             s = d.site_xpos[ssite]
             slip = max(slip, math.hypot(s[0] - support0[0], s[1] - support0[1]))
@@ -688,6 +730,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
                 mujoco.mj_step(mb, db)
             if k < cap_ticks:
                 ts_ball[k] = ball_q[bq2:bq2 + 2]
+                ts_ball_z[k] = ball_q[bq2 + 2]
             k += 1
             v = ball_v
             if math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < stop_speed:
@@ -721,6 +764,15 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         elevation = math.degrees(math.atan2(launch[2], math.hypot(launch[0], launch[1])))
     distance = FIELD_LENGTH_M if capped else float(math.hypot(rest[0] - ball_pos[0], rest[1] - ball_pos[1]))
     fell = min_height < FALL_HEIGHT_FRACTION * z0 or max_tilt > FALL_TILT_DEG
+    touched = not math.isnan(impact_time)
+    problems = []
+    if not touched:
+        problems.append(f"the kicking foot never touched the ball ({episodes} contact(s) of the ball with the "
+                        f"robot, ball moved {distance:.2f} m): no kick happened, the figures are not a kick's")
+    if self_contact:
+        problems.append(f"the robot was in contact with itself when the kick started ({', '.join(self_contact)}): "
+                        "its joints may be locked; exclude the pair in the robot file's [collisions] table if "
+                        "the geometry overlaps by construction")
     return ReplayResult(
         mode=mode, robot=robot.name, source=trajectory.source, timestep=dt, control_rate=float(control_rate),
         impact_time=float(impact_time), impact_foot_speed=float(impact_speed),
@@ -739,9 +791,38 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         support_slip_m=float(slip), warnings=warnings, simulated_time=float(sim_time),
         robot_time=float(robot_time), ball_params=ball, ball_start=ball_pos, lead_time=float(lead),
         t=t_series, ball_xy=ts_ball[:n_ticks], foot_speed=ts_foot[:n_ticks], trunk_height=ts_trunk[:n_ticks],
-        frame_times=np.array(frame_t), frames=np.array(frames),
+        frame_times=np.array(frame_t), frames=np.array(frames), ball_z=ts_ball_z[:n_ticks],
         wall_time=time.perf_counter() - wall0,
+        foot_touched_ball=touched, self_contact_at_kick=tuple(self_contact), problems=tuple(problems),
     )
+
+
+def _self_contacts(m, d, robot_geoms) -> tuple:
+    """("body-body", ...) for the contacts between two geoms of the robot in ``d`` (those MuJoCo
+    found on the last step: penetrating geoms the model does not exclude), by moving body."""
+    out = set()
+    for c in range(d.ncon):
+        g1, g2 = d.contact.geom[c]
+        if robot_geoms[g1] and robot_geoms[g2]:
+            a, b = (m.body(int(m.body_weldid[m.geom_bodyid[g]]) or int(m.geom_bodyid[g])).name for g in (g1, g2))
+            out.add("-".join(sorted((a, b))))
+    return tuple(sorted(out))
+
+
+def _planned_capture_offset(robot, trajectory, t_rel, inside) -> np.ndarray:
+    """(ticks, 2) m: a whole-body kick's planned capture point (CoM + its velocity / ω, ω = √(g/z))
+    less its start pose's, at every control tick (zero outside the trajectory): the standing
+    balance feedback's reference moves with it."""
+    from kickverify.ocp.standing import planned_com
+
+    com, vel, _ = planned_com(robot, trajectory)
+    omega = math.sqrt(9.81 / max(0.2, float(com[0, 2])))
+    xi = com[:, :2] + vel[:, :2] / omega
+    xi -= xi[0]
+    out = np.zeros((len(t_rel), 2))
+    for a in range(2):
+        out[inside, a] = np.interp(t_rel[inside], trajectory.t, xi[:, a])
+    return out
 
 
 def roll_ball_alone(scene: Scene, ball: BallParams, d: mujoco.MjData, *, start, control_rate: float = 1000.0,
