@@ -111,8 +111,8 @@ def figures(directory, data: dict, robot=None) -> list[tuple[str, str]]:
         if render.osmesa_available():
             for kick in KICKS:
                 res = data[kick]["_results"][0]
-                if len(res.frames) == 0:
-                    continue
+                if len(res.frames) == 0 or not (np.isfinite(res.impact_time) or np.isfinite(res.trajectory_impact_time)):
+                    continue  # nothing to centre the frames on: the ball was not hit and no impact was planned
                 name = f"11_in_walk_filmstrip_{kick}.png"
                 render.filmstrip(robot, res.render_view(), directory / name)
                 out.append((name, f"The in-walk {data[kick]['label']} kick (trial 1): side view (top) and front-side "
