@@ -48,6 +48,9 @@ Both solvers start from the same guess: the stance held by the gravity torque at
   same Euler step (decision variables x_0..x_N, u_0..u_{N−1}; equality constraints
   x_{k+1} = F(x_k, u_k); |u| ≤ τ_s as variable bounds), IPOPT with the exact Hessian. IPOPT
   solves the constrained problem to its tolerance; FDDP may stop earlier at its threshold.
+  Default variant ``fatrop`` (``_solve_fatrop``): the implicit-RNEA form in stages for Fatrop,
+  one SX stage function called per stage (the generated C stays small), compiled once by
+  ``kickverify.ocp.cache`` and a Gauss-Newton Hessian (``--hessian gn``, ``_gauss_newton_hessian``).
 
 The two solutions are compared with ONE numeric evaluation (NumPy + Pinocchio, neither solver's
 code): the cost J, the largest dynamics defect ‖x_{k+1} − F(x_k, u_k)‖_∞ with ``pinocchio.aba``,
@@ -57,7 +60,10 @@ solve times are reported separately.
 
     python3 -m venv .venv-crocoddyl && .venv-crocoddyl/bin/pip install pin==4.0.0 crocoddyl==3.2.1
     .venv/bin/python bench/bench_crocoddyl.py --crocoddyl-python .venv-crocoddyl/bin/python \
-        [--runs 5] [--variant sx] [--tol 1e-8]
+        [--runs 5] [--variant sx|map|rnea|fatrop] [--jit] [--hessian exact|gn] [--tol 1e-8]
+
+The fastest kickverify variant: ``--variant fatrop --jit --hessian gn`` (Fatrop on the stage
+form, functions compiled once by kickverify's compile cache, Gauss-Newton Hessian).
 """
 
 from __future__ import annotations
@@ -309,7 +315,8 @@ def solve_crocoddyl(prob: Problem, th_stop=TH_STOP, maxiter=MAXITER) -> dict:
 
 
 # ------------------------------------------------------------------ kickverify (CasADi + IPOPT)
-def solve_casadi(prob: Problem, tol=1e-8, variant="sx", linear_solver="mumps", extra=None, jit=False) -> dict:
+def solve_casadi(prob: Problem, tol=1e-8, variant="sx", linear_solver="mumps", extra=None, jit=False,
+                 hessian="exact") -> dict:
     """Multiple shooting with the Euler step, IPOPT exact Hessian.
 
     variant ``sx``: every expression in SX (the bridge's ``aba`` inlined at each knot);
@@ -334,14 +341,17 @@ def solve_casadi(prob: Problem, tol=1e-8, variant="sx", linear_solver="mumps", e
     place = dyn.frame_placement(prob.contact)
     vel = dyn.frame_velocity(prob.contact, "LOCAL_WORLD_ALIGNED")
     x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
-    a = aba(x[:nq], x[nq:], u)
-    v1 = x[nq:] + dt * a
-    F = ca.Function("F", [x, u], [ca.vertcat(x[:nq] + dt * v1, v1)])
+    if variant != "fatrop":
+        a = aba(x[:nq], x[nq:], u)
+        v1 = x[nq:] + dt * a
+        F = ca.Function("F", [x, u], [ca.vertcat(x[:nq] + dt * v1, v1)])
     ell = ca.Function("ell", [x, u], [dt * (0.5 * w["x"] * ca.sumsqr(x - prob.x_stance) + 0.5 * w["u"] * ca.sumsqr(u))])
     p, _ = place(x[:nq])
     vlin, _ = vel(x[:nq], x[nq:])
     ell_T = ca.Function("ell_T", [x], [0.5 * w["p"] * ca.sumsqr(p - prob.p_ball) + 0.5 * w["v"] * ca.sumsqr(vlin - prob.v_ref)])
     # one decision vector, interleaved knot by knot (x_0, u_0, [a_0,] x_1, ..., x_N): a banded KKT matrix
+    if variant == "fatrop":
+        return _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=extra, jit=jit, hessian=hessian)
     na = nv if variant == "rnea" else 0
     ns = nx + nu + na
     Sym = ca.SX if variant in ("sx", "rnea") else ca.MX
@@ -390,6 +400,143 @@ def solve_casadi(prob: Problem, tol=1e-8, variant="sx", linear_solver="mumps", e
                 timings=timings)
 
 
+def _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=None, jit=False, hessian="gn") -> dict:
+    """Variant ``fatrop``: the ``rnea`` transcription in Fatrop's stage form, solved by Fatrop
+    (``casadi.nlpsol(..., "fatrop")``, exact Hessian, Riccati-based interior point).
+
+    Stage k: state x_k = (q_k, v_k), control w_k = (u_k, a_k); gap rows first,
+    x_{k+1} − (q_k + Δt (v_k + Δt a_k), v_k + Δt a_k), then the stage's rows
+    rnea(q_k, v_k, a_k) − u_k = 0 (a row on the control: the Riccati recursion eliminates it) and,
+    at stage 0, x_0 = x_0 given. The torque box stays a variable bound. ``jit``: the NLP functions
+    compiled by kickverify's compile cache (``kickverify.ocp.cache``: generated C, gcc, a shared
+    library reused by later runs; its first compile is part of the first build).
+
+    ``hessian``: ``exact`` (CasADi's AD of the Lagrangian) or ``gn``: Gauss-Newton, the cost's
+    residual Jacobians Jᵣᵀ Jᵣ with the constraints' curvature left out (what FDDP uses too). The
+    KKT conditions Fatrop stops on are the exact ones (gradients and Jacobians are exact), so the
+    optimum is the same; only the steps differ: the exact Hessian of this problem is indefinite
+    (the λ-weighted curvature of RNEA and the terminal kinematics), Fatrop regularises it at every
+    iteration and needs ~55 of them, the Gauss-Newton one is positive semidefinite.
+    """
+    import casadi as ca
+
+    model, N, dt = prob.model, prob.N, prob.dt
+    nq, nv = model.nq, model.nv
+    nx, nw = nq + nv, 2 * nv
+    ns = nx + nw
+
+    def make_nlp():
+        # one stage as an SX function, called at every stage of an MX graph: the generated C holds
+        # the stage and its derivatives once (the SX-expanded NLP is 76 MB of C for 100 stages)
+        x, w, xn = ca.SX.sym("x", nx), ca.SX.sym("w", nw), ca.SX.sym("xn", nx)
+        q, v, u, a = x[:nq], x[nq:], w[:nv], w[nv:]
+        v1 = v + dt * a
+        stage = ca.Function("stage", [x, w, xn], [xn - ca.vertcat(q + dt * v1, v1), rnea(q, v, a) - u, ell(x, u)])
+        z = ca.MX.sym("z", N * ns + nx)
+        X = [z[k * ns:k * ns + nx] for k in range(N + 1)]
+        W = [z[k * ns + nx:(k + 1) * ns] for k in range(N)]
+        g, f = [], 0
+        for k in range(N):
+            gap, path, cost = stage(X[k], W[k], X[k + 1])
+            g += [gap]
+            if k == 0:
+                g += [X[0] - prob.x0]
+            g += [path]
+            f += cost
+        f += ell_T(X[N])
+        return dict(x=z, f=f, g=ca.vertcat(*g))
+
+    n_g = N * (nx + nv) + nx
+    ng = [nx + nv] + [nv] * (N - 1) + [0]
+    opts = {"print_time": False, "structure_detection": "manual", "N": N, "nx": [nx] * (N + 1),
+            "nu": [nw] * N + [0], "ng": ng, "equality": [True] * n_g,
+            "fatrop": {"print_level": 0, "tol": tol, "max_iter": 3000, "mu_init": 1e-6}}
+    for key, value in (extra or {}).items():
+        if key.startswith("fatrop."):
+            opts["fatrop"][key[7:]] = value
+        else:
+            opts[key] = value
+    cache_info = {}
+    if hessian == "gn" and not jit:
+        raise SystemExit("--hessian gn needs --jit (the Gauss-Newton Hessian enters through the compiled library)")
+    if jit:
+        from kickverify.ocp.cache import compiled_nlpsol
+
+        def build():  # only on a cache miss: a hit builds nothing
+            nlp = make_nlp()
+            override = {"nlp_hess_l": _gauss_newton_hessian(prob, nlp, place, vel, ns)} if hessian == "gn" else None
+            return nlp, None, None, override
+
+        solver, info = compiled_nlpsol("croc_bench", "fatrop", build, opts,
+                                       key=("bench_crocoddyl", _problem_key(prob), hessian))
+        cache_info = info.to_dict()
+    else:
+        solver = ca.nlpsol("croc_bench", "fatrop", make_nlp(), opts)
+    inf = np.full(nx, np.inf)
+    lbz = np.concatenate([np.concatenate([-inf, prob.u_lb, np.full(nv, -np.inf)]) for _ in range(N)] + [-inf])
+    ubz = np.concatenate([np.concatenate([inf, prob.u_ub, np.full(nv, np.inf)]) for _ in range(N)] + [inf])
+    z0 = np.concatenate([np.concatenate([prob.x0, prob.u_guess, np.zeros(nv)]) for _ in range(N)] + [prob.x0])
+    build = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    sol = solver(x0=z0, lbx=lbz, ubx=ubz, lbg=0.0, ubg=0.0)
+    solve = time.perf_counter() - t1
+    st = solver.stats()
+    zs = np.array(sol["x"]).ravel()
+    Xs = np.stack([zs[k * ns: k * ns + nx] for k in range(N + 1)])
+    Us = np.stack([zs[k * ns + nx: k * ns + nx + nv] for k in range(N)])
+    timings = {k: float(v) for k, v in st.items() if k.startswith("t_wall_")}
+    timings.update({"fatrop_" + k: float(v) for k, v in st.get("fatrop", {}).items() if k.endswith("_time")})
+    return dict(X=Xs, U=Us, build_s=build, solve_s=solve, iterations=int(st["iter_count"]),
+                converged=bool(st["success"]), solver_cost=float(sol["f"]),
+                status="Solve_Succeeded" if st["success"] else f"Fatrop return flag {st['return_status']}",
+                timings=timings, cache=cache_info)
+
+
+def _gauss_newton_hessian(prob, nlp, place, vel, ns):
+    """``nlp_hess_l`` for Fatrop with the Gauss-Newton Hessian of the bench cost (module
+    docstring): per running stage the constant ½ Δt w_x ‖x − x_s‖² + ½ Δt w_u ‖u‖² curvature
+    Δt w_x I, Δt w_u I; at the end J_Tᵀ J_T of the terminal residual
+    (√w_p (p_toe − p_ball), √w_v (v_toe − v_ref)); the gradient of the Lagrangian is exact."""
+    import casadi as ca
+
+    model, N, dt, w = prob.model, prob.N, prob.dt, prob.w
+    nq, nv = model.nq, model.nv
+    nx = nq + nv
+    z = nlp["x"]
+    lam_f, lam_g, p = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].shape[0]), ca.MX.sym("p", 0)
+    grad = ca.gradient(lam_f * nlp["f"] + ca.dot(lam_g, nlp["g"]), z)
+    x = ca.SX.sym("x", nx)
+    pt, _ = place(x[:nq])
+    vt, _ = vel(x[:nq], x[nq:])
+    r = ca.vertcat(np.sqrt(w["p"]) * (pt - prob.p_ball), np.sqrt(w["v"]) * (vt - prob.v_ref))
+    J = ca.jacobian(r, x)
+    term = ca.Function("gn_terminal", [x], [ca.mtimes(J.T, J)])
+    run = np.diag(np.concatenate([np.full(nx, dt * w["x"]), np.full(nv, dt * w["u"]), np.zeros(ns - nx - nv)]))
+    blocks = [ca.MX(ca.DM(run)) for _ in range(N)] + [term(z[N * ns:])]
+    H = lam_f * ca.diagcat(*blocks)
+    # the pattern Fatrop expects: symmetric, inside the stage blocks; keep the block-diagonal
+    # pattern dense so that it never changes with the values
+    pattern = ca.Sparsity(0, 0)
+    for k in range(N):
+        pattern = ca.diagcat(pattern, ca.Sparsity.dense(ns, ns))
+    pattern = ca.diagcat(pattern, ca.Sparsity.dense(nx, nx))
+    H = ca.project(H, pattern)
+    return ca.Function("nlp_hess_l", [z, p, lam_f, lam_g], [grad, H], ["x", "p", "lam_f", "lam_g"],
+                       ["grad_gamma_x", "hess_gamma_x_x"])
+
+
+def _problem_key(prob) -> str:
+    """A hash of everything the bench problem's NLP is built from (the compile cache's key)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for a in (prob.x0, prob.x_stance, prob.u_lb, prob.u_ub, prob.p_ball, prob.v_ref):
+        h.update(np.ascontiguousarray(a, float).tobytes())
+    h.update(repr((prob.dt, prob.N, sorted(prob.w.items()), prob.contact)).encode())
+    h.update(prob.model.saveToString().encode())
+    return h.hexdigest()
+
+
 # ------------------------------------------------------------------ workers and the table
 def _worker(args) -> None:
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
@@ -405,7 +552,7 @@ def _worker(args) -> None:
         else:
             extra = json.loads(args.ipopt) if args.ipopt else None
             r = solve_casadi(prob, tol=args.tol, variant=args.variant, linear_solver=args.linear_solver, extra=extra,
-                             jit=args.jit)
+                             jit=args.jit, hessian=args.hessian)
         runs.append(r)
     last = runs[-1]
     np.savez(args.out + ".npz", X=last["X"], U=last["U"])
@@ -430,11 +577,10 @@ def _run_worker(name, args, tmp, problem_file) -> tuple[dict, np.ndarray, np.nda
     python = args.crocoddyl_python if name == "crocoddyl" else sys.executable
     cmd = [python, os.path.abspath(__file__), "--worker", name, "--problem", problem_file, "--out", out,
            "--runs", str(args.runs), "--tol", repr(args.tol), "--th-stop", repr(args.th_stop),
-           "--variant", args.variant, "--linear-solver", args.linear_solver]
+           "--variant", args.variant, "--linear-solver", args.linear_solver, "--hessian", args.hessian]
     if args.ipopt:
         cmd += ["--ipopt", args.ipopt]
-    if args.jit:
-        cmd += ["--jit"]
+    cmd += ["--jit"] if args.jit else ["--no-jit"]
     rc = subprocess.run(cmd, cwd=tmp).returncode
     if rc != 0:
         hint = ("; crocoddyl 3.2.1 works with pin 4.0.0 only (beside pin 4.1.0 it computes wrong dynamics or "
@@ -450,11 +596,18 @@ def _run_worker(name, args, tmp, problem_file) -> tuple[dict, np.ndarray, np.nda
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--runs", type=int, default=5)
-    p.add_argument("--tol", type=float, default=1e-8, help="IPOPT tol")
+    p.add_argument("--tol", type=float, default=None,
+                   help="IPOPT/Fatrop tol (default 1e-8; fatrop 1e-6: the same cost to 1e-9, 18 instead of 26 iterations)")
     p.add_argument("--th-stop", type=float, default=TH_STOP, help="Crocoddyl th_stop")
-    p.add_argument("--variant", choices=("sx", "map", "rnea"), default="sx",
-                   help="kickverify transcription: sx (ABA inlined), map (ABA step mapped, MX), rnea (implicit)")
-    p.add_argument("--jit", action="store_true", help="compile the NLP functions with gcc (use with --variant map)")
+    p.add_argument("--variant", choices=("sx", "map", "rnea", "fatrop"), default="fatrop",
+                   help="kickverify transcription: sx (ABA inlined), map (ABA step mapped, MX), rnea (implicit), "
+                        "fatrop (rnea in stage form, Fatrop)")
+    p.add_argument("--jit", action=argparse.BooleanOptionalAction, default=None,
+                   help="compile the NLP functions with gcc (map: CasADi's jit; fatrop: kickverify's compile "
+                        "cache); default: on for fatrop, off otherwise")
+    p.add_argument("--hessian", choices=("exact", "gn"), default=None,
+                   help="fatrop variant: exact Hessian of the Lagrangian, or gn (Gauss-Newton, needs --jit; "
+                        "the default for fatrop)")
     p.add_argument("--v-target", type=float, default=V_TARGET, help="m/s")
     p.add_argument("--linear-solver", default="mumps")
     p.add_argument("--ipopt", default="", help='extra IPOPT/nlpsol options as JSON, e.g. \'{"ipopt.mu_strategy": "adaptive"}\'')
@@ -464,10 +617,25 @@ def main() -> None:
     p.add_argument("--problem", help=argparse.SUPPRESS)
     p.add_argument("--out", help=argparse.SUPPRESS)
     args = p.parse_args()
+    if args.tol is None:
+        args.tol = 1e-6 if args.variant == "fatrop" else 1e-8
+    if args.jit is None:
+        args.jit = args.variant == "fatrop"
+    if args.hessian is None:
+        args.hessian = "gn" if args.variant == "fatrop" and args.jit else "exact"
     if args.worker:
         _worker(args)
         return
 
+    # the workers run in a temporary directory and main() moves to the checkout: a relative
+    # interpreter path (make's ".venv-crocoddyl/bin/python") is made absolute here, against the
+    # directory it was given in (abspath, not realpath: a venv's python is a symlink that must stay
+    # inside the venv)
+    if os.sep in args.crocoddyl_python:
+        args.crocoddyl_python = os.path.abspath(args.crocoddyl_python)
+        if not os.path.exists(args.crocoddyl_python):
+            raise SystemExit(f"--crocoddyl-python {args.crocoddyl_python}: no such interpreter; create it with "
+                             "`python3 -m venv .venv-crocoddyl && .venv-crocoddyl/bin/pip install pin==4.0.0 crocoddyl==3.2.1`")
     os.chdir(os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
     prob, numbers = pose(v_target=args.v_target)
     with tempfile.TemporaryDirectory() as tmp:
@@ -480,7 +648,8 @@ def main() -> None:
     med = {name: (statistics.median(s[name]["build_s"]), statistics.median(s[name]["solve_s"])) for name in s}
     print(f"G1 right leg, fixed base, T = {HORIZON} s, N = {KNOTS} (dt = {1e3 * prob.dt:.0f} ms), symplectic Euler, "
           f"|tau| <= stall, v_target = {args.v_target} m/s, weights {WEIGHTS}; {args.runs} runs each")
-    print(f"kickverify: CasADi {args.variant}{' + jit' if args.jit else ''}, IPOPT tol {args.tol:g}, linear solver {args.linear_solver}"
+    print(f"kickverify: CasADi {args.variant}{' + jit' if args.jit else ''}, "
+          f"{'Fatrop' if args.variant == 'fatrop' else 'IPOPT'} tol {args.tol:g}, linear solver {args.linear_solver}"
           f"{', ' + args.ipopt if args.ipopt else ''}; Crocoddyl: BoxFDDP th_stop {args.th_stop:g}")
     rows = [
         ("solve time, median (s)", lambda n: f"{med[n][1]:.4f}"),
@@ -499,7 +668,8 @@ def main() -> None:
         ("peak RSS (MiB)", lambda n: f"{s[n]['rss_peak_mib']:.0f} ({s[n]['rss_model_mib']:.0f} after loading the model)"),
     ]
     width = max(len(r[0]) for r in rows)
-    print(f"{'':{width}}  {'kickverify (IPOPT)':>26}  {'Crocoddyl (BoxFDDP)':>26}")
+    solver_name = "Fatrop" + (", Gauss-Newton" if args.hessian == "gn" else "") if args.variant == "fatrop" else "IPOPT"
+    print(f"{'':{width}}  {'kickverify (' + solver_name + ')':>26}  {'Crocoddyl (BoxFDDP)':>26}")
     for label, cell in rows:
         print(f"{label:{width}}  {cell('kickverify'):>26}  {cell('crocoddyl'):>26}")
     ratio_cost = ev["kickverify"]["cost"] / ev["crocoddyl"]["cost"]
@@ -511,7 +681,13 @@ def main() -> None:
           f" build + solve ratio = {ratio_total:.2f}")
     t = s["kickverify"]["timings"][-1]
     if t:
-        print("IPOPT time split (last run, s): " + ", ".join(f"{k[7:]} {v:.4f}" for k, v in sorted(t.items())))
+        print(f"{solver_name} time split (last run, s): " + ", ".join(
+            f"{k[7:] if k.startswith('t_wall_') else k} {v:.4f}" for k, v in sorted(t.items())))
+    cache_info = s["kickverify"].get("cache") or {}
+    if cache_info:
+        print(f"compile cache: {'hit' if cache_info.get('hit') else 'built'} on the last run (C generation "
+              f"{cache_info.get('generate_s', 0):.2f} s, compiler {cache_info.get('compile_s', 0):.2f} s on a miss); "
+              f"first build {s['kickverify']['build_s'][0]:.2f} s")
 
 
 if __name__ == "__main__":

@@ -40,6 +40,8 @@ def print_robot(summary: dict) -> None:
     for j in s["joints"]:
         print(f"    {j['name']:24s} {_fmt_limit(j['lower']):>8s} {_fmt_limit(j['upper']):>8s} {j['stance']:8.3f} "
               f"{j['velocity_limit']:10.2f} {j['torque_limit']:11.2f}")
+    for note in s.get("notes", []):
+        print(f"  note: {note}")
     print("  actuators (torque falls linearly from stall at rest to 0 at no-load speed)")
     print(f"    {'name':24s} {'motors':>6s} {'stall N m':>9s} {'no-load rad/s':>13s} {'rotor kg m^2':>12s}  drives")
     for a in s["actuators"]:
@@ -169,7 +171,8 @@ def cmd_analytic(args) -> int:
     return 0
 
 
-def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS) -> dict:
+def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS, solver="ipopt", compiled=None,
+                  mode="fixed-trunk", envelope_margin=None) -> dict:
     """The OCP (best of its starts), the analytic kick of the same spec, their audits and the gap
     (analytic/optimal)."""
     from kickverify.analytic import generate
@@ -178,16 +181,23 @@ def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS) -
     from kickverify.errors import SpecError
     from kickverify.ocp import solve
 
-    sol = solve(robot, spec, objective, knots=knots, progress=progress, starts=starts)
+    sol = solve(robot, spec, objective, knots=knots, progress=progress, starts=starts, solver=solver, compiled=compiled,
+                mode=mode, envelope_margin=envelope_margin)
     opt_audit = audit(robot, sol.trajectory)
-    opt_imp = impact_figures(robot, sol.trajectory, spec)
+    # the numeric impact check models the fixed-trunk leg; a standing optimum has its contact figures
+    opt_imp = impact_figures(robot, sol.trajectory, spec) if mode == "fixed-trunk" else None
     out = dict(sol.stats.to_dict(), objective=objective, impact_foot_speed=sol.impact_foot_speed,
                ball_exit_speed=sol.ball_exit_speed, distance=sol.distance,
                launch_velocity=[float(x) for x in sol.launch_velocity], edge_offset=sol.edge_offset,
                effective_mass=sol.effective_mass, t_impact=sol.t_impact,
                t_kick=sol.t_kick, max_torque_over_envelope=opt_audit.max_usage, feasible=opt_audit.feasible,
-               failed_checks=[c.name for c in opt_audit.failed()], ball_exit_speed_numeric=opt_imp.ball_exit_speed,
-               starts=sol.starts, starts_agreed=sum(bool(s["agreed"]) for s in sol.starts))
+               failed_checks=[c.name for c in opt_audit.failed()],
+               ball_exit_speed_numeric=opt_imp.ball_exit_speed if opt_imp is not None else None,
+               starts=sol.starts, starts_agreed=sum(bool(s["agreed"]) for s in sol.starts), mode=mode)
+    if mode == "standing":
+        from kickverify.ocp.standing import contact_figures
+
+        out["contact"] = contact_figures(robot, sol.trajectory)
     try:
         kick = generate(robot, spec)
     except SpecError as exc:
@@ -210,7 +220,8 @@ def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS) -
 
 def print_solve(s: dict) -> None:
     print(f"kick OCP ({s['objective']}): {s['status']} in {s['iterations']} iterations, {s['solve_time_s']:.2f} s "
-          f"(+{s['build_time_s']:.2f} s to build), {s['knots']} intervals")
+          f"(+{s['build_time_s']:.2f} s to build), {s['knots']} intervals, {s.get('solver', 'ipopt')}"
+          f"{' (compiled)' if s.get('compiled') else ''}")
     print(f"  constraint violation {s['constraint_violation']:.1e}; numeric Pinocchio: dynamics defect "
           f"{s['max_dynamics_defect']:.1e} N m, interval forward-simulation defect {s['max_integration_defect']:.1e}")
     a = s.get("analytic")
@@ -231,7 +242,14 @@ def print_solve(s: dict) -> None:
     if not a:
         print(f"  analytic kick: {s['analytic_error']}")
     if s.get("ratio") is not None:
-        print(f"  ratio for the objective (analytic/optimal): {s['ratio']:.3f}")
+        print(f"  ratio for the objective (analytic/optimal): {s['ratio']:.3f}"
+              + (" (the analytic kick's plan assumes the trunk fixed)" if s.get("mode") == "standing" else ""))
+    c = s.get("contact")
+    if c:
+        print(f"  support foot: normal force >= {c['min_normal_force_fraction']:.2f} of the weight, friction ratio <= "
+              f"{c['max_friction_ratio']:.2f} (mu {c['friction_coefficient']:.2f}), centre of pressure >= "
+              f"{c['min_cop_margin_m'] * 1000:.1f} mm inside the sole, yaw moment <= {c['max_yaw_moment_over_limit']:.2f} "
+              "of its limit")
     starts = ", ".join(f"{r['start']} {'%.4f' % r['figure'] if r['figure'] is not None else 'failed'}"
                        for r in s["starts"])
     print(f"  starts: {starts}; {s['starts_agreed']} of {len(s['starts'])} agree within 0.5 % of the best")
@@ -260,7 +278,9 @@ def cmd_solve(args) -> int:
         from kickverify.errors import SpecError
 
         raise SpecError(f"--starts {args.starts!r}: give a comma-separated list of {', '.join(STARTS)}")
-    summary, sol = solve_summary(robot, spec, args.objective, args.knots, progress, starts)
+    summary, sol = solve_summary(robot, spec, args.objective, args.knots, progress, starts, solver=args.solver,
+                                 compiled=True if args.compiled else None, mode=args.mode,
+                                 envelope_margin=args.envelope_margin)
     if args.out:
         sol.trajectory.save(args.out)
     if args.json:
@@ -303,7 +323,10 @@ def cmd_check(args) -> int:
 def cmd_report(args) -> int:
     from kickverify.reports import run_report
 
-    run_report(robot=args.robot, spec=args.spec, out=args.out, progress=not args.quiet and sys.stderr.isatty())
+    if not 0 <= args.in_walk_trials <= 100:
+        raise KickverifyError(f"--in-walk-trials {args.in_walk_trials}: give 0 (no in-walk section) to 100")
+    run_report(robot=args.robot, spec=args.spec, out=args.out, progress=not args.quiet and sys.stderr.isatty(),
+               in_walk_trials=args.in_walk_trials)
     return 0
 
 
@@ -346,6 +369,27 @@ def cmd_sweep(args) -> int:
     return 0
 
 
+def cmd_view(args) -> int:
+    """MuJoCo's interactive viewer on a replay (kickverify.sim.view); one line and exit 2 without a display."""
+    from kickverify.sim import view as viewer
+
+    if not viewer.display_available():
+        from kickverify.errors import OutputError
+
+        raise OutputError(viewer.no_display_message(args.trajectory))
+    from kickverify.robot import load_robot
+    from kickverify.sim.replay import replay
+    from kickverify.trajectory import KickTrajectory
+
+    trajectory = KickTrajectory.load(args.trajectory)
+    robot = load_robot(args.robot)
+    result = replay(robot, trajectory, args.mode)
+    print(f"viewer: {trajectory.source} kick on {robot.name}, {result.mode} replay; paused at the start "
+          "(space: play/pause, arrows: step 10 ms, backspace: start; loops)")
+    viewer.view(robot, result, args.trajectory)
+    return 0
+
+
 def cmd_replay(args) -> int:
     """Replay a saved KickTrajectory in MuJoCo with a ball and print the metrics."""
     import os
@@ -378,6 +422,8 @@ def cmd_replay(args) -> int:
     f = lambda x, fmt: "n/a" if x is None else format(x, fmt)  # noqa: E731
     print(f"replay of {trajectory.source} kick on {robot.name}, mode {result.mode} "
           f"(timestep {result.timestep * 1e3:g} ms, control {result.control_rate:g} Hz)")
+    for problem in result.problems:  # said first, loudly: the figures below are not a kick's
+        print(f"  NOT A KICK: {problem}")
     print(f"  impact at {f(metrics['impact_time'], '.4f')} s, foot speed {f(metrics['impact_foot_speed'], '.3f')} m/s "
           f"(trajectory: {metrics['trajectory_impact_time']:.4f} s, {metrics['trajectory_impact_foot_speed']:.3f} m/s)")
     print(f"  ball launch {f(metrics['ball_launch_speed'], '.3f')} m/s, direction "
@@ -475,6 +521,16 @@ def build_parser() -> argparse.ArgumentParser:
     sol.add_argument("--starts", default=",".join(STARTS),
                      help=f"comma-separated initial guesses, best kept (default {','.join(STARTS)})")
     sol.add_argument("--knots", type=int, default=100, help="collocation intervals (default 100)")
+    sol.add_argument("--solver", default="ipopt", choices=["ipopt", "fatrop"],
+                     help="NLP solver (default ipopt; fatrop: the structure-exploiting stage form, same optimum)")
+    sol.add_argument("--compiled", action="store_true",
+                     help="compile the NLP's functions once and reuse them (compile cache; README)")
+    sol.add_argument("--mode", default="fixed-trunk", choices=["fixed-trunk", "standing"],
+                     help="fixed-trunk: the kicking leg with the trunk fixed (default); standing: the whole robot on its "
+                          "support foot (floor wrench in friction and CoP limits, starts and ends balanced)")
+    sol.add_argument("--envelope-margin", type=float, default=None,
+                     help="fraction of each actuator's torque-speed envelope the plan may use (default 1: all of it, "
+                          "the upper bound; e.g. 0.7 leaves head-room for a tracking controller)")
     sol.add_argument("--out", default=None, help="write the optimal KickTrajectory (.npz)")
     sol.add_argument("--json", action="store_true", help="machine-readable output")
     sol.set_defaults(func=cmd_solve)
@@ -495,6 +551,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_robot_spec(rep)
     rep.add_argument("--out", default="report", help="output directory (default ./report)")
     rep.add_argument("--quiet", action="store_true", help="no progress (shown when stderr is a terminal)")
+    rep.add_argument("--in-walk-trials", type=int, default=10,
+                     help="in-walk kicks per kick kind in the in-walk section (the paper's 10; 0: no section)")
     rep.set_defaults(func=cmd_report)
 
     rpl = sub.add_parser("replay", help="replay a trajectory in MuJoCo with a ball and print the metrics")
@@ -520,6 +578,13 @@ def build_parser() -> argparse.ArgumentParser:
     wk.add_argument("--json", action="store_true", help="print one JSON object")
     wk.add_argument("--out", default=None, help="also write DIR/walk_kick_KICK.json")
     wk.set_defaults(func=cmd_walk_kick)
+
+    vw = sub.add_parser("view", help="MuJoCo's interactive viewer on a replay (needs a display)")
+    vw.add_argument("trajectory", help="KickTrajectory file (.npz)")
+    vw.add_argument("--robot", default="op2x", help="built-in name or robot TOML (default op2x)")
+    vw.add_argument("--mode", choices=["fixed-trunk", "standing"], default="fixed-trunk",
+                    help="replay mode (as for replay)")
+    vw.set_defaults(func=cmd_view)
 
     swp = sub.add_parser("sweep", help="run a sweep file's grid and random runs on Ray, resumable")
     swp.add_argument("sweep", help="sweep TOML file (README, Sweeps)")

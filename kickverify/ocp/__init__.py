@@ -8,6 +8,9 @@ STARTS = ("analytic", "rest", "foot-speed")
 """Initial guesses the optimum is sought from: the analytic kick of the spec, the robot at rest in
 the stance, and (objectives other than foot-speed) the foot-speed optimum."""
 
+MODES = ("fixed-trunk", "standing")
+"""The OCP's models: the kicking leg with the trunk fixed, or the whole robot standing on one foot."""
+
 AGREE = 0.005
 """Starts whose optimum is within this fraction of the best count as having agreed."""
 
@@ -19,7 +22,7 @@ def figure_of(solution, objective) -> float:
 
 
 def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, progress=None, warm=None,
-          starts=STARTS, known=None):
+          starts=STARTS, known=None, solver="ipopt", compiled=None, mode="fixed-trunk", envelope_margin=None):
     """Solve the kick OCP (see :mod:`kickverify.ocp.problem`) from several starts and keep the best.
 
     ``starts``: names from :data:`STARTS`, tried in that order; each is solved to convergence
@@ -29,7 +32,15 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
     by that one guess (a caller that has the foot-speed optimum already passes it for another
     objective); ``warm_start=False`` is the rest start alone. ``known``: start name -> a
     KickTrajectory the caller already has for it (the report's foot-speed optimum), used instead of
-    making that start again.
+    making that start again. ``solver``: ``"ipopt"`` (default) or ``"fatrop"`` (the stage form,
+    :mod:`kickverify.ocp.fatrop`: the same optimum); ``compiled``: the NLP's functions from the
+    compile cache (:mod:`kickverify.ocp.cache`; None: ``$KICKVERIFY_COMPILE``).
+
+    ``mode``: ``"fixed-trunk"`` (the kicking leg, trunk fixed: :mod:`kickverify.ocp.problem`) or
+    ``"standing"`` (the whole robot on its support foot: :mod:`kickverify.ocp.standing`; IPOPT,
+    refined up to its own MAX_KNOTS). ``envelope_margin``: the fraction of each actuator's
+    torque–speed envelope the plan may use (None: all of it, the upper bound; less leaves head-room
+    for the feedback of a controller that tracks it).
 
     Returns the best :class:`~kickverify.ocp.problem.OcpSolution`; its ``starts`` lists every
     start as dict(start, status, figure, iterations, solve_time_s, agreed). Raises
@@ -42,6 +53,17 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
     from kickverify.spec import KickSpec
 
     spec = spec or KickSpec()
+    if mode not in MODES:
+        raise SpecError(f"OCP mode {mode!r}: use one of {', '.join(MODES)}")
+    refine = {}
+    if mode == "standing":
+        from kickverify.ocp import standing
+
+        if solver != "ipopt":
+            raise SpecError("the standing OCP is solved with IPOPT only: use --solver ipopt")
+        refine = dict(problem_class=standing.StandingKickOCP, max_knots=standing.MAX_KNOTS)
+    if envelope_margin is not None:
+        refine["envelope_margin"] = envelope_margin
     unknown = [s for s in starts if s not in STARTS]
     if unknown or not starts:
         raise SpecError(f"start {unknown[0] if unknown else '(none)'!r}: give starts from {', '.join(STARTS)}")
@@ -66,7 +88,8 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
             elif objective != "foot-speed":
                 def make_foot():
                     best_foot = solve(robot, spec, "foot-speed", knots=knots, progress=progress,
-                                      starts=tuple(s for s in starts if s != "foot-speed") or ("rest",))
+                                      starts=tuple(s for s in starts if s != "foot-speed") or ("rest",),
+                                      solver=solver, compiled=compiled, mode=mode, envelope_margin=envelope_margin)
                     return best_foot.trajectory
                 plan.append(("foot-speed", make_foot))
     records, solutions = [], []
@@ -82,7 +105,8 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
         if progress:
             progress(f"OCP {objective} from the {name} start")
         try:
-            sol = solve_refined(robot, spec, objective, knots=knots, warm=guess, progress=progress, problems=problems)
+            sol = solve_refined(robot, spec, objective, knots=knots, warm=guess, progress=progress, problems=problems,
+                                solver=solver, compiled=compiled, **refine)
         except InfeasibleKickError as exc:
             records.append(dict(start=name, status=str(exc), figure=None, iterations=None,
                                 solve_time_s=time.perf_counter() - t0, agreed=False))

@@ -32,6 +32,11 @@ constraints, solver, checks.
   v_n (1 + e) M_eff / (M_eff + m_b), M_eff = 1 / (nᵀ J M⁻¹ Jᵀ n); the objective is that velocity's
   component along the kick direction, n·d times it), ``min-time`` (shortest time to impact reaching the
   required foot speed). A small regulariser on the actuator rates keeps the solution smooth.
+- **Solver**: IPOPT (default, MUMPS, adaptive barrier) on this NLP, or Fatrop on its stage form
+  (``solver="fatrop"``, :mod:`kickverify.ocp.fatrop`: the same optimum); either on CasADi's
+  virtual machine or on compiled functions from the compile cache (``compiled=True``,
+  :mod:`kickverify.ocp.cache`), which can also start from the problem's cached optimum
+  (``solve("cached")``).
 - **Checks after the solve**: the dynamics residual recomputed with numeric Pinocchio at every
   knot (not the CasADi functions), and a forward simulation of every interval with numeric ABA and
   the collocated (linear) torque (RK4) against the next knot.
@@ -40,6 +45,8 @@ constraints, solver, checks.
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 import time
 from dataclasses import dataclass, field
 
@@ -62,6 +69,27 @@ SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 REFINE_TOL = 0.01           #: relative interval defect above which the knots are doubled
 MAX_KNOTS = 400             #: most collocation intervals (memory: ~1 GB at 400)
 DISTANCE_SCALE = 2.0        #: m; the distance objective in units of a typical kick's (IPOPT scaling)
+A_BIG = 1e3                 #: rad/s², bound on the joint accelerations (numerical, never active)
+SOLVERS = ("ipopt", "fatrop")  #: NLP solvers (kickverify.ocp.fatrop: the stage form for Fatrop)
+#: Fatrop's options: its monotone barrier from mu 1e-3 (1e-1, its default, drives mu to 1e-9 long
+#: before the kick converges, then crawls) and exact rank decisions in its Riccati recursion
+#: (linsol_lu_fact_tol 1e-12: at its default the recursion mis-ranks the stage constraints and
+#: regularises the Hessian by 1e-2 at every iteration; 500 iterations do not converge)
+FATROP_OPTIONS = {"print_level": 0, "tol": 1e-8, "max_iter": 3000, "mu_init": 1e-3, "linsol_lu_fact_tol": 1e-12}
+COMPILE_ENV = "KICKVERIFY_COMPILE"  #: "1": compiled NLP functions by default (kickverify.ocp.cache)
+
+
+def compile_default() -> bool:
+    """Whether a KickOCP compiles its functions when not told (``$KICKVERIFY_COMPILE``)."""
+    import os
+
+    return os.environ.get(COMPILE_ENV, "").strip().lower() in ("1", "yes", "true", "on")
+
+
+def shutil_rmtree(path):
+    import shutil
+
+    shutil.rmtree(path, ignore_errors=True)
 
 
 @dataclass
@@ -78,6 +106,9 @@ class SolverStats:
     relative_integration_defect: float  #: the same over the largest |q - q_stance| and |v| of the kick
     knots: int
     refinements: int = 0              #: times the knots were doubled (relative defect above REFINE_TOL)
+    solver: str = "ipopt"             #: the NLP solver (SOLVERS)
+    compiled: bool = False            #: the NLP's functions came from the compile cache
+    cache_hit: bool = False           #: ... and were found there (nothing was built)
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -104,22 +135,27 @@ class KickOCP:
     """The kick trajectory optimisation for one robot, spec and objective."""
 
     def __init__(self, robot, spec, objective="foot-speed", knots=100, impact_fraction=0.5,
-                 t_bounds=(0.05, 1.0), sagittal=None, ipopt_options=None):
+                 t_bounds=(0.05, 1.0), sagittal=None, ipopt_options=None, solver="ipopt", compiled=None,
+                 envelope_margin=ENVELOPE_MARGIN):
         import casadi as ca
-
-        from kickverify.ocp.bridge import CasadiDynamics
 
         if objective not in OBJECTIVES:
             raise SpecError(f"objective {objective!r} is not one of {', '.join(OBJECTIVES)}")
         if not isinstance(knots, int) or not 10 <= knots <= MAX_KNOTS:
             raise SpecError(f"knots = {knots!r}: give an integer from 10 to {MAX_KNOTS}")
+        if solver not in SOLVERS:
+            raise SpecError(f"solver {solver!r} is not one of {', '.join(SOLVERS)}")
         if objective == "min-time" and spec.target_speed is None:
             raise SpecError("objective min-time needs the required impact foot speed: set target_speed in the spec")
+        if not (isinstance(envelope_margin, (int, float)) and 0.2 <= envelope_margin <= 1.0):
+            raise SpecError(f"envelope margin {envelope_margin!r}: give the fraction of each actuator's envelope "
+                            "the plan may use, from 0.2 to 1 (1: the whole envelope, an upper bound)")
+        self.envelope_margin = float(envelope_margin)
         self.ca = ca
         self.robot, self.spec, self.objective = robot, spec, objective
-        self.leg = leg = robot.leg_model()
-        self.dyn = CasadiDynamics(leg.pin_model)
-        self.scenario = Scenario.of(robot, spec)
+        self.leg = self._leg_model(robot)
+        self._dyn = None
+        self.scenario = self._make_scenario(robot, spec)
         self.Nc = CONTACT_KNOTS
         self.t_contact = self.scenario.ball.contact_duration  # the ball model's contact time (10 ms)
         self.N1 = max(4, int(round(knots * impact_fraction)))
@@ -127,13 +163,86 @@ class KickOCP:
         self.N = self.N1 + self.Nc + self.N2
         self.t_bounds = t_bounds
         self.ipopt_options = ipopt_options or {}
+        self.solver = solver
+        self.compiled = compile_default() if compiled is None else bool(compiled)
+        self.A_BIG = A_BIG
+        self.cache_info = None        #: kickverify.ocp.cache.CacheInfo of the last build (compiled only)
+        self.t_impact_bounds = t_bounds
         # sagittal (default when the striking edge reaches the ball): the out-of-plane joints hold
         # the stance; a ball beyond the edge's end needs them
         if sagittal is None:
             sagittal = not self.scenario.needs_out_of_plane()
         self.sagittal = sagittal
-        self.frozen = self._out_of_plane_joints() if sagittal else []
+        self.frozen = self._frozen_coordinates(sagittal)
+        self.free = [i for i in range(self.leg.nq) if i not in self.frozen]
+        self.shapes = dict(n=self.leg.nq, na=len(self.leg.actuators), stall=self.scenario.actuators.stall)
         self._geometry()
+
+    @property
+    def dyn(self):
+        """The Pinocchio->CasADi functions (made when the NLP is first built)."""
+        if self._dyn is None:
+            from kickverify.ocp.bridge import CasadiDynamics
+
+            self._dyn = CasadiDynamics(self.leg.pin_model)
+        return self._dyn
+
+    def cache_key(self) -> dict:
+        """Everything the NLP is made from (the compile cache's key): the kicking leg's Pinocchio
+        model and coupling, its actuators, limits and stance, the spec, the transcription's
+        settings and the source of the modules that write it."""
+        import hashlib
+
+        import kickverify.ocp.bridge as bridge_mod
+        import kickverify.ocp.fatrop as fatrop_mod
+        import kickverify.task.actuator as actuator_mod
+        import kickverify.task.ball as ball_mod
+        import kickverify.task.scenario as scenario_mod
+        from kickverify.ocp import cache
+
+        leg = self.leg
+        h = hashlib.sha256(leg.pin_model.saveToString().encode())
+        for a in (leg.coupling, leg.actuation, leg.q_stance, leg.lower, leg.upper, leg.velocity_limit):
+            h.update(np.ascontiguousarray(a, float).tobytes())
+        return dict(model=h.hexdigest(), robot=self.robot.name, actuators=[repr(a) for a in leg.actuators],
+                    frames=[leg.contact, leg.sole], spec=self.spec.to_dict(), objective=self.objective,
+                    knots=[self.N1, self.Nc, self.N2], t_bounds=list(self.t_bounds), sagittal=self.sagittal,
+                    frozen=list(self.frozen), solver=self.solver, envelope_margin=self.envelope_margin,
+                    problem=f"{type(self).__module__}.{type(self).__qualname__}",  # a derived problem is another NLP
+                    source=cache.source_digest(sys.modules[__name__], sys.modules[type(self).__module__], fatrop_mod,
+                                               bridge_mod, actuator_mod, ball_mod, scenario_mod))
+
+    # ---- what a derived problem (ocp.standing) changes
+    def _leg_model(self, robot):
+        """The model the OCP moves: the kicking leg with the trunk fixed."""
+        return robot.leg_model()
+
+    def _make_scenario(self, robot, spec):
+        return Scenario.of(robot, spec)
+
+    def _frozen_coordinates(self, sagittal: bool) -> list[int]:
+        """Coordinates held at the stance: the out-of-plane joints of a sagittal kick."""
+        return self._out_of_plane_joints() if sagittal else []
+
+    def _inertia_coordinates(self) -> list[int]:
+        """Coordinates the impact moves (the effective mass at the contact point)."""
+        return list(range(self.leg.nq))
+
+    def _dynamics_rows(self, add, tau, tau_act, tau_scale):
+        """Implicit dynamics at one knot: coordinate torques from inverse dynamics = Aᵀ τ_act."""
+        A = self.scenario.actuators.actuation
+        add((tau - self.ca.DM(A.T) @ tau_act) / tau_scale, 0.0, 0.0)
+
+    def _knot_rows(self, add, k, qt):
+        """More constraints of a derived problem at knot k (tree configuration ``qt``; none here)."""
+
+    def _extra_cost(self, Q, V, Acc, T1, T2):
+        """More regularisation of a derived problem (CasADi scalar; none here)."""
+        return 0.0
+
+    def _coordinate_torques(self, Q, V, Acc, tau_act):
+        """Coordinate torques at the knots from the actuator torques (rows: knots)."""
+        return tau_act @ self.leg.actuation
 
     def _out_of_plane_joints(self) -> list[int]:
         """Leg coordinates that do not rotate about the lateral (y) axis in the stance: held at
@@ -171,7 +280,13 @@ class KickOCP:
         if spec.t_ext is not None:
             theta_ext = 0.0 if spec.omega_kick is None else spec.omega_kick * spec.t_ext
         self.follow_through = max(0.0, (z_h - spec.ball_radius) * theta_ext)
-        self._check_reach()
+        if not (self.compiled and self._cached_entry() is not None):
+            self._check_reach()  # a compiled entry exists only for a problem that passed it
+
+    def _cached_entry(self):
+        from kickverify.ocp import cache
+
+        return cache.lookup(cache.digest(dict(caller=self.cache_key(), plugin=self.solver)))[0]
 
     def _check_reach(self):
         """Name a ball the striking edge cannot touch at all: over a grid of the sagittal joints
@@ -277,12 +392,12 @@ class KickOCP:
             return p + r, J, R
 
         tau_scale = np.maximum(np.abs(A.T) @ stall, 1.0)
-        m = ENVELOPE_MARGIN
+        m = self.envelope_margin
         for k in range(N + 1):
             qt, vt, at = C @ Q[:, k], C @ V[:, k], C @ Aacc[:, k]
             tau = C.T @ rnea(qt, vt, at)
             tau_act = stall * U[:, k]
-            add((tau - ca.DM(A.T) @ tau_act) / tau_scale, 0.0, 0.0)  # implicit dynamics, scaled
+            self._dynamics_rows(add, tau, tau_act, tau_scale)  # implicit dynamics, scaled
             w = ca.DM(A) @ V[:, k] / no_load                          # actuator speed / no-load
             add(*act.casadi_rows(U[:, k], w, m))                      # the torque-speed envelope
             p, _ = place(qt)
@@ -292,6 +407,7 @@ class KickOCP:
             t_k = self._knot_time(k, T1, T2)
             ramp = ca.fmin(1.0, (ca.fmin(t_k, T1 + self.t_contact + T2 - t_k) / RAMP_TIME) ** 2)  # from rest
             add(ca.vertcat(p[2], ps[2] - FOOT_CLEARANCE * ramp) - self.floor, 0.0, ca.inf)
+            self._knot_rows(add, k, qt)
         for k in range(N):
             h = self._knot_time(k + 1, T1, T2) - self._knot_time(k, T1, T2)
             # envelope at the interval midpoint too, on the collocation interpolants (v quadratic,
@@ -316,8 +432,10 @@ class KickOCP:
         add(v_n, 0.0, ca.inf)                                          # moving into the ball
         d = ca.DM(self.direction)
         v_dir = ca.dot(v_c, d)
-        M = C.T @ crba(qi) @ C
-        inv_m = ca.dot(normal, J @ ca.solve(M, J.T @ normal))
+        keep = self._inertia_coordinates()
+        M = (C.T @ crba(qi) @ C)[keep, keep]
+        J_keep = J[:, keep]
+        inv_m = ca.dot(normal, J_keep @ ca.solve(M, J_keep.T @ normal))
         m_eff = 1.0 / inv_m
         # the ball leaves along the normal (impact model, evaluate.impact); a kick wants its speed
         # along the kick direction (maximising the speed alone scoops the ball upwards)
@@ -334,7 +452,7 @@ class KickOCP:
             add(ca.dot(p_ext - p_c, d), self.follow_through, ca.inf)
         # objective
         dU = U[:, 1:] - U[:, :-1]
-        reg = 1e-4 * ca.sumsqr(dU) / N
+        reg = 1e-4 * ca.sumsqr(dU) / N + self._extra_cost(Q, V, Aacc, T1, T2)
         # a small price on time: among kicks of (nearly) equal speed prefer the shorter one, so the
         # free durations do not drift to their bounds where the objective is flat
         time_price = TIME_PRICE * (T1 + T2)
@@ -353,17 +471,14 @@ class KickOCP:
             f = T1 + reg
         x = ca.vertcat(T1, T2, S, ca.vec(Qf), ca.vec(Vf), ca.vec(Af), ca.vec(U))
         # bounds
-        lo_q = np.where(np.isfinite(leg.lower), leg.lower + RANGE_MARGIN, -10.0)
-        hi_q = np.where(np.isfinite(leg.upper), leg.upper - RANGE_MARGIN, 10.0)
-        lo_q, hi_q = np.minimum(lo_q, leg.q_stance), np.maximum(hi_q, leg.q_stance)
-        vl = np.where(np.isfinite(leg.velocity_limit), VELOCITY_BOX * leg.velocity_limit, 50.0)
+        lo_q, hi_q, vl = self._box()
         lbq, ubq = np.tile(lo_q[:, None], (1, N + 1)), np.tile(hi_q[:, None], (1, N + 1))
         lbv, ubv = np.tile(-vl[:, None], (1, N + 1)), np.tile(vl[:, None], (1, N + 1))
         lbq, ubq, lbv, ubv = lbq[free], ubq[free], lbv[free], ubv[free]
         for k in (0, N):
             lbq[:, k] = ubq[:, k] = leg.q_stance[free]
             lbv[:, k] = ubv[:, k] = 0.0
-        a_big = 1e3
+        a_big = A_BIG
         hw = sc.half_width
         lbx = np.concatenate([[self.t_bounds[0]] * 2, [-hw], lbq.ravel("F"), lbv.ravel("F"), [-a_big] * nf * (N + 1),
                               [-m] * na * (N + 1)])
@@ -373,6 +488,16 @@ class KickOCP:
         self.bounds = dict(lbx=lbx, ubx=ubx, lbg=np.array(lbg), ubg=np.array(ubg))
         self.outputs = ca.Function("outputs", [x], [v_dir, v_ball, m_eff, v_n, distance, launch, S])
         self.shapes = dict(n=n, na=na, stall=stall)
+
+    def _box(self):
+        """Joint position bounds (RANGE_MARGIN inside the limits, the stance always inside) and
+        the numerical velocity box, over all leg coordinates."""
+        leg = self.leg
+        lo_q = np.where(np.isfinite(leg.lower), leg.lower + RANGE_MARGIN, -10.0)
+        hi_q = np.where(np.isfinite(leg.upper), leg.upper - RANGE_MARGIN, 10.0)
+        lo_q, hi_q = np.minimum(lo_q, leg.q_stance), np.maximum(hi_q, leg.q_stance)
+        vl = np.where(np.isfinite(leg.velocity_limit), VELOCITY_BOX * leg.velocity_limit, 50.0)
+        return lo_q, hi_q, vl
 
     # ------------------------------------------------------------------------------ warm start
     def warm_start(self, trajectory=None):
@@ -408,48 +533,211 @@ class KickOCP:
 
     # ------------------------------------------------------------------------------ solve
     def solve(self, warm=None, progress=None) -> OcpSolution:
-        """Solve from ``warm`` (a KickTrajectory, or None: rest). The NLP and the IPOPT instance
-        are built on the first call and reused by later ones (other starts of the same problem:
-        building costs more than a solve)."""
+        """Solve from ``warm``: a KickTrajectory, None (rest) or ``"cached"`` (the optimum the
+        compile cache holds for this exact problem, primal and dual: ``compiled`` only; raises
+        InfeasibleKickError when there is none). The NLP and the solver instance are built on
+        the first call and reused by later ones (other starts of the same problem: building
+        costs more than a solve)."""
         t0 = time.perf_counter()
         if getattr(self, "_solver", None) is None:
             self._solver = self._make_solver()
         solver = self._solver
+        dual = None
+        if isinstance(warm, str):
+            if warm != "cached":
+                raise SpecError(f"warm start {warm!r}: give a KickTrajectory, None or 'cached'")
+            dual = self.cached_solution()
+            if dual is None:
+                raise InfeasibleKickError("no cached optimum for this problem (solve it once with compiled=True)")
+            solver = self._warm_solver()
         build_time = time.perf_counter() - t0
-        return self._run(solver, warm, progress, build_time)
+        return self._run(solver, warm, progress, build_time, dual)
+
+    def cached_solution(self) -> dict | None:
+        """The optimum stored in this problem's compile-cache entry (x, lam_g, lam_x in the
+        solver's own layout, and its objective), or None."""
+        if not self.compiled or self.cache_info is None or not self.cache_info.compiled:
+            return None
+        from pathlib import Path
+
+        from kickverify.ocp import cache
+
+        payload = cache.load_payload(Path(self.cache_info.path))
+        keys = ("solution_x", "solution_lam_g", "solution_lam_x", "solution_f")
+        if not all(k in payload for k in keys):
+            return None
+        sol = {k[9:]: payload[k] for k in keys}
+        if sol["x"].shape != self._bounds["lbx"].shape or sol["lam_g"].shape != self._bounds["lbg"].shape:
+            return None
+        return sol
+
+    def _warm_solver(self):
+        """The same compiled functions with the solver told to start from a primal-dual point
+        (IPOPT: warm_start_init_point, small barrier; Fatrop: its barrier from 1e-8)."""
+        if getattr(self, "_warm", None) is None:
+            from pathlib import Path
+
+            lib = str(Path(self.cache_info.path) / "lib.so")
+            if self.solver == "ipopt":
+                opts = self._solver_options()
+                opts.update({"ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-8,
+                             "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9,
+                             "ipopt.warm_start_slack_bound_push": 1e-9, "ipopt.warm_start_slack_bound_frac": 1e-9,
+                             "ipopt.warm_start_bound_frac": 1e-9})
+            else:
+                opts = self._solver_options(self.staged.structure)
+                opts["fatrop"]["mu_init"] = 1e-8
+            self._warm = self.ca.nlpsol("kick_warm", self.solver, lib, opts)
+        return self._warm
+
+    def _remember(self, z, lam_g, lam_x, f) -> None:
+        """Keep the best optimum found for this problem in its cache entry (warm="cached")."""
+        if not self.compiled or self.cache_info is None or not self.cache_info.compiled:
+            return
+        from kickverify.ocp import cache
+
+        best = self.cached_solution()
+        if best is not None and float(best["f"]) <= f:
+            return
+        try:
+            cache.update_payload(self.cache_info, solution_x=z, solution_lam_g=lam_g, solution_lam_x=lam_x,
+                                 solution_f=np.array(f))
+        except OSError:
+            pass  # a read-only cache: nothing remembered
+
+    def _solver_options(self, structure=None) -> dict:
+        if self.solver == "ipopt":
+            opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": 3000, "ipopt.tol": 1e-8,
+                    "ipopt.acceptable_tol": 1e-6, "ipopt.max_cpu_time": 120.0,
+                    "ipopt.sb": "yes",
+                    # adaptive barrier update: on the kick it needs 3-7x fewer iterations than the
+                    # monotone default where the sole grazes the floor (563 -> 83 on one spec), same optimum
+                    "ipopt.mu_strategy": "adaptive"}
+            opts.update(self.ipopt_options)
+            return opts
+        s = structure
+        opts = {"print_time": False, "structure_detection": "manual", "N": s["N"], "nx": s["nx"], "nu": s["nu"],
+                "ng": s["ng"], "equality": s["equality"], "fatrop": dict(FATROP_OPTIONS)}
+        for key, value in self.ipopt_options.items():  # solver options: "fatrop.<name>" or nlpsol's own
+            if key.startswith("fatrop."):
+                opts["fatrop"][key[7:]] = value
+            else:
+                opts[key] = value
+        return opts
 
     def _make_solver(self):
-        ca = self.ca
-        self.build()
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": 3000, "ipopt.tol": 1e-8,
-                "ipopt.acceptable_tol": 1e-6, "ipopt.max_cpu_time": 120.0,
-                "ipopt.sb": "yes",
-                # adaptive barrier update: on the kick it needs 3-7x fewer iterations than the
-                # monotone default where the sole grazes the floor (563 -> 83 on one spec), same optimum
-                "ipopt.mu_strategy": "adaptive"}
-        opts.update(self.ipopt_options)
-        return ca.nlpsol("kick", "ipopt", self.nlp, opts)
+        if self.compiled:
+            return self._make_compiled()
+        if self.solver == "fatrop":
+            from kickverify.ocp.fatrop import build_staged
 
-    def _run(self, solver, warm, progress, build_time) -> OcpSolution:
-        x0 = self.warm_start(warm)
+            st = self.staged = build_staged(self)
+            self.nlp, self.outputs = st.nlp, st.outputs
+            self._lift, self._select, self._bounds = st.lift, st.select, st.bounds
+            self._dims = (st.nlp["x"].shape[0], st.nlp["g"].shape[0])
+            return self.ca.nlpsol("kick", "fatrop", st.nlp, self._solver_options(st.structure))
+        self.build()
+        self._lift, self._select, self._bounds = (lambda x: x), (lambda z: z), self.bounds
+        self._dims = (self.nlp["x"].shape[0], self.nlp["g"].shape[0])
+        return self.ca.nlpsol("kick", "ipopt", self.nlp, self._solver_options())
+
+    def _make_compiled(self):
+        """The solver on compiled functions from the compile cache (kickverify.ocp.cache): built,
+        differentiated, generated and compiled on the first use of this exact problem, loaded
+        (milliseconds) by every later one."""
+        import casadi as ca
+
+        from kickverify.ocp import cache
+        from kickverify.ocp.fatrop import build_staged
+
+        key = dict(caller=self.cache_key(), plugin=self.solver)
+        k = cache.digest(key)
+        info = cache.CacheInfo(key=k, path=str(cache.entry_dir(k)), hit=False)
+        path, why = cache.lookup(k)
+        if path is not None:
+            payload = cache.load_payload(path)
+            if not {"lbx", "ubx", "lbg", "ubg"} <= set(payload):
+                path, why = None, "payload unreadable"
+                shutil_rmtree(cache.entry_dir(k))
+        if path is None:
+            info.rebuilt, info.reason = bool(why), why
+            if self.solver == "fatrop":
+                st = build_staged(self)
+                nlp, bounds, structure = st.nlp, st.bounds, st.structure
+                extra = [st.outputs, st.impact_function]
+                payload = dict(bounds, **st.layout())
+            else:
+                self.build()
+                nlp, bounds, structure = self.nlp, self.bounds, None
+                extra = [self.outputs]
+                payload = dict(bounds)
+            base = ca.nlpsol("kick", self.solver, nlp, self._solver_options(structure))
+            try:
+                path, info.generate_s, info.compile_s = cache.store(k, key, cache.solver_functions(base) + extra,
+                                                                  payload)
+            except (OSError, subprocess.CalledProcessError) as exc:  # no compiler: CasADi's own VM
+                info.compiled, info.reason = False, f"not compiled: {exc}"
+                self.cache_info = info
+                self._set_layout(payload, st.outputs if self.solver == "fatrop" else self.outputs,
+                                 st.impact_function if self.solver == "fatrop" else None)
+                return base
+        else:
+            info.hit = True
+        lib = str(path / "lib.so")
+        self._set_layout(payload, ca.external("outputs", lib),
+                         ca.external("impact_lift", lib) if self.solver == "fatrop" else None)
+        t0 = time.perf_counter()
+        structure = self.staged.structure if self.solver == "fatrop" else None
+        solver = ca.nlpsol("kick", self.solver, lib, self._solver_options(structure))
+        info.load_s = time.perf_counter() - t0
+        self.cache_info = info
+        return solver
+
+    def _set_layout(self, payload, outputs, impact_function):
+        from kickverify.ocp.fatrop import StagedNLP
+
+        self.outputs = outputs
+        if self.solver == "fatrop":
+            st = self.staged = StagedNLP.from_layout(payload, impact_function, outputs)
+            self._lift, self._select, self._bounds = st.lift, st.select, st.bounds
+            self._dims = (st.nz, len(st.bounds["lbg"]))
+        else:
+            self._bounds = {k: payload[k] for k in ("lbx", "ubx", "lbg", "ubg")}
+            self._lift, self._select = (lambda x: x), (lambda z: z)
+            self._dims = (len(self._bounds["lbx"]), len(self._bounds["lbg"]))
+
+    def _run(self, solver, warm, progress, build_time, dual=None) -> OcpSolution:
+        if dual is not None:
+            start = dict(x0=dual["x"], lam_g0=dual["lam_g"], lam_x0=dual["lam_x"])
+        else:
+            start = dict(x0=self._lift(self.warm_start(warm)))
         if progress:
-            progress(f"IPOPT: {self.nlp['x'].shape[0]} variables, {self.nlp['g'].shape[0]} constraints, {self.N} intervals")
+            progress(f"{self._solver_name()}: {self._dims[0]} variables, {self._dims[1]} constraints, "
+                     f"{self.N} intervals{' (compiled)' if self.compiled else ''}")
         t1 = time.perf_counter()
-        sol = solver(x0=x0, **self.bounds)
+        sol = solver(**start, **self._bounds)
         solve_time = time.perf_counter() - t1
         st = solver.stats()
         self.timings = {k: v for k, v in st.items() if k.startswith("t_wall")}
         status = str(st.get("return_status", "unknown"))
-        x = np.array(sol["x"]).ravel()
+        if self.solver == "fatrop":  # Fatrop reports a number; name it as IPOPT does
+            status = "Solve_Succeeded" if st.get("success") else f"Fatrop_Failed (return flag {status})"
+        x = self.last_x = self._select(np.array(sol["x"]).ravel())  # the collocation variables
         g = np.array(sol["g"]).ravel()
-        viol = float(np.max(np.concatenate([self.bounds["lbg"] - g, g - self.bounds["ubg"], [0.0]])))
+        b = self._bounds
+        viol = float(np.max(np.concatenate([b["lbg"] - g, g - b["ubg"], [0.0]])))
         success = status in SUCCESS and viol < 1e-5
         if not success:
             raise InfeasibleKickError(
-                f"the kick OCP ({self.objective}) found no feasible kick: IPOPT status {status} after "
+                f"the kick OCP ({self.objective}) found no feasible kick: {self._solver_name()} status {status} after "
                 f"{st.get('iter_count', '?')} iterations (constraint violation {viol:.2e}); the ball may be out of reach "
                 "or the actuator limits too weak for it")
+        self._remember(np.array(sol["x"]).ravel(), np.array(sol["lam_g"]).ravel(), np.array(sol["lam_x"]).ravel(),
+                       float(sol["f"]))
         return self._solution(x, status, st, solve_time, build_time, viol, float(sol["f"]))
+
+    def _solver_name(self) -> str:
+        return {"ipopt": "IPOPT", "fatrop": "Fatrop"}[self.solver]
 
     def _unpack(self, x):
         n, na, N = self.leg.nq, len(self.leg.actuators), self.N
@@ -474,27 +762,30 @@ class KickOCP:
         C = leg.coupling
         stall = self.shapes["stall"]
         tau_act = U * stall
-        tau_joint = tau_act @ leg.actuation  # (Aᵀ τ_act)ᵀ
+        tau_joint = self._coordinate_torques(Q, V, Acc, tau_act)  # (Aᵀ τ_act)ᵀ
         model, data = leg.pin_model, leg.pin_model.createData()
         dyn_defect = max(float(np.abs(C.T @ pin.rnea(model, data, C @ Q[k], C @ V[k], C @ Acc[k]) - tau_joint[k]).max())
                          for k in range(len(t)))
-        # forward simulation of every interval with numeric ABA (independent coordinates)
+        # forward simulation of every interval with numeric ABA (independent coordinates; those
+        # that move: a standing problem's root is the floor holding the foot, not simulated)
+        mv = self._inertia_coordinates()
+        Cs = C[:, mv]
         int_defect = 0.0
         self._interval_defects = []
         for k in range(len(t) - 1):
             h = t[k + 1] - t[k]
-            state = np.concatenate([Q[k], V[k]])
+            state = np.concatenate([Q[k, mv], V[k, mv]])
             steps = 8
             for s in range(steps):
                 tau0 = tau_joint[k] + (tau_joint[k + 1] - tau_joint[k]) * (s / steps)
                 tau1 = tau_joint[k] + (tau_joint[k + 1] - tau_joint[k]) * ((s + 0.5) / steps)
                 tau2 = tau_joint[k] + (tau_joint[k + 1] - tau_joint[k]) * ((s + 1) / steps)
-                state = _rk4(model, data, C, state, (tau0, tau1, tau2), h / steps)
-            err = np.abs(state - np.concatenate([Q[k + 1], V[k + 1]]))
+                state = _rk4(model, data, Cs, state, (tau0[mv], tau1[mv], tau2[mv]), h / steps)
+            err = np.abs(state - np.concatenate([Q[k + 1, mv], V[k + 1, mv]]))
             self._interval_defects.append(err)
             int_defect = max(int_defect, float(err.max()))
-        scale = np.concatenate([np.full(leg.nq, max(np.abs(Q - leg.q_stance).max(), 1e-3)),
-                                np.full(leg.nq, max(np.abs(V).max(), 1e-3))])
+        scale = np.concatenate([np.full(len(mv), max(np.abs(Q - leg.q_stance).max(), 1e-3)),
+                                np.full(len(mv), max(np.abs(V).max(), 1e-3))])
         rel_defect = 0.0
         for k in range(len(t) - 1):
             rel_defect = max(rel_defect, float((self._interval_defects[k] / scale).max()))
@@ -505,7 +796,9 @@ class KickOCP:
         stats = SolverStats(status=status, success=True, iterations=int(st.get("iter_count", -1)),
                             solve_time_s=solve_time, build_time_s=build_time, constraint_violation=viol,
                             objective=fval, max_dynamics_defect=dyn_defect, max_integration_defect=int_defect,
-                            relative_integration_defect=rel_defect, knots=self.N)
+                            relative_integration_defect=rel_defect, knots=self.N, solver=self.solver,
+                            compiled=bool(self.cache_info and self.cache_info.compiled),
+                            cache_hit=bool(self.cache_info and self.cache_info.hit))
         self._edge_offset = edge_offset
         traj = self._resample(t, Q, V, Acc, tau_joint, T1, v_dir)
         return OcpSolution(objective=self.objective, trajectory=traj, stats=stats, t_impact=float(T1),
@@ -568,30 +861,35 @@ def within_limits(robot, trajectory) -> bool:
     """The 1 kHz motion inside every actuator's envelope (to ENVELOPE_TOL of stall, the audit's
     tolerance) and every joint's range: the check the audit (evaluate.audit) makes, from the same
     task model."""
-    leg = robot.leg_model()
-    model = ActuatorModel.of(leg.actuators, leg.actuation)
+    from kickverify.task.actuator import actuators_of
+
+    acts, actuation = actuators_of(robot, trajectory.joint_names)  # the kicking leg, or both legs
+    cols = [robot.index(n) for n in trajectory.joint_names]
+    model = ActuatorModel.of(acts, actuation)
     tau, speed = model.torques(trajectory.tau), model.speeds(trajectory.v)
     for k in range(len(model.names)):
         if envelope_excess(tau[:, k], model.stall[k], model.no_load[k], speed[:, k]) > ENVELOPE_TOL:
             return False
-    return bool(np.all(trajectory.q >= leg.lower - 1e-9) and np.all(trajectory.q <= leg.upper + 1e-9))
+    return bool(np.all(trajectory.q >= robot.lower[cols] - 1e-9) and np.all(trajectory.q <= robot.upper[cols] + 1e-9))
 
 
 def solve_refined(robot, spec, objective="foot-speed", knots=100, warm=None, progress=None, problems=None,
-                  **options) -> OcpSolution:
+                  problem_class=None, max_knots=MAX_KNOTS, **options) -> OcpSolution:
     """Solve, then double the knots (warm-started from the last solution) while the relative
     forward-simulation defect exceeds REFINE_TOL or the 1 kHz motion leaves the limits between
     knots, up to MAX_KNOTS intervals. ``problems``: a dict (knots -> KickOCP) shared by calls for
-    the same robot, spec and objective, so that other starts reuse the built NLP."""
+    the same robot, spec and objective, so that other starts reuse the built NLP. ``problem_class``:
+    KickOCP (default) or a problem derived from it (ocp.standing.StandingKickOCP)."""
+    problem_class = problem_class or KickOCP
     refinements = 0
     problems = {} if problems is None else problems
     while True:
         if knots not in problems:
-            problems[knots] = KickOCP(robot, spec, objective, knots=knots, **options)
+            problems[knots] = problem_class(robot, spec, objective, knots=knots, **options)
         sol = problems[knots].solve(warm, progress=progress)
         sol.stats.refinements = refinements
         ok = sol.stats.relative_integration_defect <= REFINE_TOL and within_limits(robot, sol.trajectory)
-        if ok or 2 * knots > MAX_KNOTS:
+        if ok or 2 * knots > max_knots:
             return sol
         if progress:
             progress(f"refining: relative interval defect {sol.stats.relative_integration_defect:.3f}, "
