@@ -161,9 +161,16 @@ def test_report_in_headless_chromium(report, tmp_path):
     })).then(counts => { document.title = 'ANIM ' + counts.length + ' ' + Math.min(...counts); })
        .catch(e => { document.title = 'ANIM-ERROR ' + e; });
     </script></body>"""))
-    res = subprocess.run(["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--virtual-time-budget=20000",
-                          "--dump-dom", probe.as_uri()], capture_output=True, text=True, timeout=120)
-    title = res.stdout.split("<title>", 1)[1].split("</title>", 1)[0]
+    # the decoders run on other threads in real time while the page's virtual time runs out: on a
+    # loaded machine the dump can come before they finish (the title is still the page's), so the
+    # probe is tried again with a longer budget; a decoding error or a one-frame animation fails
+    for budget in (20000, 60000, 180000):
+        res = subprocess.run(["chromium", "--headless", "--no-sandbox", "--disable-gpu",
+                              f"--virtual-time-budget={budget}", "--dump-dom", probe.as_uri()],
+                             capture_output=True, text=True, timeout=300)
+        title = res.stdout.split("<title>", 1)[1].split("</title>", 1)[0]
+        if title.startswith("ANIM"):
+            break
     assert title.startswith(f"ANIM {n_anim} ") and int(title.split()[-1]) > 1, title
     subprocess.run(["chromium", "--headless", "--no-sandbox", "--disable-gpu", f"--screenshot={shot}",
                     "--window-size=1200,2000", (report / "report.html").as_uri()], capture_output=True, timeout=120)

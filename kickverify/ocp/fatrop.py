@@ -108,12 +108,15 @@ def build_staged(ocp) -> StagedNLP:
     import casadi as ca
 
     from kickverify.errors import SpecError
-    from kickverify.ocp.problem import DISTANCE_SCALE, ENVELOPE_MARGIN, FOOT_CLEARANCE, RAMP_TIME, TIME_PRICE, KickOCP
-
-    # a derived problem (ocp.standing) adds rows and costs through these hooks; the stage form
-    # writes the kicking-leg problem only
-    hooks = ("_dynamics_rows", "_knot_rows", "_extra_cost", "_inertia_coordinates")
-    changed = [h for h in hooks if getattr(type(ocp), h) is not getattr(KickOCP, h)]
+    # the transcription's settings come with the problem (kickverify.ocp.problem), so this module
+    # does not import it back
+    st = ocp.settings
+    DISTANCE_SCALE, FOOT_CLEARANCE, RAMP_TIME, TIME_PRICE = (st[k] for k in (
+        "distance_scale", "foot_clearance", "ramp_time", "time_price"))
+    ENVELOPE_MARGIN = ocp.envelope_margin
+    # a derived problem (ocp.standing) adds rows and costs through hooks; the stage form writes the
+    # kicking-leg problem only
+    changed = ocp.changed_hooks()
     if changed:
         raise SpecError(f"solver fatrop: {type(ocp).__name__} changes {', '.join(changed)}, which the stage form "
                         "does not write; use solver ipopt")
@@ -161,7 +164,7 @@ def build_staged(ocp) -> StagedNLP:
 
     zero = np.zeros(n)
     tau_scale = np.maximum(np.abs(A.T) @ stall, 1.0)
-    m = getattr(ocp, "envelope_margin", ENVELOPE_MARGIN)
+    m = ENVELOPE_MARGIN
     d = ca.DM(ocp.direction)
     ki = ocp.N1
     k_ext = ocp.N1 + ocp.Nc + max(2, ocp.N2 // 4) if ocp.follow_through > 0 else None

@@ -213,6 +213,15 @@ class KickOCP:
                                                bridge_mod, actuator_mod, ball_mod, scenario_mod))
 
     # ---- what a derived problem (ocp.standing) changes
+    settings = dict(distance_scale=DISTANCE_SCALE, foot_clearance=FOOT_CLEARANCE, ramp_time=RAMP_TIME,
+                    time_price=TIME_PRICE)
+    """The transcription's settings, for the stage form (kickverify.ocp.fatrop)."""
+    HOOKS = ("_dynamics_rows", "_knot_rows", "_extra_cost", "_inertia_coordinates")
+
+    def changed_hooks(self) -> list[str]:
+        """The hooks this problem's class overrides (the stage form writes the base problem only)."""
+        return [h for h in self.HOOKS if getattr(type(self), h) is not getattr(KickOCP, h)]
+
     def _leg_model(self, robot):
         """The model the OCP moves: the kicking leg with the trunk fixed."""
         return robot.leg_model()

@@ -157,7 +157,7 @@ def notes(data: dict) -> list[str]:
 
 
 def markdown(data: dict, figs) -> list[str]:
-    from kickverify.reports.report import markdown_table
+    from kickverify.reports.tables import markdown_table
 
     md = ["## In-walk kicks (the paper's experiment, Table I)", "", markdown_table(table(data)), ""]
     md += [f"- {x}" for x in notes(data)] + [""]
@@ -169,7 +169,7 @@ def markdown(data: dict, figs) -> list[str]:
 def html_part(data: dict, figs, tmp) -> list[str]:
     import base64
 
-    from kickverify.reports.report import html_table
+    from kickverify.reports.tables import html_table
 
     body = ["<h2>In-walk kicks (the paper's experiment, Table I)</h2>", html_table(table(data)),
             "<ul>" + "".join(f"<li>{html.escape(x)}</li>" for x in notes(data)) + "</ul>"]

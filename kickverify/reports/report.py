@@ -20,6 +20,7 @@ import time
 from pathlib import Path
 
 from kickverify.io import check_writable_dir, staged_dir
+from kickverify.reports.tables import html_table, markdown_table  # noqa: F401 (part of this module's API)
 from kickverify.study.compare import (KICKS, MODES, OBJECTIVES, SCHEMA_VERSION, Chain, findings,  # noqa: F401
                                       results_json, run_chain, summary_rows)
 
@@ -62,18 +63,6 @@ def summary_table(rows) -> list[list[str]]:
                       _fmt(v.get("foot-speed"), r["unit"]), _fmt(v.get("ball-speed"), r["unit"]),
                       _fmt(v.get("distance"), r["unit"]), ratio, ratio_imp])
     return table
-
-
-def markdown_table(rows: list[list[str]]) -> str:
-    out = ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
-    out += ["| " + " | ".join(r) + " |" for r in rows[1:]]
-    return "\n".join(out)
-
-
-def html_table(rows: list[list[str]], cls="") -> str:
-    head = "".join(f"<th>{html.escape(c)}</th>" for c in rows[0])
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows[1:])
-    return f"<table class='{cls}'><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
 def robot_table(summary: dict) -> list[list[str]]:
