@@ -708,42 +708,17 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
 
     # ---- the ball alone
     if robot_done:
-        mb, bq2 = ball_scene(scene, ball)
-        db = mujoco.MjData(mb)
-        db.qpos[bq2:bq2 + 7] = qpos[bq:bq + 7]
-        db.qvel[0:6] = qvel[bd:bd + 6]
-        db.time = d.time
-        db.qacc_warmstart[0:6] = d.qacc_warmstart[bd:bd + 6]
-        mujoco.mj_forward(mb, db)
-        turf_b = FastTurfResistance(mb, ball)
-        ball_q, ball_v = db.qpos, db.qvel
-        while True:
-            vz = ball_v[2]
-            if abs(vz) > REFINE_SPEED and ball_q[bq2 + 2] - radius < abs(vz) * lookahead + REFINE_FLOOR_GAP:
-                mb.opt.timestep = dt_fine
-                n_sub = substeps * REFINE
-            else:
-                mb.opt.timestep = dt
-                n_sub = substeps
-            for _ in range(n_sub):
-                turf_b.apply(db)
-                mujoco.mj_step(mb, db)
+        def record(b):
+            nonlocal k
             if k < cap_ticks:
-                ts_ball[k] = ball_q[bq2:bq2 + 2]
-                ts_ball_z[k] = ball_q[bq2 + 2]
+                ts_ball[k] = b[:2]
+                ts_ball_z[k] = b[2]
             k += 1
-            v = ball_v
-            if math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < stop_speed:
-                stopped = True
-                break
-            if math.hypot(ball_q[bq2] - ball_pos[0], ball_q[bq2 + 1] - ball_pos[1]) >= FIELD_LENGTH_M:
-                capped = True
-                break
-            if db.time >= end_time:
-                break
-        rest = np.array(ball_q[bq2:bq2 + 3])
-        sim_time = db.time
-        warnings.update({f"ball_scene.{kk}": v for kk, v in warning_counts(db).items()})
+
+        rest, sim_time, stopped, capped, wb = roll_ball_alone(
+            scene, ball, d, start=ball_pos, control_rate=control_rate, stop_speed=stop_speed, end_time=end_time,
+            timestep=dt, on_tick=record)
+        warnings.update({f"ball_scene.{kk}": v for kk, v in wb.items()})
     else:
         rest = np.array(qpos[bq:bq + 3])
         sim_time = d.time
@@ -826,15 +801,18 @@ def _planned_capture_offset(robot, trajectory, t_rel, inside) -> np.ndarray:
 
 
 def roll_ball_alone(scene: Scene, ball: BallParams, d: mujoco.MjData, *, start, control_rate: float = 1000.0,
-                    stop_speed: float = STOP_SPEED, max_time: float = MAX_TIME_S, on_tick=None):
+                    stop_speed: float = STOP_SPEED, max_time: float = MAX_TIME_S, end_time: float | None = None,
+                    timestep: float | None = None, on_tick=None):
     """Step the ball of ``scene`` alone from its state in ``d`` (same floor, contact parameters,
     timestep, solver options and turf; impacts on the floor refined as in :func:`replay`) until
-    it is at rest, has travelled ``FIELD_LENGTH_M`` from ``start`` or ``max_time`` has passed.
-    ``on_tick(qpos_ball)`` is called once per control tick. Returns (rest position, simulated
-    time at the end, stopped, capped, MuJoCo warnings of the ball scene)."""
+    it is at rest, has travelled ``FIELD_LENGTH_M`` from ``start`` or the simulated time reaches
+    ``end_time`` (default: ``max_time`` after ``d``'s). ``timestep``: the scene's unrefined step
+    (default: the model's current one). ``on_tick(qpos_ball)`` is called once per control tick.
+    Returns (rest position, simulated time at the end, stopped, capped, MuJoCo warnings of the
+    ball scene)."""
     m = scene.model
     bq, bd = scene.ball_qpos, scene.ball_dof
-    dt = float(m.opt.timestep)
+    dt = float(m.opt.timestep) if timestep is None else float(timestep)
     substeps = max(1, int(round(1.0 / (control_rate * dt))))
     lookahead = 2.0 * substeps * dt
     mb, bq2 = ball_scene(scene, ball)
@@ -846,7 +824,7 @@ def roll_ball_alone(scene: Scene, ball: BallParams, d: mujoco.MjData, *, start, 
     mujoco.mj_forward(mb, db)
     turf_b = FastTurfResistance(mb, ball)
     ball_q, ball_v = db.qpos, db.qvel
-    end_time = d.time + max_time
+    end_time = d.time + max_time if end_time is None else end_time
     stopped = capped = False
     while True:
         vz = ball_v[2]
