@@ -53,6 +53,7 @@ from kickverify.task.stance import leg_coordinates
 
 K_X = 0.8          #: rad per m: support hip pitch per m of sagittal capture-point error
 K_Y = 2.0          #: rad per m: support ankle roll per m of lateral capture-point error
+K_X_ANKLE = 1.0    #: rad per m: support ankle pitch (legs that have one) per m of sagittal capture-point error
 K_STEP = 0.5       #: foot placement: swing sole shift per m of capture-point error (m/m)
 K_ATT = 0.2        #: rad/rad: trunk attitude
 D_ATT = 0.02       #: rad/(rad/s)
@@ -178,7 +179,13 @@ def _leg_levers(robot, side_frame):
     pitches = [c for c, a in coords if abs(a[1]) > 0.9]
     if len(rolls) < 2 or not pitches:
         raise SpecError(f"walking needs hip roll, ankle roll and hip pitch joints on the {side_frame} leg of {robot.name}")
-    return rolls[0], rolls[-1], pitches[0]
+    # an ankle pitch (a pitch joint after the hip's, the knee is not one of leg_coordinates' on a
+    # parallel leg): its sign turns the toe down for a positive coordinate
+    ankle = None
+    if len(pitches) >= 2 and pitches[-1] != pitches[0]:
+        axis = dict(coords)[pitches[-1]]
+        ankle = (pitches[-1], 1.0 if axis[1] > 0 else -1.0)
+    return rolls[0], rolls[-1], pitches[0], ankle
 
 
 def walk(robot, plan, *, ball: BallParams | None = None, ball_pos=None, control_rate: float = 1000.0,
@@ -221,7 +228,7 @@ def walk(robot, plan, *, ball: BallParams | None = None, ball_pos=None, control_
     data = pin.Data(pm)
     qp0 = robot.stance_configuration()
     place = []
-    for f, (hr, ar, hp) in zip(plan.soles, levers):
+    for f, (hr, ar, hp, _) in zip(plan.soles, levers):
         J = pin.computeFrameJacobian(pm, data, qp0, pm.getFrameId(f), pin.LOCAL_WORLD_ALIGNED)
         Jq = J[:3][:, robot.pin_v_index] @ robot.coupling
         dx = 1.0 / Jq[0, hp]
@@ -327,9 +334,13 @@ def walk(robot, plan, *, ball: BallParams | None = None, ball_pos=None, control_
         roll = math.atan2(R[7], R[8])
         pitch = math.asin(max(-1.0, min(1.0, -R[6])))
         dqi[:] = 0.0
-        for side, (hr, ar, hp), wgt in ((0, levers0, 1.0 - share), (1, levers1, share)):
+        for side, (hr, ar, hp, ankle), wgt in ((0, levers0, 1.0 - share), (1, levers1, share)):
             if cont_t[k, side]:
-                dqi[hp] += wgt * sign * (K_X * ex + K_ATT * pitch + D_ATT * qvel[4])
+                if ankle is None:  # a parallel leg (OP2X): the foot stays parallel to the trunk
+                    dqi[hp] += wgt * sign * (K_X * ex + K_ATT * pitch + D_ATT * qvel[4])
+                else:  # an ankle pitch: the ankle strategy moves the centre of pressure
+                    dqi[ankle[0]] += wgt * ankle[1] * K_X_ANKLE * ex
+                    dqi[hp] += wgt * sign * (K_ATT * pitch + D_ATT * qvel[4])
                 dqi[ar] += wgt * (-K_Y * ey + K_ATT * roll + D_ATT * qvel[3])
             else:
                 dx, dy = place[side]
