@@ -191,3 +191,25 @@ def test_starts_are_recorded_and_agree(op2x):
     best = max(s["figure"] for s in sol.starts)
     assert sol.ball_exit_speed == pytest.approx(best)
     assert sum(s["agreed"] for s in sol.starts) >= 2
+
+
+def test_distance_optimum_plans_with_the_given_turf(op2x):
+    """A sweep's perturbed turf reaches the distance objective: the optimum's distance is the closed
+    form of its own launch on that turf (numpy), and a slower-rolling turf gives a shorter kick."""
+    import math
+
+    from kickverify.ocp.problem import KickOCP
+    from kickverify.task.ball import BallParams, launch_distance
+
+    spec = KickSpec()
+    sols = {}
+    for decel in (0.6, 1.2):
+        ball = BallParams(radius=spec.ball_radius, mass=spec.ball_mass, restitution=spec.restitution, decel_roll=decel)
+        ocp = KickOCP(op2x, spec, "distance", knots=40, ball=ball)
+        assert ocp.scenario.ball.decel_roll == decel
+        sol = ocp.solve()
+        v = sol.launch_velocity
+        vh = math.hypot(v[0], v[1])
+        assert sol.distance == pytest.approx(float(launch_distance(vh, v[2], ball)) * v[0] / vh, rel=1e-6)
+        sols[decel] = sol
+    assert sols[1.2].distance < sols[0.6].distance - 0.1

@@ -22,7 +22,8 @@ def figure_of(solution, objective) -> float:
 
 
 def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, progress=None, warm=None,
-          starts=STARTS, known=None, solver="ipopt", compiled=None, mode="fixed-trunk", envelope_margin=None):
+          starts=STARTS, known=None, solver="ipopt", compiled=None, mode="fixed-trunk", envelope_margin=None,
+          ball=None):
     """Solve the kick OCP (see :mod:`kickverify.ocp.problem`) from several starts and keep the best.
 
     ``starts``: names from :data:`STARTS`, tried in that order; each is solved to convergence
@@ -40,7 +41,8 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
     ``"standing"`` (the whole robot on its support foot: :mod:`kickverify.ocp.standing`; IPOPT,
     refined up to its own MAX_KNOTS). ``envelope_margin``: the fraction of each actuator's
     torque–speed envelope the plan may use (None: all of it, the upper bound; less leaves head-room
-    for the feedback of a controller that tracks it).
+    for the feedback of a controller that tracks it). ``ball``: a BallParams other than the spec's
+    (another turf: the distance objective's roll-out), None for the spec's.
 
     Returns the best :class:`~kickverify.ocp.problem.OcpSolution`; its ``starts`` lists every
     start as dict(start, status, figure, iterations, solve_time_s, agreed). Raises
@@ -64,6 +66,8 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
         refine = dict(problem_class=standing.StandingKickOCP, max_knots=standing.MAX_KNOTS)
     if envelope_margin is not None:
         refine["envelope_margin"] = envelope_margin
+    if ball is not None:
+        refine["ball"] = ball
     unknown = [s for s in starts if s not in STARTS]
     if unknown or not starts:
         raise SpecError(f"start {unknown[0] if unknown else '(none)'!r}: give starts from {', '.join(STARTS)}")
@@ -89,7 +93,8 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
                 def make_foot():
                     best_foot = solve(robot, spec, "foot-speed", knots=knots, progress=progress,
                                       starts=tuple(s for s in starts if s != "foot-speed") or ("rest",),
-                                      solver=solver, compiled=compiled, mode=mode, envelope_margin=envelope_margin)
+                                      solver=solver, compiled=compiled, mode=mode, envelope_margin=envelope_margin,
+                                      ball=ball)
                     return best_foot.trajectory
                 plan.append(("foot-speed", make_foot))
     records, solutions = [], []

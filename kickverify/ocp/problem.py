@@ -48,7 +48,7 @@ import math
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -136,7 +136,7 @@ class KickOCP:
 
     def __init__(self, robot, spec, objective="foot-speed", knots=100, impact_fraction=0.5,
                  t_bounds=(0.05, 1.0), sagittal=None, ipopt_options=None, solver="ipopt", compiled=None,
-                 envelope_margin=ENVELOPE_MARGIN):
+                 envelope_margin=ENVELOPE_MARGIN, ball=None):
         import casadi as ca
 
         if objective not in OBJECTIVES:
@@ -156,6 +156,8 @@ class KickOCP:
         self.leg = self._leg_model(robot)
         self._dyn = None
         self.scenario = self._make_scenario(robot, spec)
+        if ball is not None:  # another ball or turf than the spec's (a sweep's perturbed turf)
+            self.scenario = replace(self.scenario, ball=ball)
         self.Nc = CONTACT_KNOTS
         self.t_contact = self.scenario.ball.contact_duration  # the ball model's contact time (10 ms)
         self.N1 = max(4, int(round(knots * impact_fraction)))
@@ -208,6 +210,7 @@ class KickOCP:
                     frames=[leg.contact, leg.sole], spec=self.spec.to_dict(), objective=self.objective,
                     knots=[self.N1, self.Nc, self.N2], t_bounds=list(self.t_bounds), sagittal=self.sagittal,
                     frozen=list(self.frozen), solver=self.solver, envelope_margin=self.envelope_margin,
+                    ball=repr(self.scenario.ball),
                     problem=f"{type(self).__module__}.{type(self).__qualname__}",  # a derived problem is another NLP
                     source=cache.source_digest(sys.modules[__name__], sys.modules[type(self).__module__], fatrop_mod,
                                                bridge_mod, actuator_mod, ball_mod, scenario_mod))

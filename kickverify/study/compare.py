@@ -51,6 +51,7 @@ class Chain:
     bound: dict = field(default_factory=dict)       # evaluate.bound.margins of the analytic kick (fixed trunk)
     skipped: dict = field(default_factory=dict)     # stage -> reason
     timings: dict = field(default_factory=dict)     # stage -> s
+    ball: object = None                             # BallParams other than the spec's (a sweep's turf) for the optima
 
 
 def _quiet(message: str) -> None:
@@ -94,7 +95,7 @@ def _make_optimum(objective: str):
 
         foot = chain.solutions.get("foot-speed")
         known = {"foot-speed": foot.trajectory} if foot is not None else {}
-        sol = solve(chain.robot, chain.spec, objective, progress=say, known=known)
+        sol = solve(chain.robot, chain.spec, objective, progress=say, known=known, ball=chain.ball)
         chain.solutions[objective] = sol
         return sol.trajectory
     return make

@@ -130,6 +130,15 @@ def _robot(name: str, rotor: float, links: float):
     return _ROBOTS[key]
 
 
+def _ball(run: Run, spec):
+    """The run's ball when its turf is perturbed (the distance optimum plans with that turf), else None."""
+    turf = run.robot["turf_deceleration"]
+    if turf is None:
+        return None
+    return BallParams(radius=spec.ball_radius, mass=spec.ball_mass, restitution=spec.restitution,
+                      decel_roll=float(turf))
+
+
 def _plan(run: Run, robot, spec):
     """(trajectory, figures) of the run's kick, or the exception that made it impossible."""
     if run.plan_key in _PLANS:
@@ -137,7 +146,7 @@ def _plan(run: Run, robot, spec):
         return _PLANS[run.plan_key]
 
     try:
-        chain = Chain(robot=robot, spec=spec, kicks=(run.kick,))
+        chain = Chain(robot=robot, spec=spec, kicks=(run.kick,), ball=_ball(run, spec))
         tr = KICK_KINDS[run.kick].make(chain, _quiet)
         au, imp = audit(robot, tr), impact_figures(robot, tr, spec)
         sol = chain.solutions.get(run.kick)
@@ -183,11 +192,8 @@ def run_one(run: Run, robot_name: str) -> dict:
         row.update(figures)
         if err is not None:
             raise _Recorded(err)
-        turf = run.robot["turf_deceleration"]
-        ball = None
-        if turf is not None:
-            ball = BallParams(radius=spec.ball_radius, mass=spec.ball_mass, restitution=spec.restitution,
-                              decel_roll=float(turf))
+        ball = _ball(run, spec)
+        if ball is not None:
             imp = impact_figures(robot, tr, spec, scenario=dataclasses.replace(Scenario.of(robot, spec), ball=ball))
             row.update({"model.distance": imp.distance, "model.ball_exit_speed": imp.ball_exit_speed})
         dx, dy = timing_displacement(robot, tr, float(run.error["timing"]))

@@ -123,8 +123,10 @@ class Sweep:
                     spec, robot, error = self.resolve(values, check=False)
                     invalid = str(exc)
                 for kick in self.kicks:
+                    # the distance optimum depends on the turf too (its roll-out); the others do not
                     plan_key = _hash(dict(robot=self.robot, spec=spec, kick=kick,
-                                          rotor=robot["rotor_inertia_scale"], links=robot["link_mass_scale"]))
+                                          rotor=robot["rotor_inertia_scale"], links=robot["link_mass_scale"],
+                                          turf=robot["turf_deceleration"] if kick == "distance" else None))
                     for mode in self.modes:
                         rid = _hash(dict(robot=self.robot, spec=spec, params=robot, error=error, kick=kick, mode=mode,
                                          seed=self.seed if self.random else None, sample=s if self.random else None))
