@@ -1,0 +1,38 @@
+"""The figures README quotes for the in-walk experiment and the standing optimum (golden).
+
+README "In-walk kicks" (Table I) and "Standing on one leg": rounded there to the digits below; a
+change of the gait, the controller, the OCP or the simulation that moves them fails here first."""
+
+import pytest
+
+from kickverify.spec import KickSpec
+
+README_IN_WALK = {  # mean, SD, min, max distance (m), falls, launch speed (m/s)
+    "analytic": (2.27, 0.05, 2.15, 2.32, 0, 2.59),
+    "waveform": (4.61, 0.13, 4.39, 4.81, 0, 3.71),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kick", sorted(README_IN_WALK))
+def test_in_walk_table(op2x, kick):
+    from kickverify.study.walkkick import walk_kick
+
+    s = walk_kick(op2x, KickSpec(), kick, 10)["summary"]
+    mean, sd, lo, hi, falls, launch = README_IN_WALK[kick]
+    assert s["falls"] == falls
+    for got, want in ((s["mean_m"], mean), (s["sd_m"], sd), (s["min_m"], lo), (s["max_m"], hi),
+                      (s["launch_speed_mean"], launch)):
+        assert got == pytest.approx(want, abs=0.006)
+
+
+@pytest.mark.slow
+def test_standing_optimum(op2x):
+    """README: 2.16 m/s at the toe, ball 2.90 m/s, closed-form distance 3.51 m (from the analytic
+    start; the rest start agrees, README)."""
+    from kickverify.ocp import solve
+
+    sol = solve(op2x, KickSpec(), "foot-speed", mode="standing", starts=("analytic",))
+    assert sol.impact_foot_speed == pytest.approx(2.16, abs=0.006)
+    assert sol.ball_exit_speed == pytest.approx(2.90, abs=0.006)
+    assert sol.distance == pytest.approx(3.51, abs=0.006)
