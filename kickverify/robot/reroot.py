@@ -142,6 +142,17 @@ def _copy_subtree(model, j, new, parent_new, offset, jmap, body_at, exclude):
             _copy_subtree(model, child, new, nj, pin.SE3.Identity(), jmap, body_at, exclude)
 
 
+def _copy_joints(new, model, old, jmap, out, idx: str, size: str):
+    """Copy each mapped joint's entries of ``old`` (the old model's q or v) into ``out``."""
+    for j_old, j_new in jmap.items():
+        if j_new is None:
+            continue
+        jo, jn = model.joints[j_old], new.joints[j_new]
+        i, n, k = getattr(jn, idx), getattr(jn, size), getattr(jo, idx)
+        out[i:i + n] = old[k:k + n]
+    return out
+
+
 def configuration(new, model, q_old, jmap, root_placement=None) -> np.ndarray:
     """The new model's configuration for the old model's joint configuration ``q_old`` (its
     free-flyer part ignored) with a free-flyer root at ``root_placement`` (pin.SE3, world; a
@@ -149,20 +160,9 @@ def configuration(new, model, q_old, jmap, root_placement=None) -> np.ndarray:
     q = pin.neutral(new)
     if root_placement is not None:
         q[:7] = pin.SE3ToXYZQUAT(root_placement)
-    for j_old, j_new in jmap.items():
-        if j_new is None:
-            continue
-        jo, jn = model.joints[j_old], new.joints[j_new]
-        q[jn.idx_q:jn.idx_q + jn.nq] = q_old[jo.idx_q:jo.idx_q + jo.nq]
-    return q
+    return _copy_joints(new, model, q_old, jmap, q, "idx_q", "nq")
 
 
 def velocity(new, model, v_old, jmap) -> np.ndarray:
     """The new model's velocity for the old joint velocities (the new root at rest)."""
-    v = np.zeros(new.nv)
-    for j_old, j_new in jmap.items():
-        if j_new is None:
-            continue
-        jo, jn = model.joints[j_old], new.joints[j_new]
-        v[jn.idx_v:jn.idx_v + jn.nv] = v_old[jo.idx_v:jo.idx_v + jo.nv]
-    return v
+    return _copy_joints(new, model, v_old, jmap, np.zeros(new.nv), "idx_v", "nv")
