@@ -91,3 +91,30 @@ def test_euclidean_root_at_the_sole_gives_the_floor_wrench_at_the_sole(op2x, pai
     expected_moment = np.cross(c - sole.translation, [0.0, 0.0, mg])
     assert np.allclose(tau[:3], [0.0, 0.0, mg], atol=1e-9)
     assert np.allclose(tau[3:6], expected_moment, atol=1e-9)
+
+
+@pytest.mark.parametrize("root", ["free-flyer", "euclidean"])
+def test_rerooted_model_is_depth_first_so_crba_agrees_with_rnea_and_the_kinetic_energy(op2x, pair, root):
+    """Pinocchio's CRBA (and ABA) need each joint's subtree right after it; RNEA does not, so a
+    model in another topological order gives a mass matrix that RNEA and the bodies' kinetic energy
+    contradict (it did: 1 % off on the OP2X's kinetic energy, 10 % on the support leg's columns).
+    M from CRBA against RNEA's columns and against ½ Σ vᵢ·Iᵢvᵢ (+ armature) from forward kinematics."""
+    m, _, jmap, q_old, rng = pair
+    new, jmap = reroot(m, op2x.kick.support, root=root)
+    assert new.check(new.createData())
+    for j in range(1, new.njoints):  # every subtree contiguous
+        sub = sorted(new.subtrees[j])
+        assert sub == list(range(j, j + len(sub))), new.names[j]
+    d = new.createData()
+    q = configuration(new, m, q_old, jmap)
+    M = pin.crba(new, d, q).copy()
+    M = np.triu(M) + np.triu(M, 1).T
+    g = pin.rnea(new, d, q, np.zeros(new.nv), np.zeros(new.nv)).copy()
+    cols = np.column_stack([pin.rnea(new, d, q, np.zeros(new.nv), e) - g for e in np.eye(new.nv)])
+    assert np.allclose(M, cols, atol=1e-10)
+    for _ in range(3):
+        v = rng.normal(size=new.nv)
+        pin.forwardKinematics(new, d, q, v)
+        ke = sum(0.5 * d.v[i].vector @ new.inertias[i].matrix() @ d.v[i].vector for i in range(1, new.njoints))
+        ke += 0.5 * np.sum(new.armature * v ** 2)
+        assert 0.5 * v @ M @ v == pytest.approx(ke, rel=1e-10)

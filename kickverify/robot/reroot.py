@@ -87,6 +87,18 @@ def reroot(model, frame: str, root: str = "free-flyer", at_frame: bool = False, 
     new.appendBodyToJoint(top, model.inertias[jf], to_foot)
     body_at[jf] = (top, to_foot)
     jmap[jf] = None  # the foot's own joint is gone: the foot is the base
+
+    def side_branches(body):
+        """The body's other children, copied down as they were (each subtree whole, in turn)."""
+        nj, offset = body_at[body]
+        for child in range(1, model.njoints):
+            if model.parents[child] == body and child not in on_path:
+                _copy_subtree(model, child, new, nj, offset, jmap, body_at, exclude=on_path)
+
+    # Depth-first order (Pinocchio's CRBA, ABA and Minv need every joint's subtree to follow it
+    # without a gap; RNEA does not): at each body on the reversed path its side branches come
+    # whole, then the path goes on, so the rest of the path is the last subtree of every joint.
+    side_branches(jf)
     prev = top
     placement = to_foot
     for j in path:
@@ -97,13 +109,8 @@ def reroot(model, frame: str, root: str = "free-flyer", at_frame: bool = False, 
         Minv = model.jointPlacements[j].inverse()
         new.appendBodyToJoint(nj, model.inertias[parent_body], Minv)
         body_at[parent_body] = (nj, Minv)
+        side_branches(parent_body)
         prev, placement = nj, Minv
-    # side branches of every body that moved, copied down as they were
-    for body, (nj, offset) in list(body_at.items()):
-        for child in range(1, model.njoints):
-            if model.parents[child] != body or child in on_path:
-                continue
-            _copy_subtree(model, child, new, nj, offset, jmap, body_at, exclude=on_path)
     # frames
     for f in model.frames:
         if f.name == "universe" or f.parentJoint == 0:
