@@ -282,3 +282,24 @@ def test_urdf_package_meshes_and_fused_link_frames(tmp_path):
     (pkg / "urdf" / "twolink.urdf").write_text(two_link_urdf("package://missing_description/meshes/shank.stl"))
     with pytest.raises(RobotFileError, match="mesh package://missing_description/meshes/shank.stl not found"):
         load_robot(toml)
+
+
+def test_rerooted_g1_keeps_every_joint_limit(g1):
+    """Pinocchio 4 keeps lower and upper velocity and effort limits beside the symmetric ones: the
+    re-rooted model copies them all by joint (left at their default, the lower velocity limit
+    was above the upper one and buildReducedModel refused the model: no standing OCP on the G1)."""
+    from kickverify.ocp.standing import standing_model
+    from kickverify.robot.reroot import reroot
+
+    m = g1.pin_model
+    new, _ = reroot(m, g1.kick.support, root="euclidean", at_frame=True)
+    for j in range(1, m.njoints):
+        name = m.names[j]
+        if name in ("universe", "root_joint") or not new.existJointName(name) or m.joints[j].nv == 0:
+            continue
+        a, b = m.joints[j], new.joints[new.getJointId(name)]
+        for field in ("lowerVelocityLimit", "upperVelocityLimit", "lowerEffortLimit", "upperEffortLimit", "armature"):
+            assert getattr(new, field)[b.idx_v] == getattr(m, field)[a.idx_v], (name, field)
+    assert np.isfinite(m.upperVelocityLimit[m.joints[m.getJointId(g1.kick.hip_pitch)].idx_v])
+    leg, _ = standing_model(g1)  # builds (it raised ValueError before)
+    assert leg.nq > 6

@@ -127,15 +127,21 @@ def reroot(model, frame: str, root: str = "free-flyer", at_frame: bool = False, 
     return new, jmap
 
 
+_DOF_FIELDS = ("velocityLimit", "effortLimit", "lowerVelocityLimit", "upperVelocityLimit", "lowerEffortLimit",
+               "upperEffortLimit", "lowerDryFrictionLimit", "upperDryFrictionLimit", "armature", "damping", "friction")
+
+
 def _copy_joint_data(model, j, new, nj):
     iq, iv = model.joints[j].idx_q, model.joints[j].idx_v
     nq, nv = model.joints[j].nq, model.joints[j].nv
     jq, jv = new.joints[nj].idx_q, new.joints[nj].idx_v
     new.lowerPositionLimit[jq:jq + nq] = model.lowerPositionLimit[iq:iq + nq]
     new.upperPositionLimit[jq:jq + nq] = model.upperPositionLimit[iq:iq + nq]
-    new.velocityLimit[jv:jv + nv] = model.velocityLimit[iv:iv + nv]
-    new.effortLimit[jv:jv + nv] = model.effortLimit[iv:iv + nv]
-    new.armature[jv:jv + nv] = model.armature[iv:iv + nv]
+    # per-DoF figures; Pinocchio 4 keeps lower and upper velocity and effort limits beside the
+    # symmetric ones (a lower limit left at its default fails buildReducedModel's check)
+    for name in _DOF_FIELDS:
+        if hasattr(model, name):
+            getattr(new, name)[jv:jv + nv] = getattr(model, name)[iv:iv + nv]
 
 
 def _copy_subtree(model, j, new, parent_new, offset, jmap, body_at, exclude):
