@@ -28,11 +28,18 @@ def test_in_walk_table(op2x, kick):
 
 @pytest.mark.slow
 def test_standing_optimum(op2x):
-    """README: 2.16 m/s at the toe, ball 2.90 m/s, closed-form distance 3.51 m (from the analytic
-    start; the rest start agrees, README)."""
+    """README: 2.16 m/s at the toe, ball 2.92 m/s, closed-form distance 3.55 m (from the analytic
+    start; the rest start agrees, README), 100 intervals without refinement; replayed standing with
+    the whole-body tracker: 2.14 m/s at the toe (−1 %), 3.49 m, the support foot slips 2 mm, no fall."""
     from kickverify.ocp import solve
+    from kickverify.sim.replay import replay
 
     sol = solve(op2x, KickSpec(), "foot-speed", mode="standing", starts=("analytic",))
+    assert sol.stats.knots == 100 and sol.stats.relative_integration_defect < 0.01
     assert sol.impact_foot_speed == pytest.approx(2.16, abs=0.006)
-    assert sol.ball_exit_speed == pytest.approx(2.90, abs=0.006)
-    assert sol.distance == pytest.approx(3.51, abs=0.006)
+    assert sol.ball_exit_speed == pytest.approx(2.92, abs=0.006)
+    assert sol.distance == pytest.approx(3.55, abs=0.006)
+    r = replay(op2x, sol.trajectory, "standing")
+    assert not r.fell and r.support_slip_m < 0.003
+    assert r.impact_foot_speed == pytest.approx(2.14, abs=0.01)
+    assert r.kick_distance_m == pytest.approx(3.49, abs=0.03)

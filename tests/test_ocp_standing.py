@@ -1,5 +1,7 @@
 """The kick OCP standing on one leg (ocp.standing): model, contact rows, a solve and its checks."""
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -112,18 +114,36 @@ def test_standing_solve_is_dynamically_consistent_and_inside_the_contact_model(o
 
 
 @pytest.mark.slow
-def test_standing_plan_with_head_room_replays_standing(op2x):
-    """A standing plan that leaves 30 % of every envelope to the tracking feedback, replayed in
-    MuJoCo from its pose (sim.replay, standing mode, the planned capture point as the balance
-    reference): the robot stays up and the foot meets the ball near the planned time. (Its foot
-    speed and slip are not yet the plan's: README, "Standing on one leg".)"""
+def test_standing_optimum_replays_standing_as_planned(op2x):
+    """The standing optimum (whole envelope: the upper bound), replayed in MuJoCo from its pose
+    with the whole-body tracker (sim.wholebody): no fall, the support foot slips less than 5 mm,
+    the foot meets the ball within 3 % of the planned speed and 5 ms of the planned time, and the
+    ball goes further than the analytic kick's standing replay (2.39 m). At the plan's own states
+    the tracker's model gives the plan's torques and floor wrench (plan and replay agree)."""
     from kickverify.analytic import generate
+    from kickverify.sim.actuation import ActuatorController
     from kickverify.sim.replay import replay
+    from kickverify.sim.wholebody import WholeBodyTracker
 
     spec = KickSpec()
-    ocp = StandingKickOCP(op2x, spec, "foot-speed", knots=60, envelope_margin=0.7)
+    ocp = StandingKickOCP(op2x, spec, "foot-speed", knots=60)
     sol = ocp.solve(warm=generate(op2x, spec).trajectory)
-    res = replay(op2x, sol.trajectory, "standing", spec=spec)
+    tr = sol.trajectory
+    # the tracker's law on the knots themselves (between knots the plan's torque is interpolated)
+    kn = sol.knots
+    tau_knots = ocp._coordinate_torques(kn["q"], kn["v"], kn["a"], kn["tau_act"])
+    names = list(ocp.leg.joint_names[6:])
+    at_knots = replace(tr, t=kn["t"], joint_names=names, q=kn["q"][:, 6:], v=kn["v"][:, 6:], a=kn["a"][:, 6:],
+                       tau=tau_knots[:, 6:], contact_wrench=tau_knots[:, :6], phase=np.zeros(len(kn["t"]), int))
+    wb = WholeBodyTracker(op2x, at_knots, ActuatorController(op2x))
+    At = wb.leg.actuation[:, 6:].T
+    for k in range(0, len(kn["t"]), 7):
+        tau = At @ wb.torques(kn["q"][k, 6:], kn["v"][k, 6:], float(kn["t"][k]))
+        assert np.allclose(tau, tau_knots[k, 6:], atol=1e-6), k
+        assert np.allclose(wb.wrench, tau_knots[k, :6], atol=1e-6), k
+    res = replay(op2x, tr, "standing", spec=spec)
     assert not res.fell and res.valid_kick
-    assert abs(res.impact_time - sol.t_impact) < 0.06
-    assert res.kick_distance_m > 2.0
+    assert res.support_slip_m < 0.005
+    assert res.impact_foot_speed == pytest.approx(sol.impact_foot_speed, rel=0.03)
+    assert abs(res.impact_time - sol.t_impact) < 0.005
+    assert res.kick_distance_m > 2.39

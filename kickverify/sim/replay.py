@@ -12,7 +12,10 @@ Modes
     :mod:`kickverify.sim.balance`: the centre of mass is shifted over the support foot before
     the kick, the kicking foot is lifted a little, and the support leg's roll and pitch joints
     get feedback on the trunk's attitude during the kick (that module's docstring says exactly
-    what it does and with which gains).
+    what it does and with which gains). A whole-body standing trajectory (the standing OCP's:
+    it carries a planned contact wrench) is tracked inside its window by computed torque on the
+    robot rooted at its support sole (:mod:`kickverify.sim.wholebody`; ``tracking="pd"`` falls
+    back to the law below); the balance controller acts before and after it.
 
 In both modes every actuator group is driven by :class:`~kickverify.sim.actuation.
 ActuatorController` at ``control_rate`` (default 1 kHz): joint PD with the robot description's
@@ -94,6 +97,7 @@ from kickverify.errors import SpecError, TrajectoryFileError
 from kickverify.spec import KickSpec
 
 MODES = ("fixed-trunk", "standing")
+TRACKING = ("computed-torque", "pd")  #: how a whole-body standing trajectory is tracked (replay docstring)
 
 FIELD_LENGTH_M = 14.0
 """m; cap of the kick distance: the length of a RoboCup Humanoid AdultSize field (14 m x 9 m)."""
@@ -481,18 +485,26 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
            ball: BallParams | None = None, timestep: float | None = None,
            control_rate: float = 1000.0, kp_scale: float = 1.0, kd_scale: float = 1.0,
            stop_speed: float = STOP_SPEED, max_time: float = MAX_TIME_S,
-           continue_ball_alone: bool = True, passive_contact: bool = False) -> ReplayResult:
+           continue_ball_alone: bool = True, passive_contact: bool = False,
+           tracking: str = "computed-torque") -> ReplayResult:
     """Replay ``trajectory`` on ``robot`` in MuJoCo with a ball (module docstring).
 
     ``passive_contact``: the kicking leg's actuators give no torque on the control ticks that
     start with the ball touching the robot: the impact model's own assumption (the leg a passive
-    inertia while the ball is on the foot), to measure what the actuators' push adds."""
+    inertia while the ball is on the foot), to measure what the actuators' push adds.
+
+    ``tracking``: how a whole-body standing trajectory (one with a planned contact wrench) is
+    followed: ``"computed-torque"`` (default; :mod:`kickverify.sim.wholebody`, inverse dynamics
+    of the robot rooted at its support sole) or ``"pd"`` (joint PD plus the plan's torques and the
+    balance feedback, as for any other trajectory). Other trajectories always use the latter."""
     from kickverify.sim import balance
 
     wall0 = time.perf_counter()
     _check(robot, trajectory)
     if mode not in MODES:
         raise SpecError(f"replay mode {mode!r}: use one of {', '.join(MODES)}")
+    if tracking not in TRACKING:
+        raise SpecError(f"tracking {tracking!r}: use one of {', '.join(TRACKING)}")
     if mode == "standing" and not robot.floating:
         raise SpecError(f"standing mode needs a floating-base robot; {robot.name} has a fixed base")
     spec = _spec_of(trajectory, spec)
@@ -566,6 +578,10 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     d.qpos[scene.ball_qpos + 3:scene.ball_qpos + 7] = [1.0, 0.0, 0.0, 0.0]
     mujoco.mj_forward(m, d)
     feedback = plan.feedback(robot, scene, ctrl) if plan is not None else None
+    if trajectory.contact_wrench is not None and tracking == "computed-torque":
+        from kickverify.sim.wholebody import WholeBodyTracker
+
+        feedback = WholeBodyTracker(robot, trajectory, ctrl).wrap(feedback, inside, t_rel)
     turf = FastTurfResistance(m, ball)
 
     # ---- records

@@ -1,0 +1,95 @@
+"""Benchmark: the whole-body standing kick OCP (``kickverify solve --mode standing``) and its
+tracked replay, for one robot.
+
+Per run: a fresh ``StandingKickOCP`` (build: the standing model, the NLP, CasADi's derivatives and
+IPOPT), the solve warm-started from the analytic kick, the numeric checks; then the standing
+replay of the optimum with the whole-body tracker (``sim.wholebody``). Medians (min, max) over the
+runs, the process's peak memory, the plan's figures and the replay's (foot speed against the plan,
+support-foot slip, fall, distance, real-time factor).
+
+    .venv/bin/python bench/bench_standing.py [--robot op2x|examples/g1.toml] [--spec FILE]
+        [--knots 100] [--runs 3] [--envelope-margin 1.0] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import statistics
+import time
+
+
+def _med(xs):
+    return dict(median=statistics.median(xs), min=min(xs), max=max(xs))
+
+
+def main() -> None:
+    p = argparse.ArgumentParser()
+    p.add_argument("--robot", default="op2x")
+    p.add_argument("--spec", default=None)
+    p.add_argument("--knots", type=int, default=100)
+    p.add_argument("--runs", type=int, default=3)
+    p.add_argument("--envelope-margin", type=float, default=1.0)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    args = p.parse_args()
+
+    from kickverify.analytic import generate
+    from kickverify.ocp.standing import StandingKickOCP
+    from kickverify.robot import load_robot
+    from kickverify.sim.replay import replay
+    from kickverify.spec import load_spec
+
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    robot = load_robot(args.robot)
+    spec = load_spec(args.spec)
+    warm = generate(robot, spec).trajectory
+    build, solve, iters, total = [], [], [], []
+    for _ in range(args.runs):
+        t0 = time.perf_counter()
+        ocp = StandingKickOCP(robot, spec, "foot-speed", knots=args.knots, envelope_margin=args.envelope_margin)
+        t_init = time.perf_counter() - t0
+        sol = ocp.solve(warm)
+        total.append(time.perf_counter() - t0)
+        build.append(t_init + sol.stats.build_time_s)
+        solve.append(sol.stats.solve_time_s)
+        iters.append(sol.stats.iterations)
+    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    contact = ocp.contact_figures(sol.trajectory)
+    res = replay(robot, sol.trajectory, "standing", spec=spec)
+    out = dict(robot=robot.name, knots=args.knots, runs=args.runs, envelope_margin=args.envelope_margin,
+               build_s=_med(build), solve_s=_med(solve), total_s=_med(total), iterations=iters,
+               status=sol.stats.status, relative_interval_defect=sol.stats.relative_integration_defect,
+               peak_rss_mib=rss1, rss_before_models_mib=rss0,
+               plan=dict(impact_foot_speed=sol.impact_foot_speed, ball_exit_speed=sol.ball_exit_speed,
+                         distance=sol.distance, t_impact=sol.t_impact, **contact),
+               replay=dict(impact_foot_speed=res.impact_foot_speed,
+                           foot_speed_ratio=res.impact_foot_speed / sol.impact_foot_speed,
+                           impact_time_error_s=res.impact_time - sol.t_impact, support_slip_m=res.support_slip_m,
+                           fell=res.fell, kick_distance_m=res.kick_distance_m, max_trunk_tilt_deg=res.max_trunk_tilt_deg,
+                           saturation_fraction=res.max_saturation_fraction, wall_s=res.wall_time,
+                           real_time_factor=res.real_time_factor),
+               load_average=os.getloadavg())
+    if args.json:
+        print(json.dumps(out))
+        return
+    r, pl = out["replay"], out["plan"]
+    print(f"{robot.name} standing OCP, foot-speed, {args.knots} knots, envelope margin {args.envelope_margin:g}, "
+          f"{args.runs} runs (load average {out['load_average'][0]:.2f})")
+    for key in ("build_s", "solve_s", "total_s"):
+        s = out[key]
+        print(f"  {key[:-2]:16s} median {s['median']:.2f} s  (min {s['min']:.2f}, max {s['max']:.2f})")
+    print(f"  iterations       {iters}, {sol.stats.status}, relative interval defect {sol.stats.relative_integration_defect:.4f}")
+    print(f"  peak RSS         {rss1:.0f} MiB ({rss0:.0f} MiB before loading the models)")
+    print(f"  plan             foot {pl['impact_foot_speed']:.3f} m/s at {pl['t_impact']:.3f} s, ball {pl['ball_exit_speed']:.3f} m/s, "
+          f"{pl['distance']:.2f} m; normal force >= {pl['min_normal_force_fraction']:.2f} m g, friction ratio <= "
+          f"{pl['max_friction_ratio']:.2f}, CoP >= {1000 * pl['min_cop_margin_m']:.1f} mm inside")
+    print(f"  replay           foot {r['impact_foot_speed']:.3f} m/s ({100 * (r['foot_speed_ratio'] - 1):+.1f} %), "
+          f"impact {1000 * r['impact_time_error_s']:+.1f} ms, slip {1000 * r['support_slip_m']:.1f} mm, "
+          f"{'FELL' if r['fell'] else 'no fall'}, {r['kick_distance_m']:.2f} m, tilt {r['max_trunk_tilt_deg']:.1f} deg, "
+          f"RTF {r['real_time_factor']:.1f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,98 @@
+"""The whole-body tracker (sim.wholebody): its computed-torque law against independent statics and
+the joint-space inertia (CRBA), on the OP2X's balanced single-support pose."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from kickverify.sim.actuation import ActuatorController
+from kickverify.sim.wholebody import TRACK_OMEGA, TRACK_ZETA, WholeBodyTracker
+from kickverify.task.stance import single_support_pose
+from kickverify.trajectory import KickTrajectory
+
+
+@pytest.fixture(scope="module")
+def still(op2x):
+    """A whole-body standing 'trajectory' that holds the balanced single-support pose for 0.1 s."""
+    from kickverify.ocp.standing import standing_model
+
+    leg, info = standing_model(op2x)
+    names = list(leg.joint_names[info["n_root"]:])
+    pose = single_support_pose(op2x)
+    t = np.linspace(0.0, 0.1, 11)
+    q = np.tile(pose.q[[op2x.index(n) for n in names]], (len(t), 1))
+    z = np.zeros_like(q)
+    tr = KickTrajectory(t=t, joint_names=names, q=q, v=z, a=z, tau=z, phase=np.zeros(len(t), int),
+                        phase_labels=["swing"], phase_boundaries=[0.0, 0.1], impact_time=0.05,
+                        impact_foot_speed=0.0, source="test", robot=op2x.name,
+                        contact_wrench=np.zeros((len(t), 6)))
+    return tr, pose, names
+
+
+def test_still_pose_needs_the_static_torques_and_the_weight_on_the_sole(op2x, still):
+    """No error, no motion: the legs' torques are the statics of the robot's own floating model
+    with the whole weight on the support sole (τ = g − Jᵀ F, computed here), and the floor wrench
+    is the weight through the centre of mass: F = (0, 0, m g), M = (c − p) × F."""
+    tr, pose, names = still
+    ctrl = ActuatorController(op2x)
+    wb = WholeBodyTracker(op2x, tr, ctrl)
+    tau_act = wb.torques(tr.q[0], np.zeros(len(names)), 0.05)
+    tau_legs = wb.leg.actuation[:, 6:].T @ tau_act
+    pm = op2x.pin_model
+    d = pm.createData()
+    qp = op2x.pin_configuration(pose.q, op2x.stance_base_position())
+    g = pin.computeGeneralizedGravity(pm, d, qp).copy()
+    pin.computeJointJacobians(pm, d, qp)
+    pin.framesForwardKinematics(pm, d, qp)
+    fid = pm.getFrameId(op2x.kick.support)
+    J = pin.getFrameJacobian(pm, d, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    F = np.linalg.solve(J[:, :6].T, g[:6])
+    tau_static = op2x.coupling.T @ (g - J.T @ F)[op2x.pin_v_index]
+    cols = [op2x.index(n) for n in names]
+    assert np.allclose(tau_legs, tau_static[cols], atol=1e-6)
+    mg = op2x.total_mass() * 9.81
+    c = pin.centerOfMass(pm, d, qp)
+    p = d.oMf[fid].translation
+    expected = np.array([0.0, 0.0, mg, (c[1] - p[1]) * mg, -(c[0] - p[0]) * mg, 0.0])
+    assert np.allclose(wb.wrench, expected, atol=1e-6)
+
+
+def test_feedback_acts_through_the_joint_space_inertia(op2x, still):
+    """A position error δ in one coordinate (at rest) adds K_p δ M[:, j] to the torques, a velocity
+    error adds K_d δ M[:, j]: M from CRBA of the standing model (independent of the RNEA in the law)."""
+    tr, pose, names = still
+    wb = WholeBodyTracker(op2x, tr, ActuatorController(op2x))
+    At = wb.leg.actuation[:, 6:].T
+    q0, z = tr.q[0].copy(), np.zeros(len(names))
+    base = At @ wb.torques(q0, z, 0.05)
+    m, C = wb.leg.pin_model, wb.leg.coupling
+    qs = np.concatenate([np.zeros(6), q0])
+    Mt = pin.crba(m, m.createData(), C @ qs)  # upper triangle
+    M = C.T @ (np.triu(Mt) + np.triu(Mt, 1).T) @ C
+    kp, kd = TRACK_OMEGA ** 2, 2 * TRACK_ZETA * TRACK_OMEGA
+    delta = 1e-3
+    for j in (names.index(op2x.kick.hip_pitch), names.index(op2x.kick.knee), 0):
+        # the reference δ ahead of the measured (still) pose: gravity unchanged, + K_p δ M e_j
+        ahead = WholeBodyTracker(op2x, _shifted(tr, j, delta), ActuatorController(op2x))
+        assert np.allclose(At @ ahead.torques(q0, z, 0.05) - base, kp * delta * M[6:, 6 + j], atol=1e-6)
+        v = z.copy()
+        v[j] = -delta
+        # a velocity error of -δ: + K_d δ M e_j, plus Coriolis terms of order δ² (below 1e-5 here)
+        assert np.allclose(At @ wb.torques(q0, v, 0.05) - base, kd * delta * M[6:, 6 + j], atol=1e-5)
+
+
+def _shifted(tr, j, delta):
+    q = tr.q.copy()
+    q[:, j] += delta
+    return KickTrajectory(t=tr.t, joint_names=tr.joint_names, q=q, v=tr.v, a=tr.a, tau=tr.tau, phase=tr.phase,
+                          phase_labels=tr.phase_labels, phase_boundaries=tr.phase_boundaries,
+                          impact_time=tr.impact_time, impact_foot_speed=0.0, source="test", robot=tr.robot,
+                          contact_wrench=tr.contact_wrench)
+
+
+def test_tracking_choice_is_checked(op2x, still):
+    from kickverify.errors import SpecError
+    from kickverify.sim.replay import replay
+
+    with pytest.raises(SpecError, match="tracking"):
+        replay(op2x, still[0], "standing", tracking="lqr")
