@@ -30,7 +30,7 @@ def test_in_walk_table(op2x, kick):
 def test_standing_optimum(op2x):
     """README: 2.16 m/s at the toe, ball 2.92 m/s, closed-form distance 3.55 m (from the analytic
     start; the rest start agrees, README), 100 intervals without refinement; replayed standing with
-    the whole-body tracker: 2.14 m/s at the toe (−1 %), 3.49 m, the support foot slips 2 mm, no fall."""
+    the whole-body tracker: 2.13 m/s at the toe (−1.2 %), 3.42 m, the support foot slips 2 mm, no fall."""
     from kickverify.ocp import solve
     from kickverify.sim.replay import replay
 
@@ -41,5 +41,5 @@ def test_standing_optimum(op2x):
     assert sol.distance == pytest.approx(3.55, abs=0.006)
     r = replay(op2x, sol.trajectory, "standing")
     assert not r.fell and r.support_slip_m < 0.003
-    assert r.impact_foot_speed == pytest.approx(2.14, abs=0.01)
-    assert r.kick_distance_m == pytest.approx(3.49, abs=0.03)
+    assert r.impact_foot_speed == pytest.approx(2.13, abs=0.01)
+    assert r.kick_distance_m == pytest.approx(3.42, abs=0.03)

@@ -357,13 +357,14 @@ class BalancePlan:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def make(cls, robot, trajectory, cols):
+    def make(cls, robot, trajectory, cols, hold_s: float = 0.0):
+        """``hold_s``: simulated seconds the lifted pose is held before the trajectory starts."""
         try:
             pose = single_support_pose(robot)  # the lean and lift (task.stance)
         except SpecError as exc:
             raise SpecError(f"standing mode: {exc}") from None
         gains = balance_gains(robot)
-        lead = gains.settle_s + gains.shift_s + gains.lift_s
+        lead = gains.settle_s + gains.shift_s + gains.lift_s + hold_s
         t_end = lead + float(trajectory.t[-1] - trajectory.t[0])
         return cls(robot=robot, cols=list(cols), lead_time=lead, t_end=t_end, phi=gains.phi, lift=pose.lift,
                    lean=pose.lean, support_hip_roll=pose.support_hip_roll,

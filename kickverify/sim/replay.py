@@ -98,6 +98,9 @@ from kickverify.spec import KickSpec
 
 MODES = ("fixed-trunk", "standing")
 TRACKING = ("computed-torque", "pd")  #: how a whole-body standing trajectory is tracked (replay docstring)
+WHOLE_BODY_HOLD_S = 0.3
+"""s; a whole-body standing trajectory starts after this hold of its first state, already tracked
+by the whole-body tracker, so that it starts from its own pose instead of the balance feedback's."""
 
 FIELD_LENGTH_M = 14.0
 """m; cap of the kick distance: the length of a RoboCup Humanoid AdultSize field (14 m x 9 m)."""
@@ -525,8 +528,9 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     cols = [robot.index(j) for j in trajectory.joint_names]
     t_traj0, t_traj1 = float(trajectory.t[0]), float(trajectory.t[-1])
     duration = t_traj1 - t_traj0
+    whole_body = trajectory.contact_wrench is not None and tracking == "computed-torque"
     if mode == "standing":
-        plan = balance.BalancePlan.make(robot, trajectory, cols)
+        plan = balance.BalancePlan.make(robot, trajectory, cols, hold_s=WHOLE_BODY_HOLD_S if whole_body else 0.0)
         lead = plan.lead_time
     else:
         plan = None
@@ -578,10 +582,12 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     d.qpos[scene.ball_qpos + 3:scene.ball_qpos + 7] = [1.0, 0.0, 0.0, 0.0]
     mujoco.mj_forward(m, d)
     feedback = plan.feedback(robot, scene, ctrl) if plan is not None else None
-    if trajectory.contact_wrench is not None and tracking == "computed-torque":
+    if whole_body and plan is not None:
         from kickverify.sim.wholebody import WholeBodyTracker
 
-        feedback = WholeBodyTracker(robot, trajectory, ctrl).wrap(feedback, inside, t_rel)
+        # the tracker takes over for the hold before the trajectory (its first state as reference)
+        window = (t_rel >= t_traj0 - WHOLE_BODY_HOLD_S) & (t_rel <= t_traj1)
+        feedback = WholeBodyTracker(robot, trajectory, ctrl).wrap(feedback, window, t_rel)
     turf = FastTurfResistance(m, ball)
 
     # ---- records

@@ -78,6 +78,7 @@ class WholeBodyTracker:
         self.v_ref = np.ascontiguousarray(trajectory.v[:, traj_idx])
         self.a_ref = np.ascontiguousarray(trajectory.a[:, traj_idx])
         self.kp, self.kd = omega ** 2, 2.0 * zeta * omega
+        self._zero = np.zeros(len(names))
         self.G, self.h = contact_rows(info)
         self.alpha = 1.0
         self.model = leg.pin_model
@@ -102,8 +103,11 @@ class WholeBodyTracker:
         self._t_out = np.zeros(ctrl.n)
 
     def reference(self, t_rel: float):
-        """(q, v, a) of the legs at trajectory time ``t_rel`` (linear between the samples)."""
+        """(q, v, a) of the legs at trajectory time ``t_rel`` (linear between the samples; before
+        the first sample its pose at rest)."""
         t = self.t
+        if t_rel < t[0]:  # the hold before the trajectory: its first pose, at rest
+            return self.q_ref[0], self._zero, self._zero
         k = int(np.clip(np.searchsorted(t, t_rel, side="right") - 1, 0, len(t) - 2))
         s = (t_rel - t[k]) / (t[k + 1] - t[k])
         s = min(1.0, max(0.0, s))
