@@ -303,3 +303,25 @@ def test_rerooted_g1_keeps_every_joint_limit(g1):
     assert np.isfinite(m.upperVelocityLimit[m.joints[m.getJointId(g1.kick.hip_pitch)].idx_v])
     leg, _ = standing_model(g1)  # builds (it raised ValueError before)
     assert leg.nq > 6
+
+
+def test_single_support_pose_stays_inside_the_joint_ranges(g1, op2x):
+    """The lean that would put the G1's CoM exactly over its sole turns the ankle rolls to 0.271 rad,
+    past their ±0.2618 rad range (the standing OCP planned from a pose MuJoCo cannot reach): the
+    pose keeps LEAN_MARGIN inside every range and its CoM stays inside the sole. The OP2X's lean
+    is not stopped: its CoM is over the sole frame (1e-9 m)."""
+    from kickverify.task.stance import LEAN_MARGIN, single_support_pose
+
+    for robot, stopped in ((g1, True), (op2x, False)):
+        pose = single_support_pose(robot)
+        moved = np.flatnonzero(pose.lean)
+        assert np.all(pose.q[moved] >= robot.lower[moved] + LEAN_MARGIN - 1e-12)
+        assert np.all(pose.q[moved] <= robot.upper[moved] - LEAN_MARGIN + 1e-12)
+        assert (abs(pose.phi) < abs(pose.phi_balanced)) == stopped
+        qp = robot.pin_configuration(pose.q, robot.stance_base_position())
+        off = robot.centre_of_mass(qp)[1] - robot.frame_position(robot.kick.support, qp)[1]
+        if stopped:
+            assert abs(pose.phi_balanced) == pytest.approx(0.2712, abs=1e-3)
+            assert 0.001 < abs(off) < 0.03  # a few mm off the sole frame, well inside the sole
+        else:
+            assert abs(off) < 1e-9

@@ -77,9 +77,9 @@ results are unchanged; the derivation gives 2.88 against its hand-tuned 3.0 rad/
   or the CoP offset the ankle roll's stall torque can give, τ_s / (m g), if that is smaller
   (actuator limits; ``cop_torque_limit_m``), never shorter than ``SHIFT_S``.
 
-- the lean: φ of :func:`kickverify.task.stance.single_support_pose`, kept ``LEAN_MARGIN`` inside
-  the ranges of the joints it moves (the G1's ankle roll range, ±0.2618 rad, is narrower than the
-  0.2712 rad that puts its CoM exactly over the sole); the CoM target is then that pose's.
+- the lean: φ of :func:`kickverify.task.stance.single_support_pose`, which keeps it ``LEAN_MARGIN``
+  inside the ranges of the joints it moves (the G1's ankle roll range, ±0.2618 rad, is narrower than
+  the 0.2712 rad that puts its CoM exactly over the sole); the CoM target is then that pose's.
 - the reference (``track_shift``, default on): the capture point's error is taken against the
   capture point of the planned minimum-jerk CoM path from the stance to the target,
   ξ_ref = c_ref + ċ_ref/ω, at full gain from the settle on, and while both feet are down both
@@ -103,7 +103,7 @@ import numpy as np
 from kickverify.errors import SpecError
 from kickverify.robot.collisions import geom_points
 from kickverify.robot.loader import BALANCE_KEYS  # noqa: F401 (the [balance] table's keys, read by the loader)
-from kickverify.task.stance import LIFT_M, single_support_pose  # noqa: F401 (LIFT_M: part of this module's API)
+from kickverify.task.stance import LEAN_MARGIN, LIFT_M, single_support_pose  # noqa: F401 (LIFT_M, LEAN_MARGIN: part of this module's API)
 
 SETTLE_S = 0.3
 SHIFT_S = 0.8
@@ -130,8 +130,6 @@ CLIP_COP = False
 softer than its toppling stiffness m g z_c (220 N m/rad), the clipped controller lost the
 stiffness the capture-point term adds and the robot fell over its foot's edge; unclipped it
 stands 5 s on one leg)."""
-LEAN_MARGIN = 0.02
-"""rad; the weight shift's lean keeps the joints it moves this far inside their ranges."""
 GRAVITY = 9.81
 
 
@@ -299,18 +297,11 @@ def balance_gains(robot) -> BalanceGains:
     gains = {k: pick(k, v, "default (dimensionless, the OP2X's)") for k, v in
              (("k_roll", K_ROLL), ("d_roll", D_ROLL), ("k_pitch", K_PITCH), ("d_pitch", D_PITCH))}
     track = given.get("track_shift", True)
-    # the lean, kept LEAN_MARGIN inside the ranges of the joints it moves (a G1's ankle roll range,
-    # ±0.26 rad, is smaller than the 0.27 rad that would put its CoM exactly over the sole)
+    # the lean is task.stance's, kept inside the ranges of the joints it moves there
     phi = pose.phi
-    lo_phi, hi_phi = -math.inf, math.inf
-    for i in np.flatnonzero(pose.lean):
-        c, q0 = pose.lean[i], robot.stance[i] + pose.lift[i]
-        a, b = (robot.lower[i] + LEAN_MARGIN - q0) / c, (robot.upper[i] - LEAN_MARGIN - q0) / c
-        lo_phi, hi_phi = max(lo_phi, min(a, b)), min(hi_phi, max(a, b))
-    if not lo_phi <= phi <= hi_phi:
-        phi = min(hi_phi, max(lo_phi, phi))
-        source["phi"] = (f"task.stance's lean {pose.phi:.4f} rad kept {LEAN_MARGIN} rad inside the lean joints' "
-                         f"ranges: {phi:.4f} rad")
+    if pose.phi_balanced is not None and phi != pose.phi_balanced:
+        source["phi"] = (f"task.stance's lean {pose.phi_balanced:.4f} rad kept {LEAN_MARGIN} rad inside the lean "
+                         f"joints' ranges: {phi:.4f} rad")
     else:
         source["phi"] = "task.stance: the lean that puts the CoM over the support sole"
     q_end = robot.pin_configuration(robot.stance + phi * pose.lean + pose.lift, robot.stance_base_position())

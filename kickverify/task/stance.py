@@ -5,7 +5,9 @@ joints while their ankle roll joints turn by −φ (a parallelogram in the front
 stays upright and both feet stay flat where they were), and the kicking foot rises by ``LIFT_M``
 (hip pitch and knee offsets from the sole Jacobian). φ is the lean that puts the centre of mass
 above the support sole frame (bisection, Pinocchio), so the centre of pressure of the static pose
-lies under the sole frame laterally. The MuJoCo standing replay shifts into this pose before the
+lies under the sole frame laterally, unless a joint range stops the lean first: φ is kept
+``LEAN_MARGIN`` inside the ranges of the joints it moves, and the CoM must then still be
+``LEAN_COM_MARGIN_M`` inside the sole (SpecError otherwise). The MuJoCo standing replay shifts into this pose before the
 kick (:mod:`kickverify.sim.balance`), and the standing OCP starts and ends in it.
 """
 
@@ -20,6 +22,10 @@ from kickverify.robot.model import joint_chain
 
 LIFT_M = 0.012
 """m; the kicking foot's clearance in single support."""
+LEAN_MARGIN = 0.02
+"""rad; the lean keeps the joints it moves this far inside their ranges."""
+LEAN_COM_MARGIN_M = 0.01
+"""m; a lean stopped by a joint range must still leave the CoM this far inside the sole."""
 
 
 @dataclass(frozen=True)
@@ -31,6 +37,7 @@ class SingleSupportPose:
     support_hip_roll: int
     support_ankle_roll: int
     support_hip_pitch: int
+    phi_balanced: float = None    #: rad, the lean that puts the CoM exactly over the sole frame (phi unless a range stops it)
 
 
 def leg_coordinates(robot, frame):
@@ -119,10 +126,27 @@ def single_support_pose(robot) -> SingleSupportPose:
             lo, flo = mid, fm
         else:
             hi = mid
-    phi = 0.5 * (lo + hi)
+    balanced = 0.5 * (lo + hi)
+    # kept LEAN_MARGIN inside the ranges of the joints the lean moves (the G1's ankle roll range,
+    # ±0.2618 rad, is narrower than the 0.2712 rad that puts its CoM exactly over the sole frame)
+    lo_phi, hi_phi = -np.inf, np.inf
+    for i in np.flatnonzero(lean):
+        c, q0 = lean[i], robot.stance[i] + lift[i]
+        a, b = (robot.lower[i] + LEAN_MARGIN - q0) / c, (robot.upper[i] - LEAN_MARGIN - q0) / c
+        lo_phi, hi_phi = max(lo_phi, min(a, b)), min(hi_phi, max(a, b))
+    if lo_phi > hi_phi:
+        raise SpecError(f"the lean joints of {robot.name} cannot lean {LEAN_MARGIN} rad inside their ranges")
+    phi = float(min(hi_phi, max(lo_phi, balanced)))
+    if phi != balanced:
+        off = com_offset(phi)
+        (_, hy), (_, cy) = sole_rectangle(robot, robot.kick.support)
+        if abs(off - cy) > hy - LEAN_COM_MARGIN_M:
+            raise SpecError(f"{robot.name}'s lean joints' ranges allow a lean of {phi:.3f} rad, which leaves its "
+                            f"CoM {off * 1000:.0f} mm from the support sole frame, less than "
+                            f"{LEAN_COM_MARGIN_M * 1000:.0f} mm inside the sole: it cannot stand on one leg this way")
     return SingleSupportPose(q=robot.stance + phi * lean + lift, phi=phi, lean=lean, lift=lift,
                              support_hip_roll=idx["s_hr"], support_ankle_roll=idx["s_ar"],
-                             support_hip_pitch=idx["s_hp"])
+                             support_hip_pitch=idx["s_hp"], phi_balanced=float(balanced))
 
 
 def sole_rectangle(robot, sole: str):
