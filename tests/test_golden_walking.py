@@ -28,18 +28,18 @@ def test_in_walk_table(op2x, kick):
 
 @pytest.mark.slow
 def test_standing_optimum(op2x):
-    """README: 2.16 m/s at the toe, ball 2.92 m/s, closed-form distance 3.55 m (from the analytic
-    start; the rest start agrees, README), 100 intervals without refinement; replayed standing with
-    the whole-body tracker: 2.13 m/s at the toe (−1.2 %), 3.42 m, the support foot slips 2 mm, no fall."""
+    """README: 2.28 m/s at the toe, ball 2.98 m/s, closed-form distance 3.76 m (from the analytic
+    start; the rest start agrees, README), refined to 200 intervals; replayed standing with the
+    whole-body tracker: 2.27 m/s at the toe (−0.4 %), 3.74 m, the support foot slips 2.5 mm, no fall."""
     from kickverify.ocp import solve
     from kickverify.sim.replay import replay
 
     sol = solve(op2x, KickSpec(), "foot-speed", mode="standing", starts=("analytic",))
-    assert sol.stats.knots == 100 and sol.stats.relative_integration_defect < 0.01
-    assert sol.impact_foot_speed == pytest.approx(2.16, abs=0.006)
-    assert sol.ball_exit_speed == pytest.approx(2.92, abs=0.006)
-    assert sol.distance == pytest.approx(3.55, abs=0.006)
+    assert sol.stats.relative_integration_defect < 0.01
+    assert sol.impact_foot_speed == pytest.approx(2.28, abs=0.006)
+    assert sol.ball_exit_speed == pytest.approx(2.98, abs=0.006)
+    assert sol.distance == pytest.approx(3.76, abs=0.006)
     r = replay(op2x, sol.trajectory, "standing")
-    assert not r.fell and r.support_slip_m < 0.003
-    assert r.impact_foot_speed == pytest.approx(2.13, abs=0.01)
-    assert r.kick_distance_m == pytest.approx(3.42, abs=0.03)
+    assert not r.fell and r.support_slip_m < 0.004
+    assert r.impact_foot_speed == pytest.approx(2.27, abs=0.01)
+    assert r.kick_distance_m == pytest.approx(3.74, abs=0.03)

@@ -126,8 +126,11 @@ def test_standing_optimum_replays_standing_as_planned(op2x):
     from kickverify.sim.wholebody import WholeBodyTracker
 
     spec = KickSpec()
-    ocp = StandingKickOCP(op2x, spec, "foot-speed", knots=60)
+    # 60 intervals over at most 0.5 s each way keep it quick and accurate (the default 1 s bounds
+    # need the refinement to 200 intervals: tests/test_golden_walking.py replays that one)
+    ocp = StandingKickOCP(op2x, spec, "foot-speed", knots=60, t_bounds=(0.05, 0.5))
     sol = ocp.solve(warm=generate(op2x, spec).trajectory)
+    assert sol.stats.relative_integration_defect < 0.02  # 1.5 %: a plan that the forward simulation confirms
     tr = sol.trajectory
     # the tracker's law on the knots themselves (between knots the plan's torque is interpolated)
     kn = sol.knots

@@ -17,8 +17,8 @@ Contact (every knot and interval midpoint's envelope as in the fixed-trunk OCP):
   (the smaller of the sole's and the floor's): |F_x|, |F_y| ≤ μ F_z / √2;
 - centre of pressure (−M_y/F_z, M_x/F_z) inside the sole rectangle
   (:func:`kickverify.task.stance.sole_rectangle`) less ``COP_MARGIN``;
-- yaw moment |M_z| ≤ μ F_z r with r = half the sole's smaller half-size (a conservative
-  torsional friction radius).
+- yaw moment |M_z| ≤ μ F_z r with r = ``TORSION_FRACTION`` of the sole's smaller half-size (a
+  conservative torsional friction radius).
 
 Start and end: the statically balanced single-support pose of :mod:`kickverify.task.stance` (the
 lean that puts the CoM over the support sole, the kicking foot lifted), at rest. A sagittal kick
@@ -46,13 +46,18 @@ FRICTION_MARGIN = 0.8
 COP_MARGIN = 0.03          #: m kept inside the sole rectangle (head-room for the replay's tracking errors)
 FZ_MIN_FRACTION = 0.2      #: the normal force stays above this fraction of the weight
 GRAVITY = 9.81
-TORSION_FRACTION = 0.5     #: the torsional friction radius as a fraction of the sole's smaller half-size (conservative)
+TORSION_FRACTION = 0.3
+"""The torsional friction radius as a fraction of the sole's smaller half-size. Conservative on
+purpose: the optimum rides this limit (the swing's yaw reaction), and MuJoCo's box foot (condim 3,
+soft contacts) creeps in yaw near it: replayed, 0.5 let the support foot slip 5.8 mm, 0.3 2.5 mm
+(2.28 against 2.32 m/s at the toe planned)."""
 BALL_CLEARANCE_M = 0.02     #: m between the striking edge and the ball before the impact ...
 CLEARANCE_FREE_KNOTS = 3    #: ... but for the last knots before it
-T_BOUNDS = (0.05, 0.5)
-"""s; bounds of the time to the impact and of the return. Longer, the optimum winds up with the
-whole body for about a second, pumping the CoM back and forth by 10 cm (2.32 m/s at the toe against
-2.16 m/s within 0.5 s), a motion the standing replay cannot follow (measured: it falls)."""
+T_BOUNDS = (0.05, 1.0)
+"""s; bounds of the time to the impact and of the return: the fixed-trunk OCP's, so that the two
+optima answer the same task. (Until the whole-body tracker, 0.5 s: the optimum winds up with the
+whole body for 0.9 s, pumping the CoM back and forth, which joint PD could not follow; the
+tracker follows it within 0.4 % at the toe.)"""
 MAX_KNOTS = 200            #: refinement stops here (400 intervals: IPOPT's 120 s cap on this machine)
 SUPPORT_SMOOTHING = 1e-6   #: (m/s) per (rad/s²)² of the support leg's knot-to-knot acceleration change
 
