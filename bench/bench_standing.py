@@ -1,8 +1,10 @@
 """Benchmark: the whole-body standing kick OCP (``kickverify solve --mode standing``) and its
 tracked replay, for one robot.
 
-Per run: a fresh ``StandingKickOCP`` (build: the standing model, the NLP, CasADi's derivatives and
-IPOPT), the solve warm-started from the analytic kick, the numeric checks; then the standing
+Per run: ``ocp.solve(mode="standing")`` from the analytic start, as ``kickverify solve --mode
+standing --starts analytic`` runs it (build, solve, refinement while the forward-simulation
+defect is above 1 %, the numeric checks; build and solve times are the last problem's, total is
+the whole call); then the standing
 replay of the optimum with the whole-body tracker (``sim.wholebody``). Medians (min, max) over the
 runs, the process's peak memory, the plan's figures and the replay's (foot speed against the plan,
 support-foot slip, fall, distance, real-time factor).
@@ -35,8 +37,8 @@ def main() -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     args = p.parse_args()
 
-    from kickverify.analytic import generate
-    from kickverify.ocp.standing import StandingKickOCP
+    from kickverify.ocp import solve as ocp_solve
+    from kickverify.ocp.standing import contact_figures
     from kickverify.robot import load_robot
     from kickverify.sim.replay import replay
     from kickverify.spec import load_spec
@@ -44,21 +46,22 @@ def main() -> None:
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     robot = load_robot(args.robot)
     spec = load_spec(args.spec)
-    warm = generate(robot, spec).trajectory
-    build, solve, iters, total = [], [], [], []
+    build, solve, iters, total, knots = [], [], [], [], []
     for _ in range(args.runs):
+        # what `kickverify solve --mode standing --starts analytic` does: build, solve, refine while
+        # the forward-simulation defect is above 1 %, check (build and solve: the last problem's)
         t0 = time.perf_counter()
-        ocp = StandingKickOCP(robot, spec, "foot-speed", knots=args.knots, envelope_margin=args.envelope_margin)
-        t_init = time.perf_counter() - t0
-        sol = ocp.solve(warm)
+        sol = ocp_solve(robot, spec, "foot-speed", knots=args.knots, mode="standing", starts=("analytic",),
+                        envelope_margin=args.envelope_margin)
         total.append(time.perf_counter() - t0)
-        build.append(t_init + sol.stats.build_time_s)
+        build.append(sol.stats.build_time_s)
         solve.append(sol.stats.solve_time_s)
         iters.append(sol.stats.iterations)
+        knots.append(sol.stats.knots)
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    contact = ocp.contact_figures(sol.trajectory)
+    contact = contact_figures(robot, sol.trajectory)
     res = replay(robot, sol.trajectory, "standing", spec=spec)
-    out = dict(robot=robot.name, knots=args.knots, runs=args.runs, envelope_margin=args.envelope_margin,
+    out = dict(robot=robot.name, knots=args.knots, final_knots=knots, runs=args.runs, envelope_margin=args.envelope_margin,
                build_s=_med(build), solve_s=_med(solve), total_s=_med(total), iterations=iters,
                status=sol.stats.status, relative_interval_defect=sol.stats.relative_integration_defect,
                peak_rss_mib=rss1, rss_before_models_mib=rss0,
@@ -80,7 +83,8 @@ def main() -> None:
     for key in ("build_s", "solve_s", "total_s"):
         s = out[key]
         print(f"  {key[:-2]:16s} median {s['median']:.2f} s  (min {s['min']:.2f}, max {s['max']:.2f})")
-    print(f"  iterations       {iters}, {sol.stats.status}, relative interval defect {sol.stats.relative_integration_defect:.4f}")
+    print(f"  last problem     {knots} intervals, {iters} iterations, {sol.stats.status}, relative interval defect "
+          f"{sol.stats.relative_integration_defect:.4f}")
     print(f"  peak RSS         {rss1:.0f} MiB ({rss0:.0f} MiB before loading the models)")
     print(f"  plan             foot {pl['impact_foot_speed']:.3f} m/s at {pl['t_impact']:.3f} s, ball {pl['ball_exit_speed']:.3f} m/s, "
           f"{pl['distance']:.2f} m; normal force >= {pl['min_normal_force_fraction']:.2f} m g, friction ratio <= "
