@@ -1,6 +1,8 @@
 """The whole-body tracker (sim.wholebody): its computed-torque law against independent statics and
 the joint-space inertia (CRBA), on the OP2X's balanced single-support pose."""
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -96,3 +98,41 @@ def test_tracking_choice_is_checked(op2x, still):
 
     with pytest.raises(SpecError, match="tracking"):
         replay(op2x, still[0], "standing", tracking="lqr")
+
+
+def test_replay_measures_the_support_cop_under_the_centre_of_mass(op2x, still):
+    """Holding the balanced single-support pose, the support foot's centre of pressure from
+    MuJoCo's contact forces (replay's support_cop) is the ground projection of the centre of mass
+    (MuJoCo's subtree CoM of the whole robot, from the stored states), within 2 mm over a second."""
+    import mujoco
+
+    from kickverify.sim.replay import ball_start_position, build_scene, replay
+    from kickverify.spec import KickSpec
+    from kickverify.task.ball import BallParams
+
+    tr = still[0]
+    t = np.linspace(0.0, 1.5, 16)  # the same pose held for 1.5 s; the last second is compared
+    z = np.zeros((len(t), tr.q.shape[1]))
+    tr = replace(tr, t=t, q=np.tile(tr.q[0], (len(t), 1)), v=z, a=z, tau=z, phase=np.zeros(len(t), int),
+                 phase_boundaries=[0.0, 1.5], impact_time=0.75, contact_wrench=np.zeros((len(t), 6)))
+    res = replay(op2x, tr, "standing", spec=KickSpec())
+    assert not res.fell and res.support_cop.shape[1] == 2
+    spec = KickSpec()
+    scene = build_scene(op2x, "standing", BallParams(radius=spec.ball_radius, mass=spec.ball_mass,
+                                                     restitution=spec.restitution), ball_start_position(op2x, spec))
+    d = mujoco.MjData(scene.model)
+    t_cop = res.t[:len(res.support_cop)]
+    got, want = [], []
+    for t, f in zip(res.frame_times, res.frames):
+        if not 0.5 <= t <= tr.t[-1]:
+            continue
+        d.qpos[:] = f
+        mujoco.mj_forward(scene.model, d)
+        trunk = scene.trunk_body
+        com = d.subtree_com[trunk]
+        sole = d.site_xpos[scene.support_site]
+        k = int(np.argmin(np.abs(t_cop - t)))
+        got.append(res.support_cop[k])
+        want.append(com[:2] - sole[:2])
+    assert len(got) > 20
+    assert np.allclose(np.mean(got, axis=0), np.mean(want, axis=0), atol=0.002)

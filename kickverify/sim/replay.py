@@ -176,6 +176,10 @@ class ReplayResult:
     frame_times: np.ndarray = field(repr=False)   #: (F,) s, trajectory clock
     frames: np.ndarray = field(repr=False)        #: (F, nq) qpos of the full scene
     ball_z: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)  #: (N,) m, ball centre height (as ball_xy)
+    support_cop: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
+    """(N, 2) m: standing mode, the support foot's centre of pressure on the floor relative to its sole
+    site (world axes), from MuJoCo's contact forces, at the control ticks of the trajectory (as ``t``);
+    nan where the foot carries nothing."""
     wall_time: float = field(default=float("nan"), compare=False)  #: s, not part of the result
     foot_touched_ball: bool = True    #: the kicking foot touched the ball (False: no impact, no kick)
     self_contact_at_kick: tuple = ()  #: ("body-body", ...): the robot touching itself when the trajectory starts
@@ -269,6 +273,8 @@ class Scene:
     support_site: int
     joint_qpos: np.ndarray    #: qpos address of each tree joint (robot.tree_joints order)
     joint_dof: np.ndarray
+    support_geoms: np.ndarray = None  #: bool mask over geoms: geoms of the support foot
+    floor_geom: int = -1
 
 
 def _robot_spec(robot) -> mujoco.MjSpec:
@@ -332,13 +338,15 @@ def build_scene(robot, mode: str, ball: BallParams, ball_pos, timestep: float | 
         return i
 
     jid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in robot.tree_joints]
+    support_body = model.site_bodyid[site(robot.kick.support)]
     return Scene(model=model, mode=mode, ball_body=ball_body, ball_geom=ball_geom,
                  ball_qpos=int(model.jnt_qposadr[model.joint("ball_free").id]),
                  ball_dof=int(model.jnt_dofadr[model.joint("ball_free").id]),
                  robot_geoms=robot_geoms, foot_geoms=foot_geoms, trunk_body=trunk,
                  contact_site=site(robot.kick.contact), support_site=site(robot.kick.support),
                  joint_qpos=np.array([model.jnt_qposadr[i] for i in jid]),
-                 joint_dof=np.array([model.jnt_dofadr[i] for i in jid]))
+                 joint_dof=np.array([model.jnt_dofadr[i] for i in jid]),
+                 support_geoms=(model.geom_bodyid == support_body) & robot_geoms, floor_geom=int(floor))
 
 
 def _keep_trunk_filter(spec, root) -> None:
@@ -601,6 +609,9 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     ts_ball_z = np.full(cap_ticks, np.nan)
     ts_foot = np.full(cap_ticks, np.nan)
     ts_trunk = np.full(cap_ticks, np.nan)
+    ts_cop = np.full((n_ref, 2), np.nan) if mode == "standing" else np.zeros((0, 2))
+    sup_geoms, floor_geom = scene.support_geoms, scene.floor_geom
+    f6 = np.zeros(6)
     frame_every = max(1, int(round(FRAME_PERIOD_S / tick)))
     frames, frame_t = [], []
     vel6 = np.zeros(6)
@@ -688,6 +699,8 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
             mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, csite, vel6, 0)
             ts_foot[k] = vel6[3]
             ts_trunk[k] = d.xpos[trunk][2]
+        if k < len(ts_cop):
+            ts_cop[k] = support_cop(m, d, sup_geoms, floor_geom, d.site_xpos[ssite], f6)
         zt = float(d.xpos[trunk][2])
         up = float(d.xmat[trunk][8])
         min_height = min(min_height, zt)
@@ -789,9 +802,37 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         robot_time=float(robot_time), ball_params=ball, ball_start=ball_pos, lead_time=float(lead),
         t=t_series, ball_xy=ts_ball[:n_ticks], foot_speed=ts_foot[:n_ticks], trunk_height=ts_trunk[:n_ticks],
         frame_times=np.array(frame_t), frames=np.array(frames), ball_z=ts_ball_z[:n_ticks],
+        support_cop=ts_cop[:min(n_ref, n_ticks)],
         wall_time=time.perf_counter() - wall0,
         foot_touched_ball=touched, self_contact_at_kick=tuple(self_contact), problems=tuple(problems),
     )
+
+
+def support_cop(m, d, foot_geoms, floor_geom, origin, f6=None) -> tuple:
+    """The centre of pressure of the floor's contacts with ``foot_geoms`` (x, y relative to
+    ``origin``, world axes, m): −M_y/F_z, M_x/F_z of the summed contact forces about ``origin``
+    (condim-3 contacts carry no moment of their own); (nan, nan) with no load."""
+    f6 = np.zeros(6) if f6 is None else f6
+    fz = mx = my = 0.0
+    for i in range(d.ncon):
+        c = d.contact[i]
+        g1, g2 = c.geom[0], c.geom[1]
+        if g1 == floor_geom and foot_geoms[g2]:
+            sign = 1.0   # the normal points from geom1 (floor) to geom2 (foot): the force on the foot
+        elif g2 == floor_geom and foot_geoms[g1]:
+            sign = -1.0
+        else:
+            continue
+        mujoco.mj_contactForce(m, d, i, f6)
+        frame = c.frame
+        F = sign * (f6[0] * frame[0:3] + f6[1] * frame[3:6] + f6[2] * frame[6:9])
+        r = c.pos - origin
+        fz += F[2]
+        mx += r[1] * F[2] - r[2] * F[1]
+        my += r[2] * F[0] - r[0] * F[2]
+    if fz <= 1e-9:
+        return (math.nan, math.nan)
+    return (-my / fz, mx / fz)
 
 
 def _self_contacts(m, d, robot_geoms) -> tuple:
