@@ -19,7 +19,7 @@ from kickverify.task.actuator import envelope_bounds  # noqa: E402
 PHASE_COLOURS = {"prepare": "#dbe9f6", "swing": "#fde2c8", "continue": "#e2f3d9", "return": "#eadcf2"}
 KICK_STYLES = {"analytic": dict(color="#1f77b4", ls="-"), "foot-speed": dict(color="#d62728", ls="--"),
                "ball-speed": dict(color="#2ca02c", ls=":"), "distance": dict(color="#9467bd", ls="-."),
-               "improved": dict(color="#ff7f0e", ls="-")}
+               "improved": dict(color="#ff7f0e", ls="-"), "standing": dict(color="#8c564b", ls="-")}
 DPI = 110
 
 
@@ -169,3 +169,63 @@ def replay_pictures(directory, robot, replays: dict, say=lambda message: None, a
                 item["animation"] = name
             out.append(item)
     return out
+
+
+# ------------------------------------------------------------------------- standing on one leg
+SMOOTH_TICKS = 10  #: control ticks (1 kHz) of the running mean drawn for a replayed CoP (contact forces chatter)
+
+
+def _smooth(x, n):
+    """Running mean over ``n`` rows, nan rows left out."""
+    if len(x) < n:
+        return x
+    ok = np.isfinite(x).all(axis=1)
+    xs = np.where(ok[:, None], x, 0.0)
+    kernel = np.ones(n)
+    num = np.column_stack([np.convolve(xs[:, j], kernel, "same") for j in range(x.shape[1])])
+    den = np.convolve(ok.astype(float), kernel, "same")[:, None]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 0, num / den, np.nan)
+
+
+def cop_paths(path, sole_half, sole_centre, cop_margin, kicks: dict):
+    """The support foot's centre of pressure inside its sole (top view, m from the sole frame):
+    for each kick name -> (KickTrajectory with a planned ``contact_wrench`` or None, ReplayResult
+    of its standing replay or None), the planned path (from the plan's floor wrench) and the
+    measured one (the replay's ``support_cop``, over the trajectory's time), the impact marked."""
+    (hx, hy), (cx, cy) = sole_half, sole_centre
+    fig, ax = plt.subplots(figsize=(5.2, 6.4))
+    ax.add_patch(plt.Rectangle((cy - hy, cx - hx), 2 * hy, 2 * hx, fill=False, lw=1.5, color="k", label="sole"))
+    ax.add_patch(plt.Rectangle((cy - hy + cop_margin, cx - hx + cop_margin), 2 * (hy - cop_margin),
+                               2 * (hx - cop_margin), fill=False, lw=0.8, ls="--", color="0.4",
+                               label=f"planned limit ({cop_margin * 1000:.0f} mm inside)"))
+    for name, (tr, rep) in kicks.items():
+        style = KICK_STYLES.get(name, dict(color="#444444"))
+        colour = style.get("color", "#444444")
+        if tr is not None and tr.contact_wrench is not None:
+            w = tr.contact_wrench
+            x, y = -w[:, 4] / w[:, 2], w[:, 3] / w[:, 2]
+            ax.plot(y, x, color=colour, lw=1.6, label=f"{name}: planned")
+            k = int(np.argmin(np.abs(tr.t - tr.impact_time)))
+            ax.plot(y[k], x[k], "o", color=colour, ms=6)
+        if rep is not None and len(rep.support_cop):
+            t = rep.t[:len(rep.support_cop)]
+            t0, t1 = (tr.t[0], tr.t[-1]) if tr is not None else (t[0], t[-1])
+            keep = (t >= t0) & (t <= t1)
+            cop = _smooth(rep.support_cop[keep], SMOOTH_TICKS)
+            ax.plot(cop[:, 1], cop[:, 0], color=colour, lw=0.8, alpha=0.7,
+                    label=f"{name}: replayed ({SMOOTH_TICKS} ms mean)")
+            if np.isfinite(rep.impact_time):
+                k = int(np.argmin(np.abs(t[keep] - rep.impact_time)))
+                ax.plot(cop[k, 1], cop[k, 0], "x", color=colour, ms=7)
+    ax.set_aspect("equal")
+    ax.set_xlim(cy - 1.3 * hy, cy + 1.3 * hy)
+    ax.set_ylim(cx - 1.15 * hx, cx + 1.15 * hx)
+    ax.invert_xaxis()  # left of the robot on the left, seen from above with x up
+    ax.set_xlabel("y (m, left +)")
+    ax.set_ylabel("x (m, forward +)")
+    ax.legend(loc="lower center", fontsize=7, bbox_to_anchor=(0.5, 1.0), ncol=2)
+    ax.set_title("Support foot: centre of pressure (o planned impact, x replayed)", fontsize=9, pad=42)
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
