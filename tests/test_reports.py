@@ -109,9 +109,19 @@ def test_report_content(report):
 
 
 def test_report_is_deterministic(report, tmp_path):
-    """Same inputs, same results.json (apart from the wall-clock figures)."""
+    """Same inputs, same results.json (apart from the wall-clock figures) and the same figures, byte
+    for byte; the second report without worker processes (everything in one process, one thing
+    after another), the fixture's with them where the machine has more than one CPU: the in-walk
+    trials (fresh simulations from their seeds) give the same wherever they run."""
+    from kickverify.reports.report import WORKERS_ENV
+
     out = tmp_path / "again"
-    assert run("report", "--out", out, "--quiet", "--in-walk-trials", "2").returncode == 0
+    r = run("report", "--out", out, "--quiet", "--in-walk-trials", "2", env={**os.environ, WORKERS_ENV: "0"})
+    assert r.returncode == 0, r.stderr
+    names = sorted(p.name for p in (report / "figures").iterdir())
+    assert names == sorted(p.name for p in (out / "figures").iterdir())
+    for name in names:
+        assert (out / "figures" / name).read_bytes() == (report / "figures" / name).read_bytes(), name
 
     def strip(d):
         d = json.loads(d)

@@ -1,6 +1,7 @@
 """The report's in-walk section: the paper's experiment (Table I) with the gait of kickverify.gait.
 
-``run`` makes the data (study.walkkick for each kick kind), ``figures`` draws the gait frequency
+``run`` (or ``start``, to run it in worker processes beside other work) makes the data
+(study.walkkick for each kick kind: the walk planned once, then every trial), ``figures`` draws the gait frequency
 around the kick (the paper's 2.4 → f_g = 1/t_k) and the kicking foot's planned and measured
 offsets over the kick step (the paper's Fig. 3 with the measured curve), ``markdown``/``html``
 render the table.
@@ -9,10 +10,13 @@ render the table.
 from __future__ import annotations
 
 import html
+import threading
+import time
 
 import numpy as np
 
-from kickverify.study.walkkick import ratio, walk_kick
+from kickverify.gait.waveform import LABEL as WAVEFORM_LABEL
+from kickverify.study.walkkick import prepare, ratio, run_trial, summarize, walk_kick
 
 KICKS = ("analytic", "waveform")
 PAPER = {"analytic": (7.53, 0.42, 6.79, 7.98), "waveform": (5.28, 0.31, 4.79, 5.69)}
@@ -20,13 +24,107 @@ PAPER = {"analytic": (7.53, 0.42, 6.79, 7.98), "waveform": (5.28, 0.31, 4.79, 5.
 PAPER_RATIO = 1.43
 
 
-def run(robot, spec, trials: int = 10, say=lambda message: None) -> dict:
-    out = {}
-    for kick in KICKS:
-        say(f"in-walk {kick} kicks ({trials} trials) ...")
-        out[kick] = walk_kick(robot, spec, kick, trials, keep_results=True, progress=say)
-    out["ratio_analytic_over_waveform"] = ratio(out["analytic"], out["waveform"])
-    return out
+def run(robot, spec, trials: int = 10, say=lambda message: None, workers=None) -> dict:
+    return start(robot, spec, trials, say, workers).result()
+
+
+def start(robot, spec, trials: int = 10, say=lambda message: None, workers=None) -> "Pending":
+    """The experiment under way. With parallel ``workers`` (:class:`kickverify.reports.report.Workers`)
+    its plans and trials run in the worker processes while the caller goes on; :meth:`Pending.steal`
+    runs here the trials no worker has begun, :meth:`Pending.result` collects them. Without, it
+    runs here when ``result()`` is called, as ``walk_kick`` does. The data are the same."""
+    return Pending(robot, spec, trials, say, workers)
+
+
+class Pending:
+    """See :func:`start`. ``wall_s``: s from the start until the last trial was done."""
+
+    def __init__(self, robot, spec, trials, say, workers):
+        self.robot, self.spec, self.trials, self.say, self.workers = robot, spec, trials, say, workers
+        self.wall_s = None
+        self._out, self._error, self._thread = None, None, None
+        self._setups, self._jobs = {}, {}
+        self._t0 = time.perf_counter()
+        if workers is not None and workers.parallel:
+            # the plans first (in the workers; both at once if there are two), each kind's trials as
+            # soon as its plan is back: a thread here waits for them, the caller goes on
+            self.say(f"in-walk kicks ({', '.join(KICKS)}; {trials} trials each) in {workers.n} worker process(es) ...")
+            plans = {kick: workers.submit(_prepare, spec, kick, trials) for kick in KICKS}
+            self._thread = threading.Thread(target=self._submit_trials, args=(plans,), name="in-walk", daemon=True)
+            self._thread.start()
+
+    def _submit_trials(self, plans) -> None:
+        try:
+            for kick in KICKS:
+                setup = plans[kick].wait()  # never run here: this thread only hands out work
+                self._setups[kick] = setup.attached(self.robot)
+                self._jobs[kick] = [self.workers.submit(run_trial, setup, i, i == 0) for i in range(self.trials)]
+        except BaseException as exc:  # re-raised in the caller's thread
+            self._error = exc
+
+    def _submitted(self) -> None:
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+
+    def steal(self) -> None:
+        """Run here, from the last, every trial no worker has begun (the workers take them from the
+        first): the caller's process helps once its own work is done. Without workers: nothing."""
+        if self._thread is None:
+            return
+        self._submitted()
+        here = 0
+        for kick in reversed(KICKS):
+            for job in reversed(self._jobs[kick]):
+                if not job.steal():
+                    break
+                here += 1
+            else:
+                continue
+            break
+        self.say(f"in-walk kicks: {here} of {len(KICKS) * self.trials} trials run here, the rest in the workers")
+
+    def first(self) -> dict:
+        """What :func:`figures` draws: each kind's plan and first trial (the rest may still be under
+        way), in the shape of :meth:`result`'s."""
+        if self._thread is None:
+            return self.result()
+        self._submitted()
+        return {kick: dict(_plan=self._setups[kick].plan, _results=[self._jobs[kick][0].result()],
+                           label=WAVEFORM_LABEL if kick == "waveform" else kick) for kick in KICKS}
+
+    def result(self) -> dict:
+        if self._out is not None:
+            return self._out
+        if self._thread is None:
+            self._t0 = time.perf_counter()
+            self._out = self._serial()
+        else:
+            self._submitted()
+            out = {}
+            for kick in KICKS:
+                results = [job.result() for job in self._jobs[kick]]
+                out[kick] = summarize(self.robot, self._setups[kick], results, keep_results=True)
+            out["ratio_analytic_over_waveform"] = ratio(out["analytic"], out["waveform"])
+            self._out = out
+            last = max(job.finished for jobs in self._jobs.values() for job in jobs)
+            self.wall_s = last - self._t0
+            return self._out
+        self.wall_s = time.perf_counter() - self._t0
+        return self._out
+
+    def _serial(self) -> dict:
+        out = {}
+        for kick in KICKS:
+            self.say(f"in-walk {kick} kicks ({self.trials} trials) ...")
+            out[kick] = walk_kick(self.robot, self.spec, kick, self.trials, keep_results=True, progress=self.say)
+        out["ratio_analytic_over_waveform"] = ratio(out["analytic"], out["waveform"])
+        return out
+
+
+def _prepare(robot, spec, kick, trials):
+    """(In a worker) the experiment's setup, without its robot (to be pickled back)."""
+    return prepare(robot, spec, kick, trials).detached()
 
 
 def json_part(data: dict) -> dict:

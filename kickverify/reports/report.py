@@ -15,10 +15,12 @@ from __future__ import annotations
 import base64
 import html
 import json
+import os
 import sys
 import time
 from pathlib import Path
 
+from kickverify.errors import SpecError
 from kickverify.io import check_writable_dir, staged_dir
 from kickverify.reports.tables import html_table, markdown_table  # noqa: F401 (part of this module's API)
 from kickverify.study.compare import (KICKS, MODES, OBJECTIVES, SCHEMA_VERSION, Chain, findings,  # noqa: F401
@@ -195,29 +197,187 @@ def _filmstrips(d: Path, chain: Chain, say) -> list[tuple[str, str]]:
     return out
 
 
-def _in_walk(robot, spec, chain: Chain, say, trials):
-    """The in-walk experiment (reports.inwalk), or None with the reason in ``chain.skipped``."""
-    from kickverify.errors import KickverifyError
+# ------------------------------------------------------------------------------------ workers
+WORKERS_ENV = "KICKVERIFY_REPORT_WORKERS"
+"""Worker processes beside this one for the report (0: none, everything in this process); default
+(:func:`default_workers`): one per CPU this process may run on but one (this process, busy with the
+chain meanwhile, takes its share of the trials afterwards), at most 8."""
+_WORKER_ROBOT = None  # the robot a forked worker inherits (a RobotModel does not pickle)
+
+
+def default_workers() -> int:
+    text = os.environ.get(WORKERS_ENV, "").strip()
+    if text:
+        try:
+            n = int(text)
+        except ValueError:
+            raise SpecError(f"{WORKERS_ENV}={text!r}: give a whole number of worker processes (0: none)") from None
+        if not 0 <= n <= 64:
+            raise SpecError(f"{WORKERS_ENV}={n}: give 0 to 64 worker processes")
+        return n
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cpus = os.cpu_count() or 1
+    return min(cpus - 1, 8)
+
+
+class Workers:
+    """Worker processes for the report's independent pieces of work (the in-walk plans and trials:
+    each trial is a fresh simulation from its seed). ``submit(fn, *args)`` returns a :class:`Job`
+    for ``fn(robot, *args)``: a worker runs it, or, if no worker has begun it when its result is
+    wanted, this process does (:meth:`Job.result`). The workers are forked from this process once
+    the robot is loaded (the robot, which does not pickle, is theirs by inheritance; arguments and
+    results are pickled), so a job computes the same wherever it runs, and the report is the same
+    with or without workers (tests/test_reports.py). ``n = 0``, or a platform that cannot fork:
+    ``parallel`` is False and the callers do the work here, as before. A context manager: on
+    leaving it, work not begun is cancelled and the workers end."""
+
+    def __init__(self, robot, n: int):
+        import multiprocessing
+
+        self.robot, self.n, self._pool = robot, 0, None
+        if n > 0 and "fork" in multiprocessing.get_all_start_methods():
+            from concurrent.futures import ProcessPoolExecutor
+
+            global _WORKER_ROBOT
+            _WORKER_ROBOT = robot
+            self._pool = ProcessPoolExecutor(n, mp_context=multiprocessing.get_context("fork"))
+            self.n = n
+            # fork them now, from this thread, before any other thread exists or any other work is
+            # under way here (a fork inherits the locks held at that moment); with "fork", the
+            # executor starts all its workers at the first submit
+            for f in [self._pool.submit(int) for _ in range(n)]:
+                f.result()
+
+    @property
+    def parallel(self) -> bool:
+        return self._pool is not None
+
+    def submit(self, fn, *args) -> "Job":
+        return Job(self, fn, args, self._pool.submit(_in_worker, fn, *args) if self._pool is not None else None)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self) -> None:
+        global _WORKER_ROBOT
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+        _WORKER_ROBOT = None
+
+
+class Job:
+    """One submitted ``fn(robot, *args)`` (:class:`Workers`)."""
+
+    def __init__(self, workers: Workers, fn, args, future):
+        self._workers, self._fn, self._args, self._future = workers, fn, args, future
+        self._here = False
+        self._value = None
+        self.finished = None  #: time.perf_counter() when its result was there (here or from the worker)
+        if future is not None:
+            future.add_done_callback(self._done)
+
+    def _done(self, future) -> None:
+        if not future.cancelled():
+            self.finished = time.perf_counter()
+
+    def _run_here(self):
+        self._value = self._fn(self._workers.robot, *self._args)
+        self._here = True
+        self.finished = time.perf_counter()
+        return self._value
+
+    def begun(self) -> bool:
+        """A worker has it (running, queued to it, or done there)."""
+        return self._future is not None and (self._future.running() or self._future.done()) and not self._here
+
+    def steal(self) -> bool:
+        """Run it here now if no worker has begun it (True); False if one has (or it is done)."""
+        if self._here:
+            return True
+        if self._future is None or self._future.cancel():
+            self._run_here()
+            return True
+        return False
+
+    def wait(self):
+        """The result, from the worker; never run here (for a thread that only hands out work)."""
+        if self._future is None:
+            raise RuntimeError("a job without workers runs where its result is wanted: call result()")
+        return self._future.result()
+
+    def result(self):
+        """The result: from the worker if one has begun it (waiting for it), else computed here."""
+        if self._here or self.steal():
+            return self._value
+        value = self._future.result()
+        if self.finished is None:  # its done-callback may run just after the waiter wakes
+            self.finished = time.perf_counter()
+        return value
+
+
+def _in_worker(fn, *args):
+    return fn(_WORKER_ROBOT, *args)
+
+
+def _preload() -> None:
+    """Import what the workers run before they are forked: each then has it without importing it
+    again (the gait, the analytic kick, the walking simulation)."""
+    import kickverify.analytic  # noqa: F401
+    import kickverify.reports.inwalk  # noqa: F401
+    import kickverify.sim.walking  # noqa: F401
+
+
+def _start_in_walk(robot, spec, say, trials, workers):
+    """The in-walk experiment (reports.inwalk) started (under way in the workers if there are
+    any), or None; see :func:`_in_walk_section`."""
     from kickverify.reports import inwalk
 
     if not trials:
         return None
-    t0 = time.perf_counter()
+    return inwalk.start(robot, spec, trials, say, workers)
+
+
+def _in_walk_section(pending, chain: Chain, directory: Path, robot, render: bool):
+    """(the in-walk data, its figures, s spent drawing them); (None, [], 0) with the reason in
+    ``chain.skipped`` if it could not run. With workers, this process first takes the trials they
+    have not begun, then draws the figures (each kind's plan and first trial) while they finish.
+    The in-walk stage time is the wall time from its start to its last trial (with workers: beside
+    the chain and the figures)."""
+    from kickverify.errors import KickverifyError
+    from kickverify.reports import inwalk
+
+    if pending is None:
+        return None, [], 0.0
     try:
-        out = inwalk.run(robot, spec, trials, say)
+        pending.steal()
+        first = pending.first()
+        t0 = time.perf_counter()
+        figs = inwalk.figures(directory, first, robot) if render else []
+        drawn = time.perf_counter() - t0
+        data = pending.result()
     except KickverifyError as exc:
         chain.skipped["in-walk kicks"] = str(exc)
-        return None
-    chain.timings["in-walk kicks"] = time.perf_counter() - t0
-    return out
+        return None, [], 0.0
+    chain.timings["in-walk kicks"] = pending.wall_s
+    return data, figs, drawn
 
 
-def run_report(robot="op2x", spec=None, out="report", progress=True, render=True, in_walk_trials=10) -> dict:
+def run_report(robot="op2x", spec=None, out="report", progress=True, render=True, in_walk_trials=10,
+               workers: int | None = None) -> dict:
+    """``workers``: worker processes beside this one (:class:`Workers`; default
+    :func:`default_workers`; 0: none, everything here, one thing after another)."""
     from kickverify.robot import load_robot
     from kickverify.spec import load_spec
 
     say = Progress(progress)
     check_writable_dir(out)  # fail before any work
+    n_workers = default_workers() if workers is None else int(workers)
     if render:
         from kickverify.sim import render as render_mod
 
@@ -226,29 +386,31 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
     model = load_robot(robot)  # bad input fails here, before any progress is printed
     spec_obj = load_spec(spec)
     say(f"robot {model.name} loaded")
-    chain = run_chain(model, spec_obj, KICKS, MODES, progress=say)
-    walking = _in_walk(model, spec_obj, chain, say, in_walk_trials)
-    summary = model.summary()
-    with staged_dir(out) as tmp:
-        t0 = time.perf_counter()
-        say("figures ...")
-        figs = make_figures(tmp, chain, say) if render else []
-        sections = []
-        if walking is not None:
-            from kickverify.reports import inwalk
+    if n_workers and in_walk_trials:
+        _preload()
+    with Workers(model, n_workers if in_walk_trials else 0) as pool:
+        pending = _start_in_walk(model, spec_obj, say, in_walk_trials, pool)
+        chain = run_chain(model, spec_obj, KICKS, MODES, progress=say)
+        summary = model.summary()
+        with staged_dir(out) as tmp:
+            t0 = time.perf_counter()
+            say("figures ...")
+            figs = make_figures(tmp, chain, say) if render else []
+            drawn = time.perf_counter() - t0
+            walking, walk_figs, walk_drawn = _in_walk_section(pending, chain, tmp / "figures", model, render)
+            chain.timings["figures"] = drawn + walk_drawn
+            sections = []
+            if walking is not None:
+                from kickverify.reports import inwalk
 
-            walk_figs = inwalk.figures(tmp / "figures", walking, model) if render else []
-            sections.append((inwalk.markdown(walking, walk_figs), inwalk.html_part(walking, walk_figs, tmp)))
+                sections.append((inwalk.markdown(walking, walk_figs), inwalk.html_part(walking, walk_figs, tmp)))
             figs_all = figs + walk_figs
-        else:
-            figs_all = figs
-        chain.timings["figures"] = time.perf_counter() - t0
-        data = results_json(chain, summary)
-        if walking is not None:
-            data["in_walk"] = inwalk.json_part(walking)
-        data["figures"] = [f"figures/{n}" for n, _ in figs_all if not n.endswith(ANIMATION_SUFFIX)]
-        data["animations"] = [f"figures/{n}" for n, _ in figs if n.endswith(ANIMATION_SUFFIX)]
-        write_documents(tmp, chain, data, figs, sections)
-        (tmp / "results.json").write_text(json.dumps(data, indent=2, sort_keys=True))
+            data = results_json(chain, summary)
+            if walking is not None:
+                data["in_walk"] = inwalk.json_part(walking)
+            data["figures"] = [f"figures/{n}" for n, _ in figs_all if not n.endswith(ANIMATION_SUFFIX)]
+            data["animations"] = [f"figures/{n}" for n, _ in figs if n.endswith(ANIMATION_SUFFIX)]
+            write_documents(tmp, chain, data, figs, sections)
+            (tmp / "results.json").write_text(json.dumps(data, indent=2, sort_keys=True))
     say(f"report written to {out}/ (report.html, report.md, results.json, figures/)")
     return data

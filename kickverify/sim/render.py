@@ -27,6 +27,7 @@ Shadows, reflections and multisampling are off: on OSMesa they cost 5-10x per fr
 from __future__ import annotations
 
 import ctypes.util
+import functools
 import io
 import math
 import os
@@ -258,7 +259,8 @@ class Studio:
             model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
             model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
             model.vis.quality.offsamples = 0
-            model.vis.quality.numslices, model.vis.quality.numstacks = 20, 12  # spheres and capsules, the trace            model.geom_rgba[scene.ball_geom] = BALL_RGBA
+            model.vis.quality.numslices, model.vis.quality.numstacks = 20, 12  # spheres and capsules, the trace
+            model.geom_rgba[scene.ball_geom] = BALL_RGBA
             model.vis.headlight.ambient[:] = HEADLIGHT_AMBIENT
             model.vis.headlight.diffuse[:] = HEADLIGHT_DIFFUSE
             try:
@@ -371,7 +373,9 @@ class Shots:
 
 
 # ------------------------------------------------------------------------------------ labels
+@functools.lru_cache(maxsize=8)
 def _font(size: int):
+    """Pillow's default font at ``size`` px, loaded once per size (every frame's label uses it)."""
     from PIL import ImageFont
 
     try:

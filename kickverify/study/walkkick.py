@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -59,18 +60,50 @@ def kick_trajectory(robot, spec, kick: str, objective: str = "distance", progres
     raise SpecError(f"in-walk kick {kick!r}: use one of {', '.join(WALK_KICKS)}")
 
 
-def walk_kick(robot, spec, kick: str = "analytic", trials: int = 10, *, seed: int = SEED,
-              placement_error: float = PLACEMENT_ERROR_M, gait: GaitParams | None = None,
-              waveform: WaveformParams | None = None, objective: str = "distance", progress=None,
-              trajectory=None, keep_results: bool = False) -> dict:
-    """Run the experiment (module docstring); returns the ``--json`` object."""
+@dataclass
+class Setup:
+    """What every trial of one in-walk experiment shares: the plan (planned once; a trial differs
+    from another only in the ball's placement error), the ball, its nominal centre and the seeded
+    placement errors. :meth:`detached` is the picklable copy a worker process receives (the plan
+    without its robot); :func:`run_trial` takes the robot separately."""
+
+    kick: str
+    trials: int
+    plan: object
+    ball: BallParams
+    centre: np.ndarray
+    errors: np.ndarray
+    gait: GaitParams
+    waveform: WaveformParams | None
+    objective: str
+    seed: int
+    placement_error: float
+    plan_s: float
+
+    def detached(self) -> "Setup":
+        return replace(self, plan=replace(self.plan, robot=None))
+
+    def attached(self, robot) -> "Setup":
+        return self if self.plan.robot is robot else replace(self, plan=replace(self.plan, robot=robot))
+
+    def ball_pos(self, i: int) -> np.ndarray:
+        """The ball's centre in trial ``i``: the nominal centre moved by that trial's error."""
+        pos = self.centre.copy()
+        pos[:2] += self.errors[i]
+        return pos
+
+
+def prepare(robot, spec, kick: str = "analytic", trials: int = 10, *, seed: int = SEED,
+            placement_error: float = PLACEMENT_ERROR_M, gait: GaitParams | None = None,
+            waveform: WaveformParams | None = None, objective: str = "distance", progress=None,
+            trajectory=None) -> Setup:
+    """Check the arguments, plan the walk and draw the placement errors (``walk_kick``'s first part)."""
     if kick not in WALK_KICKS:
         raise SpecError(f"in-walk kick {kick!r}: use one of {', '.join(WALK_KICKS)}")
     if not (isinstance(trials, int) and 1 <= trials <= 1000):
         raise SpecError(f"trials = {trials!r}: give a whole number from 1 to 1000")
     if not (math.isfinite(placement_error) and 0.0 <= placement_error <= 0.1):
         raise SpecError(f"placement error {placement_error!r} m is outside [0, 0.1]")
-    say = progress or (lambda message: None)
     gait = (gait or GaitParams()).check()
     t0 = time.perf_counter()
     if trajectory is None:
@@ -88,15 +121,24 @@ def walk_kick(robot, spec, kick: str = "analytic", trials: int = 10, *, seed: in
     centre[:2] += foothold - stance_sole
     rng = np.random.default_rng(seed)
     errors = rng.uniform(-placement_error, placement_error, size=(trials, 2))
-    rows, results = [], []
-    kick_t = plan.kick_window()
-    for i in range(trials):
-        say(f"in-walk {kick} kick: trial {i + 1}/{trials}")
-        pos = centre.copy()
-        pos[:2] += errors[i]
-        res = walk(robot, plan, ball=ball, ball_pos=pos, record_frames=keep_results and i == 0)
-        if keep_results:
-            results.append(res)
+    return Setup(kick=kick, trials=trials, plan=plan, ball=ball, centre=centre, errors=errors, gait=gait,
+                 waveform=wf, objective=objective, seed=seed, placement_error=placement_error, plan_s=t_plan)
+
+
+def run_trial(robot, setup: Setup, i: int, record_frames: bool = False):
+    """Trial ``i`` of the experiment: a fresh simulation of the plan (a WalkResult). Depends only
+    on the robot, the setup and ``i``: trials may run in any order, in any process."""
+    setup = setup.attached(robot)
+    return walk(robot, setup.plan, ball=setup.ball, ball_pos=setup.ball_pos(i), record_frames=record_frames)
+
+
+def summarize(robot, setup: Setup, results: list, keep_results: bool = False) -> dict:
+    """The ``--json`` object from the trials' WalkResults (in trial order)."""
+    plan, ball, gait, wf, kick = setup.plan, setup.ball, setup.gait, setup.waveform, setup.kick
+    if len(results) != setup.trials:
+        raise ValueError(f"{len(results)} results for {setup.trials} trials")
+    rows = []
+    for i, res in enumerate(results):
         rows.append(dict(
             kick_distance_m=_num(res.kick_distance_m),
             ball_launch_speed=_num(res.ball_launch_speed),
@@ -108,7 +150,7 @@ def walk_kick(robot, spec, kick: str = "analytic", trials: int = 10, *, seed: in
             kick_step_frequency_measured_hz=_num(res.kick_step_frequency_measured),
             step_frequencies_measured_hz=[_num(f) for f in res.measured_step_frequencies],
             max_trunk_tilt_deg=_num(res.max_trunk_tilt_deg),
-            ball_placement_error_m=[float(e) for e in errors[i]],
+            ball_placement_error_m=[float(e) for e in setup.errors[i]],
             ball_contacts=int(res.ball_contacts),
             real_time_factor=_num(res.real_time_factor),
         ))
@@ -125,7 +167,7 @@ def walk_kick(robot, spec, kick: str = "analytic", trials: int = 10, *, seed: in
             min_m=_num(ok.min()) if ok.size else None,
             max_m=_num(ok.max()) if ok.size else None,
             falls=int(sum(r["fell"] for r in rows)),
-            trials=trials,
+            trials=setup.trials,
             launch_speed_mean=_num(np.nanmean([_nan(r["ball_launch_speed"]) for r in rows])),
             kick_step_frequency_hz=kick_step.frequency,
             kick_duration_s=kick_step.t_end - kick_step.t_start,
@@ -134,19 +176,36 @@ def walk_kick(robot, spec, kick: str = "analytic", trials: int = 10, *, seed: in
         setup=dict(
             gait=dict(gait.__dict__),
             waveform=wf.as_dict() if wf is not None else None,
-            objective=objective if kick == "optimal" else None,
-            kick_step=KICK_STEP, kick_window_s=list(kick_t),
-            placement_error_m=placement_error, seed=seed,
+            objective=setup.objective if kick == "optimal" else None,
+            kick_step=KICK_STEP, kick_window_s=list(plan.kick_window()),
+            placement_error_m=setup.placement_error, seed=setup.seed,
             turf_deceleration_m_s2=float(ball.decel_roll),
             after_kick_s=AFTER_KICK_S,
-            plan_s=t_plan,
+            plan_s=setup.plan_s,
         ),
         trials=rows,
     )
     if keep_results:
         out["_plan"] = plan
-        out["_results"] = results
+        out["_results"] = list(results)
     return out
+
+
+def walk_kick(robot, spec, kick: str = "analytic", trials: int = 10, *, seed: int = SEED,
+              placement_error: float = PLACEMENT_ERROR_M, gait: GaitParams | None = None,
+              waveform: WaveformParams | None = None, objective: str = "distance", progress=None,
+              trajectory=None, keep_results: bool = False) -> dict:
+    """Run the experiment (module docstring); returns the ``--json`` object. The parts
+    (:func:`prepare`, :func:`run_trial`, :func:`summarize`) let a caller run the trials elsewhere
+    (reports.inwalk runs them in worker processes); the result is the same."""
+    say = progress or (lambda message: None)
+    setup = prepare(robot, spec, kick, trials, seed=seed, placement_error=placement_error, gait=gait,
+                    waveform=waveform, objective=objective, progress=progress, trajectory=trajectory)
+    results = []
+    for i in range(trials):
+        say(f"in-walk {kick} kick: trial {i + 1}/{trials}")
+        results.append(run_trial(robot, setup, i, record_frames=keep_results and i == 0))
+    return summarize(robot, setup, results, keep_results)
 
 
 def _nan(x):
