@@ -80,6 +80,8 @@ def test_standing_solve_is_dynamically_consistent_and_inside_the_contact_model(o
     assert tr.contact_wrench is not None and tr.joint_names[0] == op2x.kick.joints[0]
     fig = ocp.contact_figures(tr)
     assert fig["min_normal_force_fraction"] >= FZ_MIN_FRACTION - 1e-6
+    assert fig["min_normal_force_n"] == pytest.approx(tr.contact_wrench[:, 2].min())
+    assert fig["min_normal_force_n"] == pytest.approx(fig["min_normal_force_fraction"] * op2x.total_mass() * 9.81)
     assert fig["max_friction_ratio"] <= ocp._info["mu"] + 1e-6
     assert fig["min_cop_margin_m"] >= COP_MARGIN - 1e-6
     assert sol.impact_foot_speed > 1.8  # the whole body helps: above the fixed-trunk optimum (1.79 m/s)

@@ -307,7 +307,8 @@ def contact_figures(robot, trajectory, info=None) -> dict:
     edge = np.minimum(np.minimum(cop[:, 0] - (cx - hx), (cx + hx) - cop[:, 0]),
                       np.minimum(cop[:, 1] - (cy - hy), (cy + hy) - cop[:, 1]))
     yaw = np.abs(w[:, 5]) / (info["mu"] * info["torsion_radius"] * np.maximum(fz, 1e-9))
-    return dict(min_normal_force_fraction=float(fz.min() / info["weight"]), max_friction_ratio=float(ratio.max()),
+    return dict(min_normal_force_n=float(fz.min()), min_normal_force_fraction=float(fz.min() / info["weight"]),
+                max_friction_ratio=float(ratio.max()),
                 friction_coefficient=info["mu"], min_cop_margin_m=float(edge.min()),
                 max_yaw_moment_over_limit=float(yaw.max()))
 
