@@ -23,7 +23,7 @@ def figure_of(solution, objective) -> float:
 
 def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, progress=None, warm=None,
           starts=STARTS, known=None, solver="ipopt", compiled=None, mode="fixed-trunk", envelope_margin=None,
-          ball=None):
+          ball=None, reuse=False):
     """Solve the kick OCP (see :mod:`kickverify.ocp.problem`) from several starts and keep the best.
 
     ``starts``: names from :data:`STARTS`, tried in that order; each is solved to convergence
@@ -42,7 +42,9 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
     refined up to its own MAX_KNOTS). ``envelope_margin``: the fraction of each actuator's
     torque–speed envelope the plan may use (None: all of it, the upper bound; less leaves head-room
     for the feedback of a controller that tracks it). ``ball``: a BallParams other than the spec's
-    (another turf: the distance objective's roll-out), None for the spec's.
+    (another turf: the distance objective's roll-out), None for the spec's. ``reuse``: return the
+    optimum a call with the same inputs stored (:mod:`kickverify.ocp.optima`: keyed by the problem,
+    the options and the code; ``stats.cache_hit`` says so), and store this one.
 
     Returns the best :class:`~kickverify.ocp.problem.OcpSolution`; its ``starts`` lists every
     start as dict(start, status, figure, iterations, solve_time_s, agreed). Raises
@@ -99,6 +101,23 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
                 plan.append(("foot-speed", make_foot))
     records, solutions = [], []
     problems = {}  # knots -> KickOCP: every start solves the same NLP, built once
+    store_key = None
+    if reuse:
+        from kickverify.ocp import optima
+        from kickverify.ocp.problem import KickOCP
+
+        cls = refine.get("problem_class", KickOCP)
+        options = {k: v for k, v in refine.items() if k not in ("problem_class", "max_knots")}
+        problems[knots] = cls(robot, spec, objective, knots=knots, solver=solver, compiled=compiled, **options)
+        call = dict(knots=knots, starts=list(starts), warm_start=bool(warm_start), warm=optima.trajectory_digest(warm),
+                    known={k: optima.trajectory_digest(v) for k, v in sorted((known or {}).items())},
+                    solver=solver, compiled=bool(compiled), mode=mode, max_knots=refine.get("max_knots"))
+        store_key = optima.key(problems[knots].cache_key(), call)
+        hit = optima.load(store_key)
+        if hit is not None:
+            if progress:
+                progress(f"OCP {objective}: the optimum of an identical earlier solve (kickverify.ocp.optima)")
+            return hit
     for name, make in plan:
         t0 = time.perf_counter()
         try:
@@ -128,4 +147,6 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
         if r["figure"] is not None:
             r["agreed"] = bool(abs(r["figure"] - top) <= AGREE * max(abs(top), 1e-9))
     best.starts = records
+    if store_key is not None:
+        optima.store(store_key, best)
     return best
