@@ -174,18 +174,16 @@ def cmd_analytic(args) -> int:
 def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS, solver="ipopt", compiled=None,
                   mode="fixed-trunk", envelope_margin=None) -> dict:
     """The OCP (best of its starts), the analytic kick of the same spec, their audits and the gap
-    (analytic/optimal)."""
-    from kickverify.analytic import generate
-    from kickverify.evaluate.audit import audit
-    from kickverify.evaluate.impact import impact_figures
-    from kickverify.errors import SpecError
-    from kickverify.ocp import solve
+    (analytic/optimal): both kicks through the study's chain (study.compare.run_chain, no replay;
+    the optimum is made first and must be, the analytic kick may fail with its reason)."""
+    from kickverify.study import compare
 
-    sol = solve(robot, spec, objective, knots=knots, progress=progress, starts=starts, solver=solver, compiled=compiled,
-                mode=mode, envelope_margin=envelope_margin)
-    opt_audit = audit(robot, sol.trajectory)
+    chain = compare.run_chain(robot, spec, kicks=(objective, "analytic"), modes=(), required=(objective,),
+                              solve_options=dict(knots=knots, progress=progress, starts=starts, solver=solver,
+                                                 compiled=compiled, mode=mode, envelope_margin=envelope_margin))
+    sol, opt_audit = chain.solutions[objective], chain.audits[objective]
     # the numeric impact check models the fixed-trunk leg; a standing optimum has its contact figures
-    opt_imp = impact_figures(robot, sol.trajectory, spec) if mode == "fixed-trunk" else None
+    opt_imp = chain.impacts.get(objective) if mode == "fixed-trunk" else None
     out = dict(sol.stats.to_dict(), objective=objective, impact_foot_speed=sol.impact_foot_speed,
                ball_exit_speed=sol.ball_exit_speed, distance=sol.distance,
                launch_velocity=[float(x) for x in sol.launch_velocity], edge_offset=sol.edge_offset,
@@ -198,15 +196,13 @@ def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS, s
         from kickverify.ocp.standing import contact_figures
 
         out["contact"] = contact_figures(robot, sol.trajectory)
-    try:
-        kick = generate(robot, spec)
-    except SpecError as exc:
+    kick = chain.analytic
+    if kick is None:
         out["analytic"] = None
-        out["analytic_error"] = str(exc)
+        out["analytic_error"] = chain.skipped["analytic"]
         out["ratio"] = None
         return out, sol
-    a_audit = audit(robot, kick.trajectory)
-    a_imp = impact_figures(robot, kick.trajectory, spec)
+    a_audit, a_imp = chain.audits["analytic"], chain.impacts["analytic"]
     out["analytic"] = dict(impact_foot_speed=kick.trajectory.impact_foot_speed, ball_exit_speed=a_imp.ball_exit_speed,
                            distance=a_imp.distance,
                            effective_mass=a_imp.effective_mass, t_impact=kick.plan.t_impact, t_kick=kick.plan.t_kick,
@@ -325,8 +321,14 @@ def cmd_report(args) -> int:
 
     if not 0 <= args.in_walk_trials <= 100:
         raise KickverifyError(f"--in-walk-trials {args.in_walk_trials}: give 0 (no in-walk section) to 100")
+    starts = None
+    if args.starts is not None:
+        starts = tuple(x.strip() for x in args.starts.split(",") if x.strip())
+        if not starts or any(x not in STARTS for x in starts):
+            raise KickverifyError(f"--starts {args.starts!r}: give a comma-separated list of {', '.join(STARTS)}")
     run_report(robot=args.robot, spec=args.spec, out=args.out, progress=not args.quiet and sys.stderr.isatty(),
-               in_walk_trials=args.in_walk_trials)
+               in_walk_trials=args.in_walk_trials, standing_optimum=not args.no_standing_optimum,
+               reuse=not args.no_reuse, starts=starts)
     return 0
 
 
@@ -553,6 +555,12 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quiet", action="store_true", help="no progress (shown when stderr is a terminal)")
     rep.add_argument("--in-walk-trials", type=int, default=10,
                      help="in-walk kicks per kick kind in the in-walk section (the paper's 10; 0: no section)")
+    rep.add_argument("--no-standing-optimum", action="store_true",
+                     help="leave out the whole-body optimum standing on one foot (minutes to solve on a large robot)")
+    rep.add_argument("--starts", default=None,
+                     help=f"comma-separated initial guesses of the fixed-trunk optima (default {','.join(STARTS)})")
+    rep.add_argument("--no-reuse", action="store_true",
+                     help="solve every optimum again instead of using one an identical earlier solve stored")
     rep.set_defaults(func=cmd_report)
 
     rpl = sub.add_parser("replay", help="replay a trajectory in MuJoCo with a ball and print the metrics")

@@ -1,4 +1,7 @@
+import atexit
 import os
+import shutil
+import tempfile
 
 import pytest
 from hypothesis import settings
@@ -8,6 +11,12 @@ from hypothesis import settings
 settings.register_profile("deterministic", derandomize=True)
 settings.register_profile("explore", derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
+
+# Hermetic caches: the compile cache and the stored optima (kickverify.ocp.cache, .optima) of a test
+# session live in a directory of its own, neither read from nor written to the user's.
+_CACHE = tempfile.mkdtemp(prefix="kickverify-test-cache-")
+os.environ["KICKVERIFY_CACHE_DIR"] = _CACHE
+atexit.register(shutil.rmtree, _CACHE, True)
 
 
 @pytest.fixture(scope="session")

@@ -45,8 +45,26 @@ def test_report_files_and_schema(report):
         img = image.imread(path)
         assert img.shape[0] > 100 and img.shape[1] > 100 and img.std() > 0.01, rel
     names = " ".join(data["figures"])
-    for needed in ("joint_trajectories", "torque_speed", "foot_speed", "ball_paths", "filmstrip"):
+    for needed in ("joint_trajectories", "torque_speed", "foot_speed", "ball_paths", "filmstrip", "support_cop"):
         assert needed in names
+
+
+def test_report_shows_the_standing_optimum_beside_the_others(report):
+    """Issue 11's report: the whole-body optimum standing on one foot, replayed standing (only),
+    beside the fixed-trunk optimum and the analytic kick's standing replays; its contact figures;
+    what balance costs in a finding; the support foot's CoP figure."""
+    data = json.loads((report / "results.json").read_text())
+    assert "standing" in data["ocp"] and "standing/standing" in data["replays"]
+    assert "standing/fixed-trunk" not in data["replays"]
+    for k in ("analytic/standing", "foot-speed/standing", "foot-speed/fixed-trunk"):
+        assert k in data["replays"], k
+    c = data["contact"]["standing"]
+    assert c["min_cop_margin_m"] >= 0 and c["min_normal_force_n"] > 0 and c["max_friction_ratio"] <= c["friction_coefficient"]
+    r = data["replays"]["standing/standing"]
+    assert not r["fell"] and r["support_slip_m"] < 0.005
+    assert abs(r["impact_foot_speed"] / data["ocp"]["standing"]["impact_foot_speed"] - 1) < 0.03
+    assert any("whole-body optimum standing on one leg" in f for f in data["findings"])
+    assert "whole-body optimum" in (report / "report.md").read_text()
 
 
 def webp_frame_durations_ms(blob: bytes) -> list[int]:
@@ -96,7 +114,7 @@ def test_report_content(report):
               "ball_speed_fixed-trunk", "t_kick", "f_gait",
               "max_torque_over_envelope", "feasible", "fell_standing"):
         assert k in keys
-    assert set(data["ocp"]) == {"foot-speed", "ball-speed", "distance"}
+    assert set(data["ocp"]) == {"foot-speed", "ball-speed", "distance", "standing"}
     assert set(data["upper_bound"]) == {"foot-speed", "ball-speed", "distance"}
     assert "The optimum as an upper bound" in " ".join(data["findings"])
     assert "The improved design" in " ".join(data["findings"])
@@ -112,7 +130,9 @@ def test_report_is_deterministic(report, tmp_path):
     """Same inputs, same results.json (apart from the wall-clock figures) and the same figures, byte
     for byte; the second report without worker processes (everything in one process, one thing
     after another), the fixture's with them where the machine has more than one CPU: the in-walk
-    trials (fresh simulations from their seeds) give the same wherever they run."""
+    trials (fresh simulations from their seeds) give the same wherever they run. The optima come
+    from the store the fixture's report filled (ocp.optima: tests/test_ocp_optima.py shows a solve
+    again gives the same arrays), so this report's replays, trials and figures are what is remade."""
     from kickverify.reports.report import WORKERS_ENV
 
     out = tmp_path / "again"
@@ -127,7 +147,7 @@ def test_report_is_deterministic(report, tmp_path):
         d = json.loads(d)
         d.pop("timings_s")
         for o in d["ocp"].values():
-            o.pop("solve_time_s"), o.pop("build_time_s")
+            o.pop("solve_time_s"), o.pop("build_time_s"), o.pop("cache_hit")
             for start in o["starts"]:
                 start.pop("solve_time_s")
         return d
@@ -223,7 +243,8 @@ def test_report_for_the_g1(tmp_path):
     which puts θ_pre outside the G1's hip range, is lowered and said so. (No in-walk section: the
     gait is tuned for the OP2X, README "In-walk kicks".)"""
     out = tmp_path / "g1"
-    r = run("report", "--robot", ROOT / "examples" / "g1.toml", "--out", out, "--quiet", "--in-walk-trials", "0")
+    r = run("report", "--robot", ROOT / "examples" / "g1.toml", "--out", out, "--quiet", "--in-walk-trials", "0",
+            "--no-standing-optimum", "--starts", "analytic")  # the G1's standing optimum takes minutes (bench/README.md)
     assert r.returncode == 0, r.stderr
     data = json.loads((out / "results.json").read_text())
     jsonschema.validate(data, json.loads(SCHEMA_FILE.read_text()))

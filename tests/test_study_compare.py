@@ -120,3 +120,55 @@ def test_torque_scale_and_timing(op2x):
     early = timing_displacement(op2x, tr, -0.02)
     assert late[0] > 0.01 and early[0] < -0.01  # the foot moves forward through the impact
     assert np.array_equal(timing_displacement(op2x, tr, 0.0), np.zeros(2))
+
+
+def test_check_and_solve_go_through_the_study_function(op2x, monkeypatch):
+    """`kickverify check` (both designs) and `kickverify solve` get their kicks from
+    study.compare.run_chain, with no replay: a spy on it sees each call and what it returned is what
+    they report. The OCP is stubbed (its "optimum" is the analytic kick), so nothing is solved."""
+    from types import SimpleNamespace
+
+    import kickverify.ocp
+    import kickverify.sim.replay
+    from kickverify.analytic import generate
+    from kickverify.cli import solve_summary
+    from kickverify.reports.check import run_check
+    from kickverify.study import compare
+
+    spec = KickSpec()
+    tr = generate(op2x, spec).trajectory
+    fake = SimpleNamespace(trajectory=tr, impact_foot_speed=2.0, ball_exit_speed=3.0, distance=4.0,
+                           launch_velocity=np.zeros(3), edge_offset=0.0, effective_mass=1.0, t_impact=tr.impact_time,
+                           t_kick=float(tr.t[-1]), starts=[dict(start="rest", agreed=True)],
+                           stats=SimpleNamespace(to_dict=lambda: dict(status="stub")))
+    solved = []
+    monkeypatch.setattr(kickverify.ocp, "solve",
+                        lambda robot, spec, objective, **kw: solved.append((objective, kw)) or fake)
+
+    def no_replay(*a, **kw):
+        raise AssertionError("check and solve replay nothing")
+    monkeypatch.setattr(kickverify.sim.replay, "replay", no_replay)
+    chains, real = [], compare.run_chain
+
+    def spy(*a, **kw):
+        chains.append(real(*a, **kw))
+        return chains[-1]
+    monkeypatch.setattr(compare, "run_chain", spy)
+
+    _, paper = run_check(op2x, spec, 0.9, knots=40)
+    assert [c.kicks for c in chains] == [("analytic", "foot-speed")] and not chains[0].replays
+    assert paper["optimal_foot_speed"] == 2.0 and paper["analytic_foot_speed"] == chains[0].trajectories["analytic"].impact_foot_speed
+    assert [(o, kw["knots"]) for o, kw in solved] == [("foot-speed", 40)]
+
+    _, improved = run_check(op2x, spec, 0.9, knots=40, design="improved")
+    assert chains[1].kicks == ("improved", "foot-speed", "ball-speed", "distance") and not chains[1].replays
+    assert improved["ratios"]["ball-speed"] == chains[1].impacts["improved"].ball_exit_speed / 3.0
+    assert improved["ratios"]["distance"] == chains[1].impacts["improved"].distance / 4.0
+
+    solved.clear()
+    out, sol = solve_summary(op2x, spec, "ball-speed", 40, starts=("rest",))
+    assert chains[2].kicks == ("ball-speed", "analytic") and not chains[2].replays and sol is fake
+    assert [o for o, _ in solved] == ["ball-speed"]
+    assert solved[0][1]["starts"] == ("rest",) and solved[0][1]["knots"] == 40 and solved[0][1]["mode"] == "fixed-trunk"
+    assert out["status"] == "stub" and out["ratio"] == chains[2].impacts["analytic"].ball_exit_speed / 3.0
+    assert len(chains) == 3

@@ -2,8 +2,9 @@
 
 Passes (exit 0) when the analytic kick of the spec is feasible (every actuator torque and speed
 within its envelope, every joint within its range and velocity limit, the ball reached) and close
-enough to the optimum, fails (exit 1) with a table of the failed checks otherwise. It runs no
-replay, so it is fast. ``design``:
+enough to the optimum, fails (exit 1) with a table of the failed checks otherwise. The kicks come
+from the study's chain (:func:`kickverify.study.compare.run_chain`, the one ``report`` and
+``sweep`` use) with no replay mode, so it runs no replay and is fast. ``design``:
 
 - ``"paper"`` (default): the paper's kick; its impact foot speed must be at least ``min_ratio`` of
   the optimum's (OCP objective ``foot-speed``).
@@ -29,6 +30,14 @@ class GateCheck:
 DESIGNS = ("paper", "improved")
 
 
+def _kicks(robot, spec, kicks, knots):
+    """The kicks through the study's chain (study.compare.run_chain): made, audited and their impact
+    figures computed, no replay; a kick that cannot be made raises (the gate cannot judge without it)."""
+    from kickverify.study import compare
+
+    return compare.run_chain(robot, spec, kicks=kicks, modes=(), solve_options=dict(knots=knots), required=kicks)
+
+
 def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100, design: str = "paper") -> tuple[list[GateCheck], dict]:
     if design == "improved":
         return _run_check_improved(robot, spec, min_ratio, knots)
@@ -36,38 +45,27 @@ def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100, design: str
         from kickverify.errors import SpecError
 
         raise SpecError(f"design {design!r}: use one of {', '.join(DESIGNS)}")
-    from kickverify.analytic import generate
-    from kickverify.evaluate.audit import audit
-    from kickverify.ocp import solve
-
-    kick = generate(robot, spec)
-    a = audit(robot, kick.trajectory)
+    chain = _kicks(robot, spec, ("analytic", "foot-speed"), knots)
+    kick, a, sol = chain.trajectories["analytic"], chain.audits["analytic"], chain.solutions["foot-speed"]
     checks = [GateCheck(c.name, c.passed, c.detail) for c in a.checks]
-    sol = solve(robot, spec, "foot-speed", knots=knots)
-    ratio = kick.trajectory.impact_foot_speed / sol.impact_foot_speed
+    ratio = kick.impact_foot_speed / sol.impact_foot_speed
     checks.append(GateCheck("ratio to optimum", ratio >= min_ratio,
-                            f"analytic foot speed {kick.trajectory.impact_foot_speed:.3f} m/s / optimal "
+                            f"analytic foot speed {kick.impact_foot_speed:.3f} m/s / optimal "
                             f"{sol.impact_foot_speed:.3f} m/s = {ratio:.3f} (required >= {min_ratio:g})"))
     summary = dict(passed=all(c.passed for c in checks), ratio=ratio, min_ratio=min_ratio,
-                   analytic_foot_speed=kick.trajectory.impact_foot_speed, optimal_foot_speed=sol.impact_foot_speed,
+                   analytic_foot_speed=kick.impact_foot_speed, optimal_foot_speed=sol.impact_foot_speed,
                    checks=[c.__dict__ for c in checks], failed=[c.name for c in checks if not c.passed])
     return checks, summary
 
 
 def _run_check_improved(robot, spec, min_ratio, knots):
-    from kickverify.analytic.improved import generate
-    from kickverify.evaluate.audit import audit
-    from kickverify.evaluate.impact import impact_figures
-    from kickverify.ocp import solve
-
-    kick = generate(robot, spec)
-    a = audit(robot, kick.trajectory)
+    chain = _kicks(robot, spec, ("improved", "foot-speed", "ball-speed", "distance"), knots)
+    kick, a, imp = chain.trajectories["improved"], chain.audits["improved"], chain.impacts["improved"]
+    foot = chain.solutions["foot-speed"]
     checks = [GateCheck(c.name, c.passed, c.detail) for c in a.checks]
-    imp = impact_figures(robot, kick.trajectory, spec)
-    foot = solve(robot, spec, "foot-speed", knots=knots)
     ratios, figures = {}, {}
     for objective, label, unit in (("ball-speed", "ball exit speed along the kick", "m/s"), ("distance", "distance", "m")):
-        sol = solve(robot, spec, objective, knots=knots, known={"foot-speed": foot.trajectory})
+        sol = chain.solutions[objective]
         mine = imp.ball_exit_speed if objective == "ball-speed" else imp.distance
         best = sol.ball_exit_speed if objective == "ball-speed" else sol.distance
         ratio = mine / best
@@ -80,7 +78,7 @@ def _run_check_improved(robot, spec, min_ratio, knots):
                    min_ratio=min_ratio, improved_ball_exit_speed=figures["ball-speed"][0],
                    optimal_ball_exit_speed=figures["ball-speed"][1], improved_distance=figures["distance"][0],
                    optimal_distance=figures["distance"][1],
-                   analytic_foot_speed=kick.trajectory.impact_foot_speed, optimal_foot_speed=foot.impact_foot_speed,
+                   analytic_foot_speed=kick.impact_foot_speed, optimal_foot_speed=foot.impact_foot_speed,
                    checks=[c.__dict__ for c in checks], failed=[c.name for c in checks if not c.passed])
     return checks, summary
 

@@ -23,7 +23,7 @@ from pathlib import Path
 from kickverify.errors import SpecError
 from kickverify.io import check_writable_dir, staged_dir
 from kickverify.reports.tables import html_table, markdown_table  # noqa: F401 (part of this module's API)
-from kickverify.study.compare import (KICKS, MODES, OBJECTIVES, SCHEMA_VERSION, Chain, findings,  # noqa: F401
+from kickverify.study.compare import (KICKS, MODES, OBJECTIVES, SCHEMA_VERSION, STANDING, Chain, findings,  # noqa: F401
                                       results_json, run_chain, summary_rows)
 
 SCHEMA_FILE = Path(__file__).resolve().parent / "results.schema.json"
@@ -163,14 +163,29 @@ def make_figures(tmp: Path, chain: Chain, say) -> list[tuple[str, str]]:
     d = tmp / "figures"
     d.mkdir()
     out = []
-    if chain.trajectories:
-        fig.joint_trajectories(d / "1_joint_trajectories.png", chain.robot, chain.trajectories)
+    # the kicking leg's figures take the kicking leg's trajectories (a whole-body plan has both legs)
+    leg = list(chain.robot.leg_model().joint_names)
+    legs = {k: t for k, t in chain.trajectories.items() if list(t.joint_names) == leg}
+    if legs:
+        fig.joint_trajectories(d / "1_joint_trajectories.png", chain.robot, legs)
         out.append(("1_joint_trajectories.png", "Hip (swing angle) and knee of the analytic and optimal kicks; "
                                                  "phases P/S/C/R of the analytic kick shaded (paper Fig. 3)"))
-        fig.torque_speed(d / "2_torque_speed.png", chain.robot, chain.audits)
+        fig.torque_speed(d / "2_torque_speed.png", chain.robot, {k: a for k, a in chain.audits.items() if k in legs})
         out.append(("2_torque_speed.png", "Each actuator's torque against its speed with the torque–speed envelope"))
-        fig.foot_speed(d / "3_foot_speed.png", chain.robot, chain.trajectories)
+        fig.foot_speed(d / "3_foot_speed.png", chain.robot, legs)
         out.append(("3_foot_speed.png", "Foot (contact point) speed along the kick, impact marked"))
+    whole = {k: t for k, t in chain.trajectories.items() if t.contact_wrench is not None}
+    if whole:
+        from kickverify.ocp.standing import COP_MARGIN, standing_model
+
+        _, info = standing_model(chain.robot)
+        shown = {k: (t, chain.replays.get((k, "standing"))) for k, t in whole.items()}
+        for k in ("analytic", "foot-speed"):
+            if (k, "standing") in chain.replays:
+                shown[k] = (None, chain.replays[(k, "standing")])
+        fig.cop_paths(d / "7_support_cop.png", info["sole_half"], info["sole_centre"], COP_MARGIN, shown)
+        out.append(("7_support_cop.png", "Standing on one leg: the support foot's centre of pressure in its sole, "
+                                          "planned by the whole-body optimum and measured in the standing replays"))
     if chain.replays:
         fig.ball_paths(d / "4_ball_paths.png", chain.replays)
         out.append(("4_ball_paths.png", "The ball's path seen from above in every replay, with the distances"))
@@ -369,9 +384,14 @@ def _in_walk_section(pending, chain: Chain, directory: Path, robot, render: bool
 
 
 def run_report(robot="op2x", spec=None, out="report", progress=True, render=True, in_walk_trials=10,
-               workers: int | None = None) -> dict:
+               workers: int | None = None, standing_optimum: bool = True, reuse: bool = True,
+               starts: tuple | None = None) -> dict:
     """``workers``: worker processes beside this one (:class:`Workers`; default
-    :func:`default_workers`; 0: none, everything here, one thing after another)."""
+    :func:`default_workers`; 0: none, everything here, one thing after another).
+    ``standing_optimum``: add the whole-body optimum standing on one foot (a floating-base robot
+    only; ocp.standing: tens of seconds to minutes to solve). ``reuse``: optima an identical earlier
+    solve stored are used (:mod:`kickverify.ocp.optima`; a warm report solves nothing again).
+    ``starts``: the fixed-trunk optima's initial guesses (ocp.STARTS; None: all of them)."""
     from kickverify.robot import load_robot
     from kickverify.spec import load_spec
 
@@ -390,7 +410,9 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
         _preload()
     with Workers(model, n_workers if in_walk_trials else 0) as pool:
         pending = _start_in_walk(model, spec_obj, say, in_walk_trials, pool)
-        chain = run_chain(model, spec_obj, KICKS, MODES, progress=say)
+        kicks = KICKS + ((STANDING,) if standing_optimum and model.floating else ())
+        options = dict(reuse=bool(reuse), **({"starts": tuple(starts)} if starts else {}))
+        chain = run_chain(model, spec_obj, kicks, MODES, progress=say, solve_options=options)
         summary = model.summary()
         with staged_dir(out) as tmp:
             t0 = time.perf_counter()

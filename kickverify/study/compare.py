@@ -26,6 +26,9 @@ ANALYTIC = "analytic"
 OBJECTIVES = ("foot-speed", "ball-speed", "distance")
 """The OCP objectives the report compares the analytic kick with."""
 IMPROVED = "improved"
+STANDING = "standing"
+"""The whole-body optimum standing on the support foot (foot-speed objective, ocp.standing): a
+whole-body trajectory, replayed in standing mode only."""
 KICKS = (ANALYTIC, IMPROVED) + OBJECTIVES
 """The kicks of the report, in the order they are made (a later optimum may start from an earlier one):
 the paper's design, the improved design (analytic.improved) and the optima."""
@@ -52,18 +55,21 @@ class Chain:
     skipped: dict = field(default_factory=dict)     # stage -> reason
     timings: dict = field(default_factory=dict)     # stage -> s
     ball: object = None                             # BallParams other than the spec's (a sweep's turf) for the optima
+    solve_options: dict = field(default_factory=dict)  # more keyword arguments of ocp.solve for every optimum
 
 
 def _quiet(message: str) -> None:
     pass
 
 
-def _stage(chain: Chain, name: str, say, fn):
+def _stage(chain: Chain, name: str, say, fn, required: bool = False):
     say(f"{name} ...")
     t0 = time.perf_counter()
     try:
         return fn()
     except KickverifyError as exc:
+        if required:
+            raise
         chain.skipped[name] = str(exc)
         say(f"{name}: not run: {exc}")
         return None
@@ -89,16 +95,33 @@ def _make_improved(chain: Chain, say):
 
 def _make_optimum(objective: str):
     """The OCP optimum of ``objective`` from every start (ocp.STARTS); a foot-speed optimum the
-    chain already has is the third start of the others."""
+    chain already has is the third start of the others. ``chain.solve_options`` go to ocp.solve
+    (knots, starts, solver, mode, ...; a ``progress`` there takes the solver's lines instead of ``say``)."""
     def make(chain: Chain, say):
         from kickverify.ocp import solve
 
         foot = chain.solutions.get("foot-speed")
         known = {"foot-speed": foot.trajectory} if foot is not None else {}
-        sol = solve(chain.robot, chain.spec, objective, progress=say, known=known, ball=chain.ball)
+        options = dict(dict(progress=say, known=known, ball=chain.ball), **chain.solve_options)
+        sol = solve(chain.robot, chain.spec, objective, **options)
         chain.solutions[objective] = sol
         return sol.trajectory
     return make
+
+
+def _make_standing(chain: Chain, say):
+    """The foot-speed optimum of the whole robot standing on its support foot (ocp.standing), from
+    the analytic start (the rest start agrees on the OP2X: README "Standing on one leg"); kept as
+    ``chain.solutions["standing"]``. ``chain.solve_options`` other than the fixed-trunk problem's
+    own (knots, starts, solver, mode, compiled) go to ocp.solve."""
+    from kickverify.ocp import solve
+
+    own = ("knots", "starts", "solver", "mode", "compiled")
+    options = dict(dict(progress=say, starts=("analytic",), ball=chain.ball),
+                   **{k: v for k, v in chain.solve_options.items() if k not in own})
+    sol = solve(chain.robot, chain.spec, "foot-speed", mode="standing", **options)
+    chain.solutions[STANDING] = sol
+    return sol.trajectory
 
 
 @dataclass(frozen=True)
@@ -114,6 +137,7 @@ KICK_KINDS = {
     ANALYTIC: KickKind("analytic", _make_analytic),
     IMPROVED: KickKind("analytic improved", _make_improved),
     **{o: KickKind(f"ocp {o}", _make_optimum(o)) for o in ("foot-speed", "ball-speed", "distance", "min-time")},
+    STANDING: KickKind("ocp standing", _make_standing),
 }
 """Every kick the chain can make, by name. A new kind of kick (say an optimum standing on one leg)
 is a new entry here; :func:`run_chain` and the sweep take kick names from this table."""
@@ -133,9 +157,14 @@ def check_kicks(kicks, modes) -> tuple[tuple[str, ...], tuple[str, ...]]:
     return kicks, modes
 
 
-def run_chain(robot, spec, kicks=KICKS, modes=MODES, progress=None) -> Chain:
+def run_chain(robot, spec, kicks=KICKS, modes=MODES, progress=None, solve_options=None, required=()) -> Chain:
     """Make every kick of ``kicks`` (in that order), audit it, compute its impact figures, replay it
-    in every mode of ``modes``, and hold the analytic kick against the optima (upper bound)."""
+    in every mode of ``modes``, and hold the analytic kick against the optima (upper bound).
+
+    ``modes=()`` replays nothing (``kickverify check`` and ``solve``: the kicks, their audits and
+    impact figures only). ``solve_options``: more keyword arguments of ``ocp.solve`` for every
+    optimum (knots, starts, solver, compiled, mode, envelope_margin, progress). ``required``: kicks
+    whose error is raised (the chain stops there) instead of being recorded in ``skipped``."""
     # imported here: reports imports this module before it picks MuJoCo's GL backend (MUJOCO_GL
     # must be set before mujoco is first imported), and ocp/analytic load compiled code
     from kickverify.evaluate.audit import audit
@@ -145,20 +174,26 @@ def run_chain(robot, spec, kicks=KICKS, modes=MODES, progress=None) -> Chain:
 
     kicks, modes = check_kicks(kicks, modes)
     say = progress or _quiet
-    chain = Chain(robot=robot, spec=spec, kicks=kicks)
+    chain = Chain(robot=robot, spec=spec, kicks=kicks, solve_options=dict(solve_options or {}))
     for kick in kicks:
         kind = KICK_KINDS[kick]
-        tr = _stage(chain, kind.stage, say, lambda k=kind: k.make(chain, say))
+        tr = _stage(chain, kind.stage, say, lambda k=kind: k.make(chain, say), required=kick in required)
         if tr is not None:
             chain.trajectories[kick] = tr
+    leg = list(robot.leg_model().joint_names)
     for kick, tr in chain.trajectories.items():
         chain.audits[kick] = audit(robot, tr)
-        chain.impacts[kick] = impact_figures(robot, tr, spec)
+        if list(tr.joint_names) == leg:  # the impact model is the kicking leg's, trunk fixed
+            chain.impacts[kick] = impact_figures(robot, tr, spec)
+        else:  # a whole-body plan (the standing OCP) has its own contact figures
+            chain.skipped[f"impact {kick}"] = "a whole-body kick: the impact model is the kicking leg's, trunk fixed"
     if not robot.floating and "standing" in modes:
         chain.skipped["replay standing"] = f"robot {robot.name} has a fixed base: no standing replay"
         modes = tuple(m for m in modes if m != "standing")
     for kick, tr in chain.trajectories.items():
         for mode in modes:
+            if tr.contact_wrench is not None and mode != "standing":
+                continue  # a whole-body plan on one foot replays standing only
             r = _stage(chain, f"replay {kick} {mode}", say, lambda t=tr, m=mode: replay(robot, t, m, spec=spec))
             if r is not None:
                 chain.replays[(kick, mode)] = r
@@ -199,6 +234,15 @@ def summary_rows(chain: Chain) -> list[dict]:
     r = chain.replays
     from kickverify.evaluate.bound import replayed_figures
 
+    def model(k, figure):
+        """The impact model's figure: evaluate.impact's for a kicking-leg plan, the whole-body OCP's
+        own (its impact model on the standing robot) for a whole-body plan."""
+        if k in imp:
+            return getattr(imp[k], figure)
+        if k == STANDING and k in chain.solutions:
+            return getattr(chain.solutions[k], figure)
+        return None
+
     def replayed(k, mode, figure):
         return replayed_figures(r[(k, mode)])[figure] if (k, mode) in r else None
 
@@ -207,15 +251,15 @@ def summary_rows(chain: Chain) -> list[dict]:
         add(f"kick_distance_{mode}", f"ball distance along the kick, replay {mode}", "m",
             lambda k, m=mode: replayed(k, m, "distance"), "distance")
     add("distance_model", "ball distance along the kick, closed form from the impact model", "m",
-        lambda k: imp[k].distance, "distance")
+        lambda k: model(k, "distance"), "distance")
     for mode in MODES:
         add(f"ball_speed_{mode}", f"ball launch speed along the kick, replay {mode}", "m/s",
             lambda k, m=mode: replayed(k, m, "ball-speed"), "ball-speed")
-    add("ball_exit_speed", "ball exit speed along the kick (impact model)", "m/s", lambda k: imp[k].ball_exit_speed, "ball-speed")
+    add("ball_exit_speed", "ball exit speed along the kick (impact model)", "m/s", lambda k: model(k, "ball_exit_speed"), "ball-speed")
     add("impact_foot_speed", "impact foot speed (plan)", "m/s", lambda k: chain.trajectories[k].impact_foot_speed, "foot-speed")
     add("impact_foot_speed_fixed-trunk", "impact foot speed, replay fixed-trunk", "m/s",
         lambda k: replayed(k, "fixed-trunk", "foot-speed"), "foot-speed")
-    add("effective_mass", "leg effective mass at the contact", "kg", lambda k: imp[k].effective_mass, "ball-speed")
+    add("effective_mass", "leg effective mass at the contact", "kg", lambda k: model(k, "effective_mass"), "ball-speed")
     for mode in MODES:
         add(f"ball_launch_elevation_{mode}", f"ball launch elevation, replay {mode}", "deg",
             lambda k, m=mode: r[(k, m)].ball_launch_elevation_deg if (k, m) in r else None, "distance")
@@ -290,6 +334,7 @@ def findings(chain: Chain) -> list[str]:
                    f"{st.kick_distance_m:.2f} m instead of {ft.kick_distance_m:.2f} m ({lost}); the robot "
                    f"{'fell' if st.fell else 'did not fall'} (tilt up to {st.max_trunk_tilt_deg:.1f}°, support foot slip "
                    f"{st.support_slip_m * 1000:.1f} mm).")
+    out += _standing_findings(chain)
     if chain.bound:
         parts, gaps = [], []
         labels = {"foot-speed": "impact foot speed", "ball-speed": "ball speed along the kick", "distance": "distance"}
@@ -338,6 +383,42 @@ def findings(chain: Chain) -> list[str]:
     return out
 
 
+def _standing_findings(chain: Chain) -> list[str]:
+    """What balance costs: the whole-body optimum replayed standing, against the fixed-trunk
+    foot-speed optimum replayed with the trunk fixed and standing."""
+    ws = chain.replays.get((STANDING, "standing"))
+    sol = chain.solutions.get(STANDING)
+    if ws is None or sol is None:
+        return []
+    ff, fs = chain.replays.get(("foot-speed", "fixed-trunk")), chain.replays.get(("foot-speed", "standing"))
+    c = _contact(chain.robot, sol.trajectory)
+    text = (f"**The whole-body optimum standing on one leg** (ocp.standing) plans {sol.impact_foot_speed:.2f} m/s at "
+            f"the toe, the ball at {sol.ball_exit_speed:.2f} m/s and {sol.distance:.2f} m (closed form), the support "
+            f"foot's centre of pressure at least {c['min_cop_margin_m'] * 1000:.0f} mm inside its sole, friction ratio "
+            f"up to {c['max_friction_ratio']:.2f}, normal force at least {c['min_normal_force_n']:.0f} N. Replayed "
+            f"standing (whole-body tracking, sim.wholebody) it meets the ball at {ws.impact_foot_speed:.2f} m/s "
+            f"({ws.impact_foot_speed / sol.impact_foot_speed - 1:+.1%} of the plan) and sends it {ws.kick_distance_m:.2f} m; "
+            f"the robot {'FELL' if ws.fell else 'stays up'} (support foot slip {ws.support_slip_m * 1000:.1f} mm).")
+    if ff is not None:
+        text += (f" With the trunk fixed the foot-speed optimum reaches {ff.impact_foot_speed:.2f} m/s and "
+                 f"{ff.kick_distance_m:.2f} m")
+        if fs is not None:
+            text += (f"; that plan replayed standing {fs.impact_foot_speed:.2f} m/s and {fs.kick_distance_m:.2f} m"
+                     + (" (it fell)" if fs.fell else ""))
+        text += "."
+        if fs is not None and ff.kick_distance_m > 0:
+            text += (f" What balance costs: the fixed-trunk plan replayed standing keeps "
+                     f"{fs.kick_distance_m / ff.kick_distance_m:.0%} of its distance;")
+        else:
+            text += " What balance costs:"
+        if ff.impact_foot_speed > 0 and ff.kick_distance_m > 0:
+            text += (f" planned standing, the whole robot adds to the swing instead "
+                     f"({ws.impact_foot_speed / ff.impact_foot_speed - 1:+.0%} toe speed, "
+                     f"{ws.kick_distance_m / ff.kick_distance_m - 1:+.0%} distance against the fixed-trunk "
+                     f"optimum with the trunk fixed).")
+    return [text]
+
+
 def replay_notes(chain: Chain) -> list[str]:
     """Replays whose numbers do not describe the planned kick, and why."""
     out = []
@@ -374,6 +455,8 @@ def results_json(chain: Chain, summary: dict) -> dict:
                      effective_mass=s.effective_mass, t_impact=s.t_impact, t_kick=s.t_kick, starts=s.starts,
                      starts_agreed=sum(bool(x["agreed"]) for x in s.starts))
              for o, s in chain.solutions.items()},
+        contact={o: _contact(chain.robot, s.trajectory) for o, s in chain.solutions.items()
+                 if s.trajectory.contact_wrench is not None},
         trajectories={k: traj_info(t) for k, t in chain.trajectories.items()},
         audits={k: a.to_dict() for k, a in chain.audits.items()},
         upper_bound=chain.bound,
@@ -385,6 +468,13 @@ def results_json(chain: Chain, summary: dict) -> dict:
         findings=findings(chain),
     )
     return _clean(data)
+
+
+def _contact(robot, trajectory) -> dict:
+    """A whole-body plan's contact figures (ocp.standing.contact_figures)."""
+    from kickverify.ocp.standing import contact_figures
+
+    return contact_figures(robot, trajectory)
 
 
 def _versions() -> dict:
