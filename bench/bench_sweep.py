@@ -4,11 +4,14 @@ side by side in one run, and the engine's per-run overhead.
     .venv/bin/python bench/bench_sweep.py [--runs 200]
 
 Speed-up = throughput with 2 workers / with 1 (target >= 1.7x on this 2-core machine).
-Per-run overhead of the engine = (workers x the sweep's wall time, Ray's start excluded, minus the
-sum of the runs' own wall times) / the sum of the replays' wall times (target <= 5 %): Ray's
-scheduling, shipping and collecting rows, writing the parts. Runs that share a plan (one analytic
-kick per grid point here) plan it once per worker process; the planning is part of the run's wall
-time, not of the engine's overhead.
+Time outside replays = (workers x the sweep's wall time, Ray's start excluded, minus the sum of
+the replays' wall times) / that sum: plans, robots, per-run work and the engine, whatever their
+accounting. Per-run overhead of the engine = (workers x the sweep's wall time, Ray's start
+excluded, minus the sum of the runs' own wall times and of the plans' times) / the sum of the
+replays' wall times (target <= 5 %): Ray's scheduling, shipping plans and rows, writing the
+parts, the workers' start (imports, robot) and the idle tail. Runs that share a plan (one analytic kick per grid point here)
+share one plan task (study.sweep.make_plan); its time is the plan's (``plan.wall_time_s``), not
+the engine's overhead.
 """
 
 from __future__ import annotations
@@ -58,6 +61,7 @@ def one(workers: int, runs: int, tmp: Path) -> dict:
     def progress(done, total, failed, eta):
         t_start["t_last"] = time.perf_counter()  # the last chunk's rows are in
 
+    load = os.getloadavg()[0]
     sw.start_ray = timed_start
     try:
         t0 = time.perf_counter()
@@ -69,12 +73,14 @@ def one(workers: int, runs: int, tmp: Path) -> dict:
     ok = [r for r in rows if r["status"] == "ok"]
     work = t_start["t_last"] - t_start["t1"]  # from Ray up to the last row in: the sweep's work
     run_sum = sum(r["wall_time_s"] for r in rows)
+    plan_sum = sum({r["plan_key"]: r["plan.wall_time_s"] or 0.0 for r in rows}.values())
     replay_sum = sum(r["replay.wall_time_s"] for r in ok)
-    return dict(workers=workers, runs=len(rows), ok=len(ok), wall_s=wall, ray_start_s=t_start["s"], work_s=work,
-                throughput_runs_per_s=len(rows) / work, run_s_mean=run_sum / len(rows),
-                replay_s_mean=replay_sum / max(len(ok), 1),
-                engine_overhead_per_run_s=(workers * work - run_sum) / len(rows),
-                engine_overhead_fraction=(workers * work - run_sum) / replay_sum)
+    return dict(workers=workers, load_average_before=load, runs=len(rows), ok=len(ok), wall_s=wall,
+                ray_start_s=t_start["s"], work_s=work, throughput_runs_per_s=len(rows) / work,
+                run_s_mean=run_sum / len(rows), replay_s_mean=replay_sum / max(len(ok), 1), plan_s_total=plan_sum,
+                engine_overhead_per_run_s=(workers * work - run_sum - plan_sum) / len(rows),
+                engine_overhead_fraction=(workers * work - run_sum - plan_sum) / replay_sum,
+                outside_replay_fraction=(workers * work - replay_sum) / replay_sum)
 
 
 PLAIN = """
@@ -131,7 +137,8 @@ def main(argv=None) -> int:
         print(f"{r['workers']} worker(s): {r['runs']} runs ({r['ok']} ok) in {r['work_s']:.1f} s "
               f"(+{r['ray_start_s']:.1f} s Ray start): {r['throughput_runs_per_s']:.2f} runs/s; run {r['run_s_mean'] * 1e3:.0f} ms, "
               f"replay {r['replay_s_mean'] * 1e3:.0f} ms; engine overhead {r['engine_overhead_per_run_s'] * 1e3:.1f} ms/run "
-              f"= {r['engine_overhead_fraction']:.1%} of a replay")
+              f"= {r['engine_overhead_fraction']:.1%} of a replay; all time outside replays "
+              f"{r['outside_replay_fraction']:.1%} of it (load average {r['load_average_before']:.2f} before)")
     speedups = [b["throughput_runs_per_s"] / a["throughput_runs_per_s"] for a, b in pairs]
     slowdowns = [b["replay_s_mean"] / a["replay_s_mean"] for a, b in pairs]
     for (a, b), s, slow in zip(pairs, speedups, slowdowns):
@@ -140,8 +147,9 @@ def main(argv=None) -> int:
               f"(1.00 on otherwise idle cores). Without any engine, 2 plain processes / 1: {machine:.2f}x "
               f"({a['plain_runs_per_s']:.2f} -> {b['plain_runs_per_s']:.2f} replays/s): the sweep gets {s / machine:.0%} "
               "of what this machine gives two processes right now")
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
     print(json.dumps(dict(results=results, speedups=speedups, replay_slowdowns=slowdowns,
-                          load_average_before=load0), indent=2))
+                          load_average_before=load0, load_average_after=os.getloadavg()[0]), indent=2))
     return 0
 
 

@@ -2,13 +2,22 @@
 
 A run is one replay of one kick (:mod:`kickverify.study.sweepfile`): its kick is planned for the
 run's spec and robot parameters, then replayed with the run's execution errors. Runs that share a
-plan (same robot parameters, spec and kick) are sent to a worker in chunks, and each worker
-process keeps the plans and robots it made (a memo per process: Ray workers are processes of
-their own, so nothing is shared between them, and a plan depends on nothing but its key).
+plan (same robot parameters, spec and kick) share it: the plan is made once, by a task of its own,
+and handed (through Ray's object store) to the chunks of its runs, which go to the workers as they
+free up; a chunk's size falls toward the end of the sweep so that the workers finish together.
+Each worker process keeps the robots it loaded (a memo per process: Ray workers are processes of
+their own, and a robot depends on nothing but its parameters).
+
+Engine: each worker is single-threaded (OMP/OpenBLAS/MKL at one thread: one run per CPU), and the
+local instance runs without Ray's metrics export and task-event reporting (nothing here reads
+them), its log monitor scanning for new log files every few seconds instead of ten times a second;
+the driver keeps the rows it has in memory, writes every finished chunk as a part and rewrites
+``results.parquet`` from memory (bench/README.md, "Sweep throughput on Ray").
 
 Output in ``DIR``:
 ``parts/*.parquet``
-    every finished chunk, written atomically the moment it arrives: what survives an interruption.
+    every finished chunk (chunks that come in together share a part), written atomically the
+    moment it arrives: what survives an interruption.
 ``results.parquet``
     one row per run (every input and output; ``status`` ok or error, with the error), rewritten
     atomically from the parts every few seconds and at the end, when the parts are removed.
@@ -17,8 +26,8 @@ Output in ``DIR``:
     analytic/optimal ratio over the swept range.
 
 Resume: rerunning the same command reads what is in ``DIR`` and runs only the runs whose id is not
-there (ids: sweepfile). A run that raises is recorded with its error; a chunk whose worker
-process dies is retried once by Ray and then recorded as crashed.
+there (ids: sweepfile). A run that raises is recorded with its error; a chunk (or a plan) whose
+worker process dies is retried once by Ray, and then its runs are recorded as crashed.
 
 Security: Ray's endpoints have no access control worth the name (CVE-2023-48022). The local
 instance (no ``address``) is made to listen on 127.0.0.1 only, with no dashboard, job server or
@@ -29,6 +38,7 @@ cluster the user runs (README, Sweeps: on a private network or through an SSH tu
 from __future__ import annotations
 
 import collections
+import contextlib
 import dataclasses
 import hashlib
 import io
@@ -76,6 +86,7 @@ OUTPUTS = {
     "applied.ball_x": "float64", "applied.ball_y": "float64",
     "plan.feasible": "bool", "plan.max_torque_over_envelope": "float64", "plan.impact_foot_speed": "float64",
     "plan.t_impact": "float64", "plan.t_kick": "float64", "plan.ocp_status": "string", "plan.ocp_figure": "float64",
+    "plan.wall_time_s": "float64",
     "model.distance": "float64", "model.ball_exit_speed": "float64", "model.effective_mass": "float64",
     "replay.distance": "float64", "replay.ball_speed": "float64", "replay.foot_speed": "float64",
     "replay.travel_m": "float64", "replay.ball_launch_speed": "float64", "replay.ball_launch_elevation_deg": "float64",
@@ -117,7 +128,7 @@ def run_inputs(run: Run) -> dict:
 
 # ------------------------------------------------------------------------------------ workers
 _ROBOTS: dict = {}
-_PLANS: collections.OrderedDict = collections.OrderedDict()
+_PLANS: collections.OrderedDict = collections.OrderedDict()  # plans made in this process (run_one without a plan)
 
 
 def _robot(name: str, rotor: float, links: float):
@@ -140,11 +151,12 @@ def _ball(run: Run, spec):
 
 
 def _plan(run: Run, robot, spec):
-    """(trajectory, figures) of the run's kick, or the exception that made it impossible."""
+    """(trajectory, figures, error) of the run's kick (error: why it is impossible, else None)."""
     if run.plan_key in _PLANS:
         _PLANS.move_to_end(run.plan_key)
         return _PLANS[run.plan_key]
 
+    t0 = time.perf_counter()
     try:
         chain = Chain(robot=robot, spec=spec, kicks=(run.kick,), ball=_ball(run, spec))
         tr = KICK_KINDS[run.kick].make(chain, _quiet)
@@ -156,6 +168,7 @@ def _plan(run: Run, robot, spec):
                    "model.ball_exit_speed": imp.ball_exit_speed, "model.effective_mass": imp.effective_mass}
         if sol is not None:
             figures.update({"plan.ocp_status": sol.stats.status, "plan.ocp_figure": figure_of(sol, run.kick)})
+        figures["plan.wall_time_s"] = time.perf_counter() - t0  # the plan's, once per plan key
         out = (tr, figures, None)
     except Exception as exc:  # recorded for every run of this plan (KickverifyError: the user's case)
         out = (None, {}, _error_text(exc))
@@ -177,8 +190,21 @@ def _num(x):
     return x if math.isfinite(x) else None
 
 
-def run_one(run: Run, robot_name: str) -> dict:
-    """One run: plan (memo), perturb, replay; never raises (the error is in the row)."""
+def make_plan(run: dict, robot_name: str) -> tuple:
+    """The remote plan task: ``(trajectory, figures, error)`` of the kick of ``run`` (a Run as a
+    dict), for every run of its plan key; never raises (a plan that cannot be made has its error)."""
+    run = Run(**run)
+    try:
+        spec = KickSpec(**run.spec)
+        robot = _robot(robot_name, run.robot["rotor_inertia_scale"], run.robot["link_mass_scale"])
+    except Exception as exc:  # noqa: BLE001 - recorded in every run of this plan
+        return (None, {}, _error_text(exc))
+    return _plan(run, robot, spec)
+
+
+def run_one(run: Run, robot_name: str, plan: tuple | None = None) -> dict:
+    """One run: plan (``plan``, from :func:`make_plan`, or made here with a memo), perturb, replay;
+    never raises (the error is in the row)."""
 
     t0 = time.perf_counter()
     row = run_inputs(run)
@@ -188,7 +214,7 @@ def run_one(run: Run, robot_name: str) -> dict:
             raise SpecError(run.invalid)
         spec = KickSpec(**run.spec)
         robot = _robot(robot_name, run.robot["rotor_inertia_scale"], run.robot["link_mass_scale"])
-        tr, figures, err = _plan(run, robot, spec)
+        tr, figures, err = plan if plan is not None else _plan(run, robot, spec)
         row.update(figures)
         if err is not None:
             raise _Recorded(err)
@@ -250,8 +276,9 @@ part-way through a small sweep lands while runs are still going. An environment 
 caller, never a sweep file."""
 
 
-def run_chunk(runs: list[dict], robot_name: str) -> list[dict]:
-    """The remote task: runs of one plan, one after the other in this worker process."""
+def run_chunk(runs: list[dict], robot_name: str, plan: tuple | None = None) -> list[dict]:
+    """The remote task: runs of one plan (``plan``: what :func:`make_plan` made for it), one after
+    the other in this worker process."""
     crash = os.environ.get(CRASH_ENV)
     if crash and any(r["run_id"] == crash for r in runs):
         os._exit(17)
@@ -260,47 +287,63 @@ def run_chunk(runs: list[dict], robot_name: str) -> list[dict]:
     for r in runs:
         if delay > 0:
             time.sleep(delay)
-        out.append(run_one(Run(**r), robot_name))
+        out.append(run_one(Run(**r), robot_name, plan))
     return out
 
 
 # ------------------------------------------------------------------------------------ storage
 class Store:
-    """``DIR/parts/*.parquet`` (one per finished chunk) and ``DIR/results.parquet``."""
+    """``DIR/parts/*.parquet`` (one per finished chunk) and ``DIR/results.parquet``.
+
+    The rows on disk are read once (:meth:`read_rows`); the store then keeps them, and every row it
+    writes, in memory, so that a consolidation writes ``results.parquet`` without reading the parts
+    again. Consolidations are spaced by at least CONSOLIDATE_EVERY_S and by 20 times the last
+    one's own time (the driver spends at most about 5 % of its time on them however large the sweep)."""
 
     def __init__(self, out: Path):
         self.out = Path(out)
         self.parts = self.out / PARTS
         self.last_consolidation = 0.0
+        self.consolidation_s = 0.0
+        self._rows: list[dict] | None = None  # every row on disk, in the order read and written
 
     def read_rows(self) -> list[dict]:
-        rows = []
-        files = ([self.out / RESULTS] if (self.out / RESULTS).exists() else []) + sorted(self.parts.glob("*.parquet"))
-        for f in files:
-            try:
-                rows += pq.read_table(f).to_pylist()
-            except Exception as exc:  # a file cut off by something other than this program
-                raise OutputError(f"{f} cannot be read ({type(exc).__name__}); remove it and rerun") from None
-        return rows
+        if self._rows is None:
+            rows = []
+            files = ([self.out / RESULTS] if (self.out / RESULTS).exists() else []) + sorted(self.parts.glob("*.parquet"))
+            for f in files:
+                try:
+                    rows += pq.read_table(f, use_threads=False).to_pylist()
+                except Exception as exc:  # a file cut off by something other than this program
+                    raise OutputError(f"{f} cannot be read ({type(exc).__name__}); remove it and rerun") from None
+            self._rows = rows
+        return list(self._rows)
 
     def write_part(self, rows: list[dict]) -> None:
+        self.read_rows()  # what is on disk first, so that memory holds the disk's rows in order
         self.parts.mkdir(exist_ok=True)
         key = hashlib.sha256("".join(r["run_id"] for r in rows).encode()).hexdigest()[:16]
         write_atomic(self.parts / f"part-{key}.parquet", _parquet_bytes(rows))
+        self._rows += rows
+
+    def due(self) -> bool:
+        """Time for a consolidation (class docstring)."""
+        wait = max(CONSOLIDATE_EVERY_S, 20.0 * self.consolidation_s)
+        return time.monotonic() - self.last_consolidation > wait
 
     def consolidate(self, wanted: dict) -> list[dict]:
         """results.parquet := every row of a run in ``wanted`` (run id -> index), once each, in the
         sweep's order."""
+        t0 = time.monotonic()
         rows, seen = [], set()
         for r in self.read_rows():
             if r["run_id"] in wanted and r["run_id"] not in seen:
                 seen.add(r["run_id"])
-                rows.append(r)
-        rows.sort(key=lambda r: wanted[r["run_id"]])
-        for r in rows:
-            r["index"] = wanted[r["run_id"]]
+                rows.append(dict(r, index=wanted[r["run_id"]]))
+        rows.sort(key=lambda r: r["index"])
         write_atomic(self.out / RESULTS, _parquet_bytes(rows))
         self.last_consolidation = time.monotonic()
+        self.consolidation_s = self.last_consolidation - t0
         return rows
 
     def remove_parts(self) -> None:
@@ -316,6 +359,35 @@ def _parquet_bytes(rows: list[dict]) -> bytes:
 
 
 # ------------------------------------------------------------------------------------ Ray
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+"""Every worker single-threaded: a worker is one CPU's share (num_cpus=1), and a BLAS thread pool
+in each would oversubscribe the cores."""
+
+QUIET_RAY_ENV = {
+    "RAY_enable_metrics_collection": "0",       # no metrics export from workers, raylet and GCS
+    "RAY_task_events_report_interval_ms": "0",  # no task events to the GCS (state API, dashboard)
+    "RAY_LOG_MONITOR_MANY_FILES_THRESHOLD": "0",  # the log monitor looks for new log files every
+    "LOG_NAME_UPDATE_INTERVAL_S": "5",          # 5 s instead of every 0.1 s (no logs go to the driver)
+}
+"""The local instance's processes without the background work a sweep never reads (they inherit the
+driver's environment while ``ray.init`` starts them; Ray reads ``RAY_<config>`` from it)."""
+
+
+@contextlib.contextmanager
+def _env(values: dict):
+    """``os.environ`` updated with ``values`` until the block ends (then as it was)."""
+    before = {k: os.environ.get(k) for k in values}
+    os.environ.update(values)
+    try:
+        yield
+    finally:
+        for k, v in before.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 def start_ray(address: str | None, workers: int | None):
     """``ray.init``: the local instance on loopback only (module docstring), or join ``address``.
     Ray is imported here, not at the top: the environment must be set before its import (its
@@ -333,26 +405,41 @@ def start_ray(address: str | None, workers: int | None):
     if ray.is_initialized():
         ray.shutdown()
     if address is None:
-        ray.init(num_cpus=int(workers or os.cpu_count() or 1), _node_ip_address="127.0.0.1", **common)
+        with _env({**WORKER_ENV, **QUIET_RAY_ENV}):  # inherited by the raylet, so by every worker
+            ray.init(num_cpus=int(workers or os.cpu_count() or 1), _node_ip_address="127.0.0.1", **common)
         where = ray.util.get_node_ip_address()
         if where not in LOOPBACK:
             ray.shutdown()
             raise OutputError(f"the local Ray instance took {where} as its address instead of 127.0.0.1; "
                               "not running a sweep that other hosts could reach")
     else:
-        try:
-            ray.init(address=address, **common)
+        try:  # the cluster's workers get the single-thread environment through the job's runtime env
+            ray.init(address=address, runtime_env={"env_vars": dict(WORKER_ENV)}, **common)
         except (ConnectionError, ValueError, RuntimeError) as exc:
             raise SpecError(f"--address {address}: cannot join that Ray cluster ({str(exc).splitlines()[0]})") from None
     return ray
 
 
+CHUNK = 8
+"""Runs in a chunk at the most (one task: one plan's runs, one after the other)."""
+
+
 def _chunks(todo: list[Run], workers: int) -> list[list[Run]]:
-    size = max(1, min(8, math.ceil(len(todo) / (4 * max(1, workers)))))  # small chunks: little idle tail
+    """The runs of each plan in chunks, in the sweep's order: CHUNK runs, fewer toward the end (a
+    chunk is about a third of a worker's share of what is left, guided self-scheduling), so that the
+    last chunks are short and the workers finish together."""
     groups: dict = {}
     for r in todo:
         groups.setdefault(r.plan_key, []).append(r)
-    return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)]
+    out, left = [], len(todo)
+    for g in groups.values():
+        i = 0
+        while i < len(g):
+            size = min(len(g) - i, max(1, min(CHUNK, math.ceil(left / (3 * max(1, workers))))))
+            out.append(g[i:i + size])
+            i += size
+            left -= size
+    return out
 
 
 def _crashed_rows(chunk: list[Run], exc, crashed: bool) -> list[dict]:
@@ -368,28 +455,45 @@ def _crashed_rows(chunk: list[Run], exc, crashed: bool) -> list[dict]:
 
 def execute(sweep: Sweep, todo: list[Run], store: Store, wanted: dict, address=None, workers=None,
             progress=None) -> int:
-    """Run ``todo`` on Ray, each finished chunk into the store. Returns the runs done."""
+    """Run ``todo`` on Ray, each finished chunk into the store. Returns the runs done.
+
+    Each plan is one task (:func:`make_plan`) and its result an argument of the chunks of its runs
+    (Ray runs a chunk once its plan is in the object store), submitted plan by plan, so that plans
+    and replays of earlier plans run side by side and rows come in from the start."""
     ray = start_ray(address, workers)
     try:
         n_workers = int(ray.cluster_resources().get("CPU", 1))
-        remote = ray.remote(num_cpus=1, max_retries=1, retry_exceptions=False)(run_chunk)
-        chunks = _chunks(todo, n_workers)
-        refs = {remote.remote([asdict(r) for r in c], sweep.robot): c for c in chunks}
+        options = dict(num_cpus=1, max_retries=1, retry_exceptions=False, enable_task_events=False)
+        plan_task = ray.remote(**options)(make_plan)
+        chunk_task = ray.remote(**options)(run_chunk)
+        refs, plan = {}, None
+        for c in _chunks(todo, n_workers):
+            if plan is None or plan[0] != c[0].plan_key:
+                # the driver holds a plan only while it submits its chunks; they hold it after
+                plan = (c[0].plan_key, plan_task.remote(asdict(c[0]), sweep.robot))
+            refs[chunk_task.remote([asdict(r) for r in c], sweep.robot, plan[1])] = c
+        plan = None
         done = failed = 0
         t0 = time.perf_counter()
         pending = list(refs)
         while pending:
             ready, pending = ray.wait(pending, num_returns=1, timeout=1.0)
+            if ready and pending:  # others that finished meanwhile go into the same part
+                more, pending = ray.wait(pending, num_returns=len(pending), timeout=0)
+                ready += more
+            rows = []
             for ref in ready:
                 try:
-                    rows = ray.get(ref)
+                    rows += ray.get(ref)
                 except ray.exceptions.RayError as exc:
                     crashed = isinstance(exc, (ray.exceptions.WorkerCrashedError, ray.exceptions.LocalRayletDiedError))
-                    rows = _crashed_rows(refs[ref], exc, crashed)
+                    rows += _crashed_rows(refs[ref], exc, crashed)
+                del refs[ref]
+            if rows:
                 store.write_part(rows)
                 done += len(rows)
                 failed += sum(r["status"] != "ok" for r in rows)
-            if ready and time.monotonic() - store.last_consolidation > CONSOLIDATE_EVERY_S:
+            if ready and store.due():
                 store.consolidate(wanted)
             if progress:
                 elapsed = time.perf_counter() - t0
