@@ -12,6 +12,11 @@ replays' wall times (target <= 5 %): Ray's scheduling, shipping plans and rows, 
 parts, the workers' start (imports, robot) and the idle tail. Runs that share a plan (one analytic kick per grid point here)
 share one plan task (study.sweep.make_plan); its time is the plan's (``plan.wall_time_s``), not
 the engine's overhead.
+
+Also printed, to read those figures by: the time from the call of ``run_sweep`` to the last row
+(Ray's start included: work moved into or out of Ray's start shows there), and how many cores
+processes other than this benchmark's own (the driver, Ray and its workers) kept busy during the
+sweep (from /proc: CPU the workers could not have).
 """
 
 from __future__ import annotations
@@ -40,6 +45,31 @@ error.timing = {{ uniform = [-0.03, 0.03] }}
 """
 
 
+def _busy_cpu_s() -> float:
+    """CPU seconds the whole machine has been busy (all cores, /proc/stat)."""
+    v = [int(x) for x in Path("/proc/stat").read_text().splitlines()[0].split()[1:]]
+    return (sum(v) - v[3] - v[4]) / os.sysconf("SC_CLK_TCK")
+
+
+def _own_cpu_s() -> float:
+    """CPU seconds of this process and all its descendants (the driver, Ray, its workers)."""
+    children, cpu = {}, {}
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                st = Path(f"/proc/{d}/stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            children.setdefault(int(st[1]), []).append(int(d))
+            cpu[int(d)] = (int(st[11]) + int(st[12])) / os.sysconf("SC_CLK_TCK")
+    total, todo = 0.0, [os.getpid()]
+    while todo:
+        p = todo.pop()
+        total += cpu.get(p, 0.0)
+        todo += children.get(p, [])
+    return total
+
+
 def one(workers: int, runs: int, tmp: Path) -> dict:
     from kickverify.study import sweep as sw
     from kickverify.study.sweepfile import load_sweep
@@ -56,10 +86,13 @@ def one(workers: int, runs: int, tmp: Path) -> dict:
         ray = real_start(address, n)
         t_start["s"] = time.perf_counter() - t0
         t_start["t1"] = time.perf_counter()
+        t_start["cpu1"] = (_busy_cpu_s(), _own_cpu_s())
         return ray
 
     def progress(done, total, failed, eta):
         t_start["t_last"] = time.perf_counter()  # the last chunk's rows are in
+        if done == total:
+            t_start["cpu2"] = (_busy_cpu_s(), _own_cpu_s())
 
     load = os.getloadavg()[0]
     sw.start_ray = timed_start
@@ -72,11 +105,13 @@ def one(workers: int, runs: int, tmp: Path) -> dict:
     rows = sw.load_results(out)
     ok = [r for r in rows if r["status"] == "ok"]
     work = t_start["t_last"] - t_start["t1"]  # from Ray up to the last row in: the sweep's work
+    (busy1, own1), (busy2, own2) = t_start["cpu1"], t_start["cpu2"]
     run_sum = sum(r["wall_time_s"] for r in rows)
     plan_sum = sum({r["plan_key"]: r["plan.wall_time_s"] or 0.0 for r in rows}.values())
     replay_sum = sum(r["replay.wall_time_s"] for r in ok)
     return dict(workers=workers, load_average_before=load, runs=len(rows), ok=len(ok), wall_s=wall,
                 ray_start_s=t_start["s"], work_s=work, throughput_runs_per_s=len(rows) / work,
+                call_to_last_row_s=t_start["t_last"] - t0, other_processes_cores=((busy2 - busy1) - (own2 - own1)) / work,
                 run_s_mean=run_sum / len(rows), replay_s_mean=replay_sum / max(len(ok), 1), plan_s_total=plan_sum,
                 engine_overhead_per_run_s=(workers * work - run_sum - plan_sum) / len(rows),
                 engine_overhead_fraction=(workers * work - run_sum - plan_sum) / replay_sum,
@@ -138,7 +173,9 @@ def main(argv=None) -> int:
               f"(+{r['ray_start_s']:.1f} s Ray start): {r['throughput_runs_per_s']:.2f} runs/s; run {r['run_s_mean'] * 1e3:.0f} ms, "
               f"replay {r['replay_s_mean'] * 1e3:.0f} ms; engine overhead {r['engine_overhead_per_run_s'] * 1e3:.1f} ms/run "
               f"= {r['engine_overhead_fraction']:.1%} of a replay; all time outside replays "
-              f"{r['outside_replay_fraction']:.1%} of it (load average {r['load_average_before']:.2f} before)")
+              f"{r['outside_replay_fraction']:.1%} of it (load average {r['load_average_before']:.2f} before; "
+              f"{r['call_to_last_row_s']:.1f} s from the call to the last row; other processes kept "
+              f"{r['other_processes_cores']:.2f} cores busy meanwhile)")
     speedups = [b["throughput_runs_per_s"] / a["throughput_runs_per_s"] for a, b in pairs]
     slowdowns = [b["replay_s_mean"] / a["replay_s_mean"] for a, b in pairs]
     for (a, b), s, slow in zip(pairs, speedups, slowdowns):

@@ -1,6 +1,7 @@
 """kickverify sweep: sweep files, a real sweep on a local Ray instance killed and resumed, and a
 local instance that listens on loopback only."""
 
+import dataclasses
 import os
 import signal
 import subprocess
@@ -53,6 +54,7 @@ BAD = {
     "negative_scale": "[sweep]\n[grid]\nrobot.rotor_inertia_scale = [-1.0]\n",
     "malformed": "[sweep\nrobot = ",
     "missing_robot": "[sweep]\nrobot = 'no_such_robot.toml'\n",
+    "standing_kick_without_standing_mode": "[sweep]\nkicks = ['analytic', 'standing']\nmodes = ['fixed-trunk']\n",
 }
 
 
@@ -293,3 +295,79 @@ def test_a_crashing_worker_is_retried_once_then_recorded(tmp_path):
     assert rows[victim]["status"] == "error" and "died twice" in rows[victim]["error"] and rows[victim]["attempts"] == 2
     assert all(x["status"] == "ok" for k, x in rows.items() if k != victim)
     assert "1 failed" in r.stdout
+
+
+def test_a_whole_body_kick_is_replayed_standing_only(tmp_path):
+    """The standing optimum replays in standing mode only (as in the report): a sweep with it and
+    no standing mode fails up front, naming the fix; with both modes its fixed-trunk runs are not
+    made, the other kicks' are."""
+    f = tmp_path / "s.toml"
+    f.write_text("[sweep]\nkicks = ['standing']\nmodes = ['fixed-trunk']\n")
+    with pytest.raises(SpecError, match="replays in standing mode only.*add 'standing' to modes"):
+        load_sweep(f)
+    f.write_text("[sweep]\nkicks = ['analytic', 'standing']\nmodes = ['fixed-trunk', 'standing']\n"
+                 "[grid]\nspec.theta_ext = [0.0, 0.1]\n")
+    runs = load_sweep(f).runs()
+    assert [(r.point, r.kick, r.mode) for r in runs] == [
+        (p, k, m) for p in (0, 1) for k, m in (("analytic", "fixed-trunk"), ("analytic", "standing"),
+                                               ("standing", "standing"))]
+    assert [r.index for r in runs] == list(range(6)) and len({r.run_id for r in runs}) == 6
+
+
+def test_a_whole_body_plan_runs(op2x, tmp_path):
+    """A run of a whole-body plan (the standing OCP's trajectory: both legs, a floor wrench) gets
+    its model figures from its own OCP, its timing error from the kicking foot of the robot
+    standing on its support foot, and its replay standing. Before, every such run recorded the
+    error of the kicking leg's impact model fed a whole-body trajectory. A coarse solve (20
+    intervals, no refinement) keeps it quick: the sweep's own solve of the optimum takes 30-60 s."""
+    from kickverify.analytic import generate
+    from kickverify.evaluate.impact import launch_distance_along
+    from kickverify.ocp.standing import StandingKickOCP
+    from kickverify.spec import KickSpec
+    from kickverify.study.sweep import plan_figures, run_one
+    from kickverify.task.ball import BallParams
+    from kickverify.task.scenario import Scenario
+
+    spec = KickSpec()
+    sol = StandingKickOCP(op2x, spec, "foot-speed", knots=20, t_bounds=(0.05, 0.5)).solve(
+        warm=generate(op2x, spec).trajectory)
+    tr = sol.trajectory
+    assert tr.contact_wrench is not None and len(tr.joint_names) > len(op2x.leg_model().joint_names)
+    figures = plan_figures(op2x, spec, "standing", tr, sol)
+    assert figures["model.distance"] == sol.distance and figures["model.effective_mass"] == sol.effective_mass
+    assert figures["plan.ocp_figure"] == sol.impact_foot_speed == figures["plan.impact_foot_speed"]
+
+    f = tmp_path / "s.toml"
+    f.write_text("[sweep]\nkicks = ['standing']\nmodes = ['standing']\n[grid]\nerror.timing = [0.01]\n"
+                 "robot.turf_deceleration = [0.9]\n")
+    sweep = load_sweep(f)
+    (run,) = sweep.runs()
+    row = run_one(run, sweep.robot, (tr, figures, None))
+    assert row["status"] == "ok" and row["error"] is None, row["error"]
+    # 10 ms late along the planned path: the ball lies that much further along the foot's way
+    dx = row["applied.ball_x"]
+    assert 0.75 * sol.impact_foot_speed * 0.01 < dx < 1.25 * sol.impact_foot_speed * 0.01
+    assert abs(row["applied.ball_y"]) < 0.2 * dx
+    # the plan's own launch rolled out on this run's turf (0.9 m/s² against the nominal 0.6: shorter)
+    ball = BallParams(radius=spec.ball_radius, mass=spec.ball_mass, restitution=spec.restitution, decel_roll=0.9)
+    turf = dataclasses.replace(Scenario.of(op2x, spec), ball=ball)
+    assert row["model.distance"] == pytest.approx(launch_distance_along(sol.launch_velocity, turf))
+    assert row["model.distance"] < 0.9 * sol.distance
+    assert row["replay.ball_contacts"] >= 1 and row["replay.distance"] > 0.5 and row["mode"] == "standing"
+
+
+def test_chunks_hand_out_every_run_once_and_shrink_at_the_end(tmp_path):
+    """The feeder (study.sweep._Feeder) hands out every run once, in its plan's order, in chunks
+    of at most CHUNK runs that shrink toward the end of the sweep (the last ones single runs)."""
+    from kickverify.study.sweep import CHUNK, _chunks
+
+    f = tmp_path / "s.toml"
+    f.write_text(SMALL.replace("samples = 12", "samples = 60"))
+    runs = load_sweep(f).runs()
+    chunks = _chunks(runs, 2)
+    assert sorted(r.index for c in chunks for r in c) == list(range(len(runs)))
+    for c in chunks:
+        assert len({r.plan_key for r in c}) == 1 and [r.index for r in c] == sorted(r.index for r in c)
+    sizes = [len(c) for c in chunks]
+    assert max(sizes) == CHUNK and sizes[-3:] == [1, 1, 1]
+    assert sizes[len(sizes) // 2:] == sorted(sizes[len(sizes) // 2:], reverse=True)

@@ -3,12 +3,15 @@
 A run is one replay of one kick (:mod:`kickverify.study.sweepfile`): its kick is planned for the
 run's spec and robot parameters, then replayed with the run's execution errors. Runs that share a
 plan (same robot parameters, spec and kick) share it: the plan is made once, by a task of its own,
-and handed (through Ray's object store) to the chunks of its runs, which go to the workers as they
-free up; a chunk's size falls toward the end of the sweep so that the workers finish together.
+and handed (through Ray's object store) to the chunks of its runs, which are made and handed to
+Ray as the workers take them (two per worker at a time, only for plans already made); a chunk's
+size falls toward the end of the sweep so that the workers finish together. A worker with no plan
+to make at the start loads the robot meanwhile (a warm-up task).
 Each worker process keeps the robots it loaded (a memo per process: Ray workers are processes of
 their own, and a robot depends on nothing but its parameters).
 
-Engine: each worker is single-threaded (OMP/OpenBLAS/MKL at one thread: one run per CPU), and the
+Engine: each worker is single-threaded (OMP/OpenBLAS/MKL at one thread: one run per CPU) and
+imports neither pyarrow (the driver's) nor MuJoCo's GL backends (``MUJOCO_GL=disable``), and the
 local instance runs without Ray's metrics export and task-event reporting (nothing here reads
 them), its log monitor scanning for new log files every few seconds instead of ten times a second;
 the driver keeps the rows it has in memory, writes every finished chunk as a part and rewrites
@@ -52,19 +55,17 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from kickverify.errors import KickverifyError, OutputError, SpecError
 from kickverify.evaluate.audit import audit
 from kickverify.evaluate.bound import replayed_figures
-from kickverify.evaluate.impact import impact_figures
+from kickverify.evaluate.impact import impact_figures, launch_distance_along
 from kickverify.io import check_writable_dir, write_atomic
 from kickverify.ocp import figure_of
 from kickverify.robot import load_robot
 from kickverify.sim.replay import replay
 from kickverify.spec import KickSpec
-from kickverify.study.compare import KICK_KINDS, Chain, _quiet
+from kickverify.study.compare import KICK_KINDS, STANDING, Chain, _quiet
 from kickverify.study.perturb import (ERROR_DEFAULTS, ROBOT_DEFAULTS, perturbed_robot, timing_displacement,
                                       torque_scaled)
 from kickverify.study.summary import summarize, write_figures
@@ -113,6 +114,8 @@ def input_columns() -> dict:
 
 
 def schema():
+    import pyarrow as pa
+
     types = {"string": pa.string(), "float64": pa.float64(), "int64": pa.int64(), "bool": pa.bool_()}
     return pa.schema([(n, types[t]) for n, t in {**input_columns(), **OUTPUTS}.items()])
 
@@ -160,14 +163,7 @@ def _plan(run: Run, robot, spec):
     try:
         chain = Chain(robot=robot, spec=spec, kicks=(run.kick,), ball=_ball(run, spec))
         tr = KICK_KINDS[run.kick].make(chain, _quiet)
-        au, imp = audit(robot, tr), impact_figures(robot, tr, spec)
-        sol = chain.solutions.get(run.kick)
-        figures = {"plan.feasible": bool(au.feasible), "plan.max_torque_over_envelope": au.max_usage,
-                   "plan.impact_foot_speed": tr.impact_foot_speed, "plan.t_impact": tr.impact_time,
-                   "plan.t_kick": float(tr.t[-1]), "model.distance": imp.distance,
-                   "model.ball_exit_speed": imp.ball_exit_speed, "model.effective_mass": imp.effective_mass}
-        if sol is not None:
-            figures.update({"plan.ocp_status": sol.stats.status, "plan.ocp_figure": figure_of(sol, run.kick)})
+        figures = plan_figures(robot, spec, run.kick, tr, chain.solutions.get(run.kick))
         figures["plan.wall_time_s"] = time.perf_counter() - t0  # the plan's, once per plan key
         out = (tr, figures, None)
     except Exception as exc:  # recorded for every run of this plan (KickverifyError: the user's case)
@@ -176,6 +172,66 @@ def _plan(run: Run, robot, spec):
     while len(_PLANS) > PLAN_MEMO:
         _PLANS.popitem(last=False)
     return out
+
+
+def plan_figures(robot, spec, kick: str, tr, sol=None) -> dict:
+    """The plan's columns of a row (``plan.*``, ``model.*``) for the trajectory ``tr`` of ``kick``
+    (``sol``: its OCP solution, if it is an optimum). A kicking-leg plan has the leg's impact model
+    (trunk fixed: evaluate.impact); a whole-body plan (the standing optimum, ``tr.contact_wrench``
+    set) the impact model of its own OCP on the standing robot, as in the report (compare.summary_rows)."""
+    au = audit(robot, tr)
+    if tr.contact_wrench is None:
+        imp = impact_figures(robot, tr, spec)
+        model = dict(distance=imp.distance, ball_exit_speed=imp.ball_exit_speed, effective_mass=imp.effective_mass)
+        launch = None
+    else:
+        model = dict(distance=sol.distance, ball_exit_speed=sol.ball_exit_speed, effective_mass=sol.effective_mass)
+        launch = [float(x) for x in np.ravel(sol.launch_velocity)]
+    figures = {"plan.feasible": bool(au.feasible), "plan.max_torque_over_envelope": au.max_usage,
+               "plan.impact_foot_speed": tr.impact_foot_speed, "plan.t_impact": tr.impact_time,
+               "plan.t_kick": float(tr.t[-1]), "model.distance": model["distance"],
+               "model.ball_exit_speed": model["ball_exit_speed"], "model.effective_mass": model["effective_mass"],
+               LAUNCH: launch}
+    if sol is not None:
+        figures.update({"plan.ocp_status": sol.stats.status,
+                        "plan.ocp_figure": figure_of(sol, OCP_OBJECTIVE.get(kick, kick))})
+    return figures
+
+
+LAUNCH = "_launch_velocity"
+"""Key of a whole-body plan's launch velocity (m/s, its OCP's impact model) among a plan's figures:
+the runs on another turf roll it out again. Not a column (rows keep the schema's columns only)."""
+
+OCP_OBJECTIVE = {STANDING: "foot-speed"}
+"""The objective of a kick's OCP where its name is not one (the standing optimum's: compare)."""
+
+_STANDING_LEGS: dict = {}  # id(robot) -> (robot, the LegModel of both legs rooted at the support sole)
+
+
+def _whole_body_displacement(robot, trajectory, dt: float) -> np.ndarray:
+    """perturb.timing_displacement for a whole-body standing plan: the kicking foot's contact point
+    in the standing model (ocp.standing: the robot rooted at its support sole, placed in the
+    stance's fixed-trunk frame, the frame of the ball's position)."""
+    if dt == 0.0:
+        return np.zeros(2)
+    import pinocchio as pin
+
+    from kickverify.evaluate.impact import state_at
+    from kickverify.ocp.standing import standing_model
+
+    if id(robot) not in _STANDING_LEGS:
+        _STANDING_LEGS[id(robot)] = (robot, standing_model(robot)[0])
+    leg = _STANDING_LEGS[id(robot)][1]
+    data = leg.pin_model.createData()
+    cols = [leg.index(j) for j in trajectory.joint_names]
+    points = []
+    for t in (trajectory.impact_time, trajectory.impact_time + dt):
+        qj, _ = state_at(trajectory, float(np.clip(t, trajectory.t[0], trajectory.t[-1])))
+        q = np.array(leg.q_stance, float)
+        q[cols] = qj
+        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(q))
+        points.append(np.array(data.oMf[leg.contact_id].translation))
+    return (points[1] - points[0])[:2]
 
 
 def _error_text(exc) -> str:
@@ -220,9 +276,16 @@ def run_one(run: Run, robot_name: str, plan: tuple | None = None) -> dict:
             raise _Recorded(err)
         ball = _ball(run, spec)
         if ball is not None:
-            imp = impact_figures(robot, tr, spec, scenario=dataclasses.replace(Scenario.of(robot, spec), ball=ball))
-            row.update({"model.distance": imp.distance, "model.ball_exit_speed": imp.ball_exit_speed})
-        dx, dy = timing_displacement(robot, tr, float(run.error["timing"]))
+            scenario = dataclasses.replace(Scenario.of(robot, spec), ball=ball)
+            if figures.get(LAUNCH) is None:
+                imp = impact_figures(robot, tr, spec, scenario=scenario)
+                row.update({"model.distance": imp.distance, "model.ball_exit_speed": imp.ball_exit_speed})
+            else:  # a whole-body plan: its own launch, rolled out on this turf
+                row["model.distance"] = launch_distance_along(np.array(figures[LAUNCH]), scenario)
+        if tr.contact_wrench is None:
+            dx, dy = timing_displacement(robot, tr, float(run.error["timing"]))
+        else:
+            dx, dy = _whole_body_displacement(robot, tr, float(run.error["timing"]))
         bx, by = float(run.error["ball_x"]) + dx, float(run.error["ball_y"]) + dy
         row.update({"applied.ball_x": bx, "applied.ball_y": by})
         replay_spec = KickSpec(**dict(run.spec, ball_distance=spec.ball_distance + bx,
@@ -276,6 +339,15 @@ part-way through a small sweep lands while runs are still going. An environment 
 caller, never a sweep file."""
 
 
+def warm(robot_name: str) -> None:
+    """The remote warm-up task, for a worker that has no plan to make at the start: this module's
+    imports (Ray imports it to run this) and the nominal robot (kept: :func:`_robot`), made while
+    another worker plans, instead of before this worker's first chunk. Never raises (a robot that
+    cannot be loaded is the runs' error)."""
+    with contextlib.suppress(Exception):
+        _robot(robot_name, 1.0, 1.0)
+
+
 def run_chunk(runs: list[dict], robot_name: str, plan: tuple | None = None) -> list[dict]:
     """The remote task: runs of one plan (``plan``: what :func:`make_plan` made for it), one after
     the other in this worker process."""
@@ -308,6 +380,8 @@ class Store:
         self._rows: list[dict] | None = None  # every row on disk, in the order read and written
 
     def read_rows(self) -> list[dict]:
+        import pyarrow.parquet as pq
+
         if self._rows is None:
             rows = []
             files = ([self.out / RESULTS] if (self.out / RESULTS).exists() else []) + sorted(self.parts.glob("*.parquet"))
@@ -353,15 +427,19 @@ class Store:
 
 
 def _parquet_bytes(rows: list[dict]) -> bytes:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     sink = io.BytesIO()
     pq.write_table(pa.Table.from_pylist(rows, schema=schema()), sink)
     return sink.getvalue()
 
 
 # ------------------------------------------------------------------------------------ Ray
-WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MUJOCO_GL": "disable"}
 """Every worker single-threaded: a worker is one CPU's share (num_cpus=1), and a BLAS thread pool
-in each would oversubscribe the cores."""
+in each would oversubscribe the cores. Workers render nothing (the figures are the driver's): with
+MuJoCo's GL backends off, ``import mujoco`` does not load GLFW (60 of the worker's 250 ms of imports)."""
 
 QUIET_RAY_ENV = {
     "RAY_enable_metrics_collection": "0",       # no metrics export from workers, raylet and GCS
@@ -422,23 +500,89 @@ def start_ray(address: str | None, workers: int | None):
 
 CHUNK = 8
 """Runs in a chunk at the most (one task: one plan's runs, one after the other)."""
+GUIDED = 3
+"""A chunk is at most 1/GUIDED of a worker's share of the runs not yet handed out."""
+AHEAD = 2
+"""Chunks handed to Ray per worker at a time: one running, the next queued (no worker waits for
+the driver between two chunks)."""
 
 
-def _chunks(todo: list[Run], workers: int) -> list[list[Run]]:
-    """The runs of each plan in chunks, in the sweep's order: CHUNK runs, fewer toward the end (a
-    chunk is about a third of a worker's share of what is left, guided self-scheduling), so that the
-    last chunks are short and the workers finish together."""
+def chunk_size(left: int, workers: int) -> int:
+    """Runs in the next chunk when ``left`` runs are not handed out yet (guided self-scheduling:
+    CHUNK runs, fewer toward the end, so that the last chunks are short and the workers finish
+    together)."""
+    return max(1, min(CHUNK, math.ceil(left / (GUIDED * max(1, workers)))))
+
+
+def _groups(todo: list[Run]) -> list[list[Run]]:
+    """The runs of each plan, plans in the sweep's order of their first run."""
     groups: dict = {}
     for r in todo:
         groups.setdefault(r.plan_key, []).append(r)
-    out, left = [], len(todo)
-    for g in groups.values():
-        i = 0
-        while i < len(g):
-            size = min(len(g) - i, max(1, min(CHUNK, math.ceil(left / (3 * max(1, workers))))))
-            out.append(g[i:i + size])
-            i += size
-            left -= size
+    return list(groups.values())
+
+
+class _Feeder:
+    """What to hand to Ray next, in the sweep's order: plan tasks a few ahead (``workers`` more
+    plans than the ones whose runs are being handed out: a worker that has no chunk makes the next
+    plan meanwhile), and chunks of runs whose plan is made, keeping AHEAD chunks per worker with Ray.
+
+    Chunks are made when they are handed out, each sized by what is left then (:func:`chunk_size`),
+    and only for plans that are made (``made``), in the sweep's order. Ray queues tasks with
+    different arguments (another plan) apart and serves those queues in no set order, and a chunk
+    handed out before its plan is made holds a place that a chunk of a plan made meanwhile could
+    have: so chunks made all at the start do not run in the order they were sized in (a chunk of 8
+    could be the last to run: 0.4 s of idle tail with 2 workers, bench/README.md), and a worker
+    that has made a plan waits for another's."""
+
+    def __init__(self, todo: list[Run], workers: int):
+        self.groups = _groups(todo)
+        self.workers = max(1, int(workers))
+        self.left = len(todo)
+        self.pos = [0] * len(self.groups)  # each plan's next run
+        self.planned = 0                   # plans handed out so far (groups[:planned])
+        self.open: list[int] = []          # planned groups with runs left to hand out, in order
+
+    def plans(self) -> list[list[Run]]:
+        """The groups whose plan task is due now."""
+        out = []
+        while self.planned < len(self.groups) and len(self.open) <= self.workers:
+            out.append(self.groups[self.planned])
+            self.open.append(self.planned)
+            self.planned += 1
+        return out
+
+    def chunk(self, in_flight: int, made) -> list[Run] | None:
+        """The next chunk (runs of the first open plan whose key is in ``made``), or None when AHEAD
+        chunks per worker are out already or no made plan has runs left."""
+        if in_flight >= AHEAD * self.workers:
+            return None
+        i = next((i for i in self.open if self.groups[i][0].plan_key in made), None)
+        if i is None:
+            return None
+        g = self.groups[i]
+        size = min(len(g) - self.pos[i], chunk_size(self.left, self.workers))
+        out = g[self.pos[i]:self.pos[i] + size]
+        self.pos[i] += size
+        self.left -= size
+        if self.pos[i] == len(g):
+            self.open.remove(i)
+        return out
+
+    def closed(self, plan_key: str) -> bool:
+        """Every run of this plan handed out."""
+        return all(self.groups[i][0].plan_key != plan_key for i in self.open)
+
+
+def _chunks(todo: list[Run], workers: int) -> list[list[Run]]:
+    """Every chunk :class:`_Feeder` hands out, in order, when every plan is made as soon as it is
+    due and every chunk is taken as soon as it is handed out."""
+    feeder, out = _Feeder(todo, workers), []
+    made = set()
+    while feeder.plans() or feeder.open:
+        made.update(feeder.groups[i][0].plan_key for i in feeder.open)
+        while (c := feeder.chunk(0, made)) is not None:
+            out.append(c)
     return out
 
 
@@ -458,47 +602,69 @@ def execute(sweep: Sweep, todo: list[Run], store: Store, wanted: dict, address=N
     """Run ``todo`` on Ray, each finished chunk into the store. Returns the runs done.
 
     Each plan is one task (:func:`make_plan`) and its result an argument of the chunks of its runs
-    (Ray runs a chunk once its plan is in the object store), submitted plan by plan, so that plans
-    and replays of earlier plans run side by side and rows come in from the start."""
+    (Ray runs a chunk once its plan is in the object store). :class:`_Feeder` says what to submit
+    when: plans a few ahead, and chunks as the workers take them, so that plans and replays of
+    earlier plans run side by side, rows come in from the start and the last chunks are the short ones."""
     ray = start_ray(address, workers)
     try:
         n_workers = int(ray.cluster_resources().get("CPU", 1))
         options = dict(num_cpus=1, max_retries=1, retry_exceptions=False, enable_task_events=False)
         plan_task = ray.remote(**options)(make_plan)
         chunk_task = ray.remote(**options)(run_chunk)
-        refs, plan = {}, None
-        for c in _chunks(todo, n_workers):
-            if plan is None or plan[0] != c[0].plan_key:
-                # the driver holds a plan only while it submits its chunks; they hold it after
-                plan = (c[0].plan_key, plan_task.remote(asdict(c[0]), sweep.robot))
-            refs[chunk_task.remote([asdict(r) for r in c], sweep.robot, plan[1])] = c
-        plan = None
+        feeder = _Feeder(todo, n_workers)
+        plans, refs = {}, {}  # plan key -> plan (the driver holds it while it hands out its runs); chunk -> runs
+        making, made = {}, set()  # plan tasks not finished (ref -> key); keys of the finished
+
+        def submit_plans() -> int:
+            n = 0
+            for g in feeder.plans():
+                ref = plan_task.remote(asdict(g[0]), sweep.robot)
+                plans[g[0].plan_key], making[ref] = ref, g[0].plan_key
+                n += 1
+            return n
+
+        # every worker busy from the start: a plan each, else a warm-up (imports, robot)
+        warm_task = ray.remote(**options)(warm)
+        warm_ups = [warm_task.remote(sweep.robot) for _ in range(min(n_workers, len(todo)) - submit_plans())]
+
+        def feed():
+            while (c := feeder.chunk(len(refs), made)) is not None:
+                key = c[0].plan_key
+                refs[chunk_task.remote([asdict(r) for r in c], sweep.robot, plans[key])] = c
+                if feeder.closed(key):  # its plan's last chunk: the next plan is due
+                    del plans[key]
+                    submit_plans()
+
         done = failed = 0
         t0 = time.perf_counter()
-        pending = list(refs)
-        while pending:
-            ready, pending = ray.wait(pending, num_returns=1, timeout=1.0)
-            if ready and pending:  # others that finished meanwhile go into the same part
-                more, pending = ray.wait(pending, num_returns=len(pending), timeout=0)
+        while refs or making:
+            ready, _ = ray.wait(list(refs) + list(making), num_returns=1, timeout=1.0)
+            if ready and len(refs) + len(making) > 1:  # others that finished meanwhile go into the same part
+                rest = [r for r in list(refs) + list(making) if r not in ready]
+                more, _ = ray.wait(rest, num_returns=len(rest), timeout=0)
                 ready += more
+            for ref in [r for r in ready if r in making]:  # a plan made (or failed: its chunks say so)
+                made.add(making.pop(ref))
+            finished = {r: refs.pop(r) for r in ready if r in refs}
+            feed()  # the workers' next chunks before the driver reads or writes anything
             rows = []
-            for ref in ready:
+            for ref, chunk in finished.items():
                 try:
                     rows += ray.get(ref)
                 except ray.exceptions.RayError as exc:
                     crashed = isinstance(exc, (ray.exceptions.WorkerCrashedError, ray.exceptions.LocalRayletDiedError))
-                    rows += _crashed_rows(refs[ref], exc, crashed)
-                del refs[ref]
+                    rows += _crashed_rows(chunk, exc, crashed)
             if rows:
                 store.write_part(rows)
                 done += len(rows)
                 failed += sum(r["status"] != "ok" for r in rows)
-            if ready and store.due():
+            if finished and store.due():
                 store.consolidate(wanted)
             if progress:
                 elapsed = time.perf_counter() - t0
                 eta = elapsed / done * (len(todo) - done) if done else float("nan")
                 progress(done, len(todo), failed, eta)
+        del warm_ups  # done long ago (they hold nothing)
         return done
     finally:
         ray.shutdown()
@@ -515,7 +681,10 @@ def run_sweep(sweep: Sweep, out, address: str | None = None, workers: int | None
     if address is not None and workers is not None:
         raise SpecError("--workers is for the local instance; a cluster has the workers it has (drop --workers)")
 
-    load_robot(sweep.robot)  # a bad robot file is one line now, not an error in every run
+    robot = load_robot(sweep.robot)  # a bad robot file is one line now, not an error in every run
+    if "standing" in sweep.modes and not robot.floating:
+        raise SpecError(f"{sweep.path}: [sweep] modes has 'standing' but robot {robot.name} has a fixed base "
+                        "(no standing replay); remove 'standing' from modes")
     out.mkdir(exist_ok=True)
     runs = sweep.runs()
     wanted = {r.run_id: r.index for r in runs}
@@ -538,6 +707,8 @@ def run_sweep(sweep: Sweep, out, address: str | None = None, workers: int | None
 
 def load_results(out) -> list[dict]:
     """The rows of ``DIR/results.parquet``."""
+    import pyarrow.parquet as pq
+
     return pq.read_table(Path(out) / RESULTS).to_pylist()
 
 

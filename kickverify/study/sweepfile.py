@@ -25,7 +25,9 @@ Variables (``[grid]`` and ``[random]``): ``spec.<KickSpec field>``; ``robot.roto
 ``error.ball_x``, ``error.ball_y`` (m), ``error.timing`` (s), ``error.torque_scale``
 (:mod:`kickverify.study.perturb` says what each does).
 
-Runs: every grid point × every sample × every kick × every replay mode, one replay each. Sample
+Runs: every grid point × every sample × every kick × every replay mode, one replay each (but a
+whole-body kick, ``standing``, is replayed in standing mode only: its runs in the other modes are
+not made, as in the report; a sweep with such a kick and no standing mode is an error). Sample
 ``k`` draws each random variable from its own generator seeded by (seed, k, the variable's name),
 so every grid point sees the same draws (common random numbers: differences between grid points
 are not sampling noise) and adding a variable changes no other's draws. A run's id is a hash of
@@ -50,7 +52,7 @@ import numpy as np
 from kickverify.io import read_toml
 from kickverify.errors import SpecError
 from kickverify.spec import KickSpec, load_spec
-from kickverify.study.compare import check_kicks
+from kickverify.study.compare import STANDING, check_kicks
 from kickverify.study.perturb import ERROR_DEFAULTS, ROBOT_DEFAULTS
 
 
@@ -62,6 +64,9 @@ VARIABLES = tuple([f"spec.{f}" for f in SPEC_FIELDS] + [f"robot.{k}" for k in RO
 POSITIVE = ("robot.rotor_inertia_scale", "robot.link_mass_scale", "robot.turf_deceleration", "error.torque_scale")
 DISTRIBUTIONS = ("uniform", "normal")
 MAX_RUNS = 1_000_000
+WHOLE_BODY = {STANDING: ("standing",)}
+"""Kicks planned for the whole robot on its support foot, and the replay modes that can replay them
+(study.compare.run_chain: a whole-body plan on one foot replays standing only)."""
 
 
 @dataclass(frozen=True)
@@ -127,13 +132,18 @@ class Sweep:
                     plan_key = _hash(dict(robot=self.robot, spec=spec, kick=kick,
                                           rotor=robot["rotor_inertia_scale"], links=robot["link_mass_scale"],
                                           turf=robot["turf_deceleration"] if kick == "distance" else None))
-                    for mode in self.modes:
+                    for mode in self.modes_of(kick):
                         rid = _hash(dict(robot=self.robot, spec=spec, params=robot, error=error, kick=kick, mode=mode,
                                          seed=self.seed if self.random else None, sample=s if self.random else None))
                         out.append(Run(run_id=rid, plan_key=plan_key, index=len(out), point=p, sample=s, kick=kick,
                                        mode=mode, spec=spec, robot=robot, error=error, values=values,
                                        invalid=invalid))
         return out
+
+    def modes_of(self, kick: str) -> tuple:
+        """The replay modes of ``kick``'s runs: a whole-body kick (:data:`WHOLE_BODY`) replays in
+        standing mode only, as in the report; every other kick in every mode of the sweep."""
+        return tuple(m for m in self.modes if kick not in WHOLE_BODY or m in WHOLE_BODY[kick])
 
     def resolve(self, values: dict, check: bool = True) -> tuple[dict, dict, dict]:
         """(effective spec fields, robot parameters, errors) for one set of variable values."""
@@ -263,6 +273,11 @@ def load_sweep(path) -> Sweep:
         kicks, modes = check_kicks(names("kicks", ["analytic"]), names("modes", ["fixed-trunk"]))
     except SpecError as exc:
         raise SpecError(f"{path}: [sweep] {exc}") from None
+    for k in kicks:
+        if k in WHOLE_BODY and not set(modes) & set(WHOLE_BODY[k]):
+            raise SpecError(f"{path}: [sweep] kick {k!r} is a whole-body plan that replays in "
+                            f"{' or '.join(WHOLE_BODY[k])} mode only, and modes = {list(modes)} has none; "
+                            f"add {WHOLE_BODY[k][0]!r} to modes")
     samples = head.get("samples", 1)
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
         raise SpecError(f"{path}: [sweep] samples = {samples!r}: give an integer >= 1")
@@ -290,7 +305,7 @@ def load_sweep(path) -> Sweep:
         raise SpecError(f"{path}: [sweep] samples = {samples} but nothing is random; add a [random] table or set samples = 1")
     sweep = Sweep(path=path, name=str(head.get("name", path.stem)), robot=robot, base_spec=base, kicks=kicks,
                   modes=modes, samples=samples, seed=seed, grid=grid, random=rand)
-    n = len(sweep.points()) * samples * len(kicks) * len(modes)
+    n = len(sweep.points()) * samples * sum(len(sweep.modes_of(k)) for k in kicks)
     if n > MAX_RUNS:
         raise SpecError(f"{path}: {n} runs is more than {MAX_RUNS}; split the sweep")
     for name, values in grid.items():
