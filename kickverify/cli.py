@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from kickverify.errors import KickverifyError
@@ -172,7 +173,7 @@ def cmd_analytic(args) -> int:
 
 
 def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS, solver="ipopt", compiled=None,
-                  mode="fixed-trunk", envelope_margin=None) -> dict:
+                  mode="fixed-trunk", envelope_margin=None, plane="auto") -> dict:
     """The OCP (best of its starts), the analytic kick of the same spec, their audits and the gap
     (analytic/optimal): both kicks through the study's chain (study.compare.run_chain, no replay;
     the optimum is made first and must be, the analytic kick may fail with its reason)."""
@@ -180,7 +181,8 @@ def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS, s
 
     chain = compare.run_chain(robot, spec, kicks=(objective, "analytic"), modes=(), required=(objective,),
                               solve_options=dict(knots=knots, progress=progress, starts=starts, solver=solver,
-                                                 compiled=compiled, mode=mode, envelope_margin=envelope_margin))
+                                                 compiled=compiled, mode=mode, envelope_margin=envelope_margin,
+                                                 plane=plane))
     sol, opt_audit = chain.solutions[objective], chain.audits[objective]
     # the numeric impact check models the fixed-trunk leg; a standing optimum has its contact figures
     opt_imp = chain.impacts.get(objective) if mode == "fixed-trunk" else None
@@ -191,7 +193,10 @@ def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS, s
                t_kick=sol.t_kick, max_torque_over_envelope=opt_audit.max_usage, feasible=opt_audit.feasible,
                failed_checks=[c.name for c in opt_audit.failed()],
                ball_exit_speed_numeric=opt_imp.ball_exit_speed if opt_imp is not None else None,
-               starts=sol.starts, starts_agreed=sum(bool(s["agreed"]) for s in sol.starts), mode=mode)
+               starts=sol.starts, starts_agreed=sum(bool(s["agreed"]) for s in sol.starts), mode=mode,
+               kick_direction_deg=spec.kick_direction_deg,
+               launch_direction_deg=math.degrees(math.atan2(sol.launch_velocity[1], sol.launch_velocity[0])),
+               plane="sagittal" if sol.trajectory.parameters.get("sagittal", True) else "3d")
     if mode == "standing":
         from kickverify.ocp.standing import contact_figures
 
@@ -249,6 +254,31 @@ def print_solve(s: dict) -> None:
     starts = ", ".join(f"{r['start']} {'%.4f' % r['figure'] if r['figure'] is not None else 'failed'}"
                        for r in s["starts"])
     print(f"  starts: {starts}; {s['starts_agreed']} of {len(s['starts'])} agree within 0.5 % of the best")
+    gap = s.get("ball_gap_before_impact_m")
+    if gap is not None and math.isfinite(gap) and gap < 0:
+        print(f"  WARNING: the kicking foot passes {-gap * 1000:.0f} mm through the ball before the impact (the OCP "
+              "places the ball at the impact only): the replay will meet the ball earlier than planned")
+    if s.get("plane") == "3d" or s.get("kick_direction_deg"):
+        print(f"  3-D kick aimed at {s['kick_direction_deg']:+.1f} deg: the ball leaves at {s['launch_direction_deg']:+.2f} deg")
+
+
+def _kicking_leg(robot, spec, leg: str, quiet: bool = False):
+    """The robot kicking with the leg ``--leg`` asks for: ``robot`` (the robot file's), ``other``
+    (RobotModel.mirrored_kick) or ``auto`` (the other leg for a kick aimed to the kicking foot's
+    outside, task.scenario.kicks_outward), saying so on stderr when it switches."""
+    from kickverify.errors import SpecError
+    from kickverify.task.scenario import kicks_outward
+
+    if leg == "robot" or (leg == "auto" and not kicks_outward(robot, spec)):
+        return robot
+    try:
+        other = robot.mirrored_kick()
+    except ValueError as exc:
+        raise SpecError(f"{exc}; kick with the robot file's leg (--leg robot)") from None
+    if leg == "auto" and not quiet:
+        print(f"kicking with {other.kick.foot} (--leg auto): a kick at {spec.kick_direction_deg:+g} deg is to the "
+              f"outside of {robot.kick.foot}, which would have to pass the support foot", file=sys.stderr)
+    return other
 
 
 def cmd_solve(args) -> int:
@@ -266,7 +296,8 @@ def cmd_solve(args) -> int:
     robot = load_robot(args.robot)
     from kickverify.spec import load_spec
 
-    spec = load_spec(args.spec)
+    spec = load_spec(args.spec).with_overrides(kick_direction_deg=args.direction)
+    robot = _kicking_leg(robot, spec, args.leg, quiet=args.json)
     progress = (lambda m: print(m, file=sys.stderr, flush=True)) if sys.stderr.isatty() and not args.json else None
     starts = tuple(x.strip() for x in args.starts.split(",") if x.strip())
     bad = [x for x in starts if x not in STARTS]
@@ -276,7 +307,7 @@ def cmd_solve(args) -> int:
         raise SpecError(f"--starts {args.starts!r}: give a comma-separated list of {', '.join(STARTS)}")
     summary, sol = solve_summary(robot, spec, args.objective, args.knots, progress, starts, solver=args.solver,
                                  compiled=True if args.compiled else None, mode=args.mode,
-                                 envelope_margin=args.envelope_margin)
+                                 envelope_margin=args.envelope_margin, plane=args.plane)
     if args.out:
         sol.trajectory.save(args.out)
     if args.json:
@@ -533,6 +564,16 @@ def build_parser() -> argparse.ArgumentParser:
     sol.add_argument("--envelope-margin", type=float, default=None,
                      help="fraction of each actuator's torque-speed envelope the plan may use (default 1: all of it, "
                           "the upper bound; e.g. 0.7 leaves head-room for a tracking controller)")
+    sol.add_argument("--direction", type=float, default=None, metavar="DEG",
+                     help="kick direction, deg from straight ahead, positive to the left, -45 to 45 "
+                          "(spec kick_direction_deg; not 0: the 3-D kick)")
+    sol.add_argument("--plane", default="auto", choices=["auto", "sagittal", "3d"],
+                     help="joints the fixed-trunk kick moves: auto (sagittal unless the ball lies beyond the toe's "
+                          "edge or the kick is aimed elsewhere), sagittal, or 3d (every leg joint, the ball sent along "
+                          "the kick direction, the foot kept off the support foot)")
+    sol.add_argument("--leg", default="auto", choices=["auto", "robot", "other"],
+                     help="kicking leg: the robot file's (robot), its mirror (other), or auto: the other leg for a "
+                          "kick aimed to the outside of the robot file's kicking foot")
     sol.add_argument("--out", default=None, help="write the optimal KickTrajectory (.npz)")
     sol.add_argument("--json", action="store_true", help="machine-readable output")
     sol.set_defaults(func=cmd_solve)

@@ -16,6 +16,8 @@ from kickverify.io import read_toml
 
 
 
+DIRECTION_MAX_DEG = 45.0
+"""deg; the largest kick direction either side of straight ahead (the OP2X's hip yaw reaches 45.8 deg)."""
 RATE_MIN_HZ = 100.0
 """Hz; below this the 1 kHz replay would interpolate a kick from too few samples."""
 RATE_MAX_HZ = 10000.0
@@ -40,6 +42,7 @@ class KickSpec:
     target_speed: float | None = None  #: m/s, foot speed the min-time OCP must reach
     restitution: float = 0.8         #: foot-ball coefficient of restitution (ball-speed figure)
     rate_hz: float = 1000.0          #: sample rate of the trajectory
+    kick_direction_deg: float = 0.0  #: where the ball is sent, deg from the robot's forward axis, positive to the left
 
     def __post_init__(self):
         for f in fields(self):
@@ -69,6 +72,10 @@ class KickSpec:
             raise SpecError(f"envelope_fraction = {self.envelope_fraction:g} must lie strictly between 0 and 1")
         if not 0.0 <= self.restitution <= 1.0:
             raise SpecError(f"restitution = {self.restitution:g} must lie in [0, 1]")
+        if not -DIRECTION_MAX_DEG <= self.kick_direction_deg <= DIRECTION_MAX_DEG:
+            raise SpecError(f"kick_direction_deg = {self.kick_direction_deg:g} is outside -{DIRECTION_MAX_DEG:g} to "
+                            f"{DIRECTION_MAX_DEG:g} deg; give a direction in that range (the lateral side-foot kick at "
+                            "+-90 deg is not built yet)")
         if self.theta_ext is not None and self.t_ext is not None:
             raise SpecError("both theta_ext and t_ext are set; give the continue phase by angle or by time")
 

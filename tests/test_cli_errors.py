@@ -21,6 +21,7 @@ def files(tmp):
     (tmp / "robot_malformed.toml").write_text("[robot]\nname = 'x'\ndescription = ")
     (tmp / "a_file").write_text("x")
     (tmp / "fast_rate.toml").write_text("[kick]\nrate_hz = 1e7\n")
+    (tmp / "aimed.toml").write_text("[kick]\nkick_direction_deg = 20\n")
 
 
 CASES = [
@@ -52,6 +53,12 @@ CASES = [
     (["solve", "--objective", "min-time", "--out", "{tmp}/o.npz"], "o.npz"),
     (["solve", "--spec", "{tmp}/far.toml", "--out", "{tmp}/o.npz"], "o.npz"),
     (["solve", "--spec", "{tmp}/zero_torque.toml", "--out", "{tmp}/o.npz"], "o.npz"),
+    (["solve", "--direction", "90", "--out", "{tmp}/o.npz"], "o.npz"),
+    (["solve", "--direction", "20", "--mode", "standing", "--out", "{tmp}/o.npz"], "o.npz"),
+    (["solve", "--direction", "20", "--solver", "fatrop", "--out", "{tmp}/o.npz"], "o.npz"),
+    (["solve", "--direction", "20", "--plane", "sagittal", "--out", "{tmp}/o.npz"], "o.npz"),
+    (["analytic", "--spec", "{tmp}/aimed.toml", "--out", "{tmp}/o.npz"], "o.npz"),
+    (["analytic", "--design", "improved", "--spec", "{tmp}/aimed.toml", "--out", "{tmp}/o.npz"], "o.npz"),
     (["replay", "{tmp}/missing.npz"], None),
     (["replay", "{tmp}/garbage.npz"], None),
     (["replay", "{tmp}/garbage.npz", "--mode", "flying"], None),

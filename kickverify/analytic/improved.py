@@ -821,6 +821,9 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) 
     from kickverify.task.impact import impact_figures
 
     spec = spec or KickSpec()
+    from kickverify.analytic.joint import refuse_directed
+
+    refuse_directed(spec, "improved")
     if impact not in IMPACT_CRITERIA:
         raise SpecError(f"impact criterion {impact!r}: use one of {', '.join(IMPACT_CRITERIA)}")
     ignored = tuple(n for n in _PAPER_ONLY if getattr(spec, n) not in (None, 0.0))

@@ -651,12 +651,27 @@ def circle_within_reach(robot, spec: KickSpec | None = None) -> tuple[bool, str]
                   f"and joint limits for theta_l in [{lo:.4f}, {hi:.4f}] rad")
 
 
+def refuse_directed(spec: KickSpec, design: str) -> None:
+    """SpecError for a kick aimed away from straight ahead: the closed-form designs kick along +x.
+
+    Turning the kick by the hip yaw is not enough on a robot like the OP2X: its soles stand 1.5 mm
+    apart, so a kicking foot turned in the stance, or while it passes the support foot low in the
+    swing, goes through the support foot (an inward turn with its toe, an outward one with its
+    heel); a directed closed form needs a phase that moves the foot clear first."""
+    psi = float(getattr(spec, "kick_direction_deg", 0.0))
+    if abs(psi) > 1e-9:
+        raise SpecError(f"kick_direction_deg = {psi:g}: the {design} design kicks straight ahead only (a foot turned "
+                        "by the hip yaw would pass through the support foot); for a directed kick solve the 3-D "
+                        "optimum: kickverify solve --direction DEG")
+
+
 def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:
     """The analytic kick of ``spec`` on ``robot`` as a KickTrajectory (plus plan and figures).
 
     SpecError (one line) if the spec is invalid or the paper's design cannot be built on the robot:
     :func:`circle_within_reach` names the reach or joint limit, the swing angle and the fix."""
     spec = spec or KickSpec()
+    refuse_directed(spec, "paper")
     setup = _fitted_setup(robot, spec)
     plan = setup.plan
     traj = _joint_trajectory(robot, setup.leg, setup.kin, plan, spec, setup.sole_target, setup.length)

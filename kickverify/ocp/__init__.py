@@ -23,7 +23,7 @@ def figure_of(solution, objective) -> float:
 
 def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, progress=None, warm=None,
           starts=STARTS, known=None, solver="ipopt", compiled=None, mode="fixed-trunk", envelope_margin=None,
-          ball=None, reuse=False):
+          ball=None, reuse=False, plane="auto"):
     """Solve the kick OCP (see :mod:`kickverify.ocp.problem`) from several starts and keep the best.
 
     ``starts``: names from :data:`STARTS`, tried in that order; each is solved to convergence
@@ -44,7 +44,11 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
     for the feedback of a controller that tracks it). ``ball``: a BallParams other than the spec's
     (another turf: the distance objective's roll-out), None for the spec's. ``reuse``: return the
     optimum a call with the same inputs stored (:mod:`kickverify.ocp.optima`: keyed by the problem,
-    the options and the code; ``stats.cache_hit`` says so), and store this one.
+    the options and the code; ``stats.cache_hit`` says so), and store this one. ``plane``: the
+    joints the fixed-trunk kick may move, ``"auto"`` (the sagittal ones unless the ball lies
+    beyond the striking edge or the spec aims the kick away from straight ahead), ``"sagittal"`` or
+    ``"3d"`` (every leg joint, the ball sent along the kick direction, the feet kept apart); for
+    a directed kick the analytic start is the straight paper kick with its hip yaw turned (a guess).
 
     Returns the best :class:`~kickverify.ocp.problem.OcpSolution`; its ``starts`` lists every
     start as dict(start, status, figure, iterations, solve_time_s, agreed). Raises
@@ -66,6 +70,12 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
         if solver != "ipopt":
             raise SpecError("the standing OCP is solved with IPOPT only: use --solver ipopt")
         refine = dict(problem_class=standing.StandingKickOCP, max_knots=standing.MAX_KNOTS)
+    from kickverify.ocp.problem import PLANES
+
+    if plane not in PLANES:
+        raise SpecError(f"plane {plane!r}: use one of {', '.join(PLANES)}")
+    if plane != "auto":
+        refine["sagittal"] = plane == "sagittal"
     if envelope_margin is not None:
         refine["envelope_margin"] = envelope_margin
     if ball is not None:
@@ -85,9 +95,12 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
                 plan.append((name, lambda t=known[name]: t))
             elif name == "analytic":
                 def make(robot=robot, spec=spec):
+                    from dataclasses import replace
+
                     from kickverify.analytic import generate
 
-                    return generate(robot, spec).trajectory
+                    # a directed kick starts from the straight one (the problem turns its hip yaw)
+                    return generate(robot, replace(spec, kick_direction_deg=0.0)).trajectory
                 plan.append(("analytic", make))
             elif name == "rest":
                 plan.append(("rest", lambda: None))
@@ -96,7 +109,7 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
                     best_foot = solve(robot, spec, "foot-speed", knots=knots, progress=progress,
                                       starts=tuple(s for s in starts if s != "foot-speed") or ("rest",),
                                       solver=solver, compiled=compiled, mode=mode, envelope_margin=envelope_margin,
-                                      ball=ball)
+                                      ball=ball, plane=plane)
                     return best_foot.trajectory
                 plan.append(("foot-speed", make_foot))
     records, solutions = [], []
@@ -111,7 +124,7 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
         problems[knots] = cls(robot, spec, objective, knots=knots, solver=solver, compiled=compiled, **options)
         call = dict(knots=knots, starts=list(starts), warm_start=bool(warm_start), warm=optima.trajectory_digest(warm),
                     known={k: optima.trajectory_digest(v) for k, v in sorted((known or {}).items())},
-                    solver=solver, compiled=bool(compiled), mode=mode, max_knots=refine.get("max_knots"))
+                    solver=solver, compiled=bool(compiled), mode=mode, max_knots=refine.get("max_knots"), plane=plane)
         store_key = optima.key(problems[knots].cache_key(), call)
         hit = optima.load(store_key)
         if hit is not None:

@@ -24,7 +24,15 @@ constraints, solver, checks.
   contact point on the ball's surface in the sagittal plane, moving into the ball; no braking
   along the kick during the contact; a follow-through of L θ_ext after it (the continue phase);
   the contact frame above the floor and the sole FOOT_CLEARANCE above it away from the rest
-  poses; sagittal kicks (default) hold the out-of-plane joints at the stance. The durations carry
+  poses; sagittal kicks (default) hold the out-of-plane joints at the stance. 3-D kicks (a kick
+  direction ψ ≠ 0, a ball beyond the striking edge, or ``sagittal=False``) move every leg joint
+  and add: the aim, n·d⊥ = 0 and v_c·d⊥ = 0 at the impact (the ball leaves horizontally along d
+  and the foot does not slide across it, which friction in the replay would turn into a sideways
+  launch; not for a ball beyond the edge kicked straight, whose corner hit sends it sideways); the feet apart, every
+  corner of the kicking foot's box on its side of the vertical plane between the feet in the
+  stance (FEET_MARGIN) and above the floor; the ball where it lies, outside the foot's box grown
+  by the ball's radius (a smooth box, exponent SUPERELLIPSE) at the knots and interval midpoints
+  until BALL_FREE_KNOTS before the impact. The durations carry
   a small price (TIME_PRICE) so that they do not drift where the objective is flat.
 - **Objectives**: ``foot-speed`` (max contact-point velocity along the kick direction at impact:
   the paper's goal), ``ball-speed`` (max ball exit speed from the leg's effective mass at the
@@ -70,6 +78,10 @@ REFINE_TOL = 0.01           #: relative interval defect above which the knots ar
 MAX_KNOTS = 400             #: most collocation intervals (memory: ~1 GB at 400)
 DISTANCE_SCALE = 2.0        #: m; the distance objective in units of a typical kick's (IPOPT scaling)
 A_BIG = 1e3                 #: rad/s², bound on the joint accelerations (numerical, never active)
+FEET_MARGIN = 0.0005        #: m, the kicking foot's box from the plane between the feet in the stance (3-D kicks)
+BALL_FREE_KNOTS = 1         #: 3-D kicks keep the ball outside the foot at the knots up to this many before the impact
+SUPERELLIPSE = 8            #: exponent of the smooth box (foot box grown by the ball's radius) the ball stays outside
+PLANES = ("auto", "sagittal", "3d")  #: the OCP's joints: auto (sagittal unless the ball or the aim needs more)
 SOLVERS = ("ipopt", "fatrop")  #: NLP solvers (kickverify.ocp.fatrop: the stage form for Fatrop)
 #: Fatrop's options: its monotone barrier from mu 1e-3 (1e-1, its default, drives mu to 1e-9 long
 #: before the kick converges, then crawls) and exact rank decisions in its Riccati recursion
@@ -109,6 +121,8 @@ class SolverStats:
     solver: str = "ipopt"             #: the NLP solver (SOLVERS)
     compiled: bool = False            #: the NLP's functions came from the compile cache
     cache_hit: bool = False           #: ... and were found there (nothing was built)
+    ball_gap_before_impact_m: float = float("nan")  #: m, nearest the kicking foot's box came to the ball's
+    #: surface before the impact (1 kHz, up to 5 ms before it; < 0: it went through the ball first)
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -170,11 +184,23 @@ class KickOCP:
         self.A_BIG = A_BIG
         self.cache_info = None        #: kickverify.ocp.cache.CacheInfo of the last build (compiled only)
         self.t_impact_bounds = t_bounds
-        # sagittal (default when the striking edge reaches the ball): the out-of-plane joints hold
-        # the stance; a ball beyond the edge's end needs them
+        # sagittal (default when the striking edge reaches the ball and the kick goes straight
+        # ahead): the out-of-plane joints hold the stance; a ball beyond the edge's end needs them,
+        # and so does a kick aimed elsewhere. sagittal=False asked for: the 3-D kick, aimed at d.
+        sc = self.scenario
         if sagittal is None:
-            sagittal = not self.scenario.needs_out_of_plane()
+            sagittal = not (sc.needs_out_of_plane() or sc.directed)
+            self.aim = sc.directed
+        else:
+            self.aim = not sagittal
+        if sagittal and sc.directed:
+            raise SpecError(f"kick_direction_deg = {sc.direction_deg:g} needs the hip yaw and roll: solve the 3-D OCP "
+                            "(--plane 3d or auto), not the sagittal one")
+        if not sagittal and solver == "fatrop":
+            raise SpecError("Fatrop's stage form covers the sagittal kick only: use --solver ipopt for a 3-D kick "
+                            "(a kick direction or --plane 3d)")
         self.sagittal = sagittal
+        self.feet_apart = not sagittal  #: a 3-D kick keeps its foot out of the support foot's box
         self.frozen = self._frozen_coordinates(sagittal)
         self.free = [i for i in range(self.leg.nq) if i not in self.frozen]
         self.shapes = dict(n=self.leg.nq, na=len(self.leg.actuators), stall=self.scenario.actuators.stall)
@@ -209,6 +235,7 @@ class KickOCP:
         return dict(model=h.hexdigest(), robot=self.robot.name, actuators=[repr(a) for a in leg.actuators],
                     frames=[leg.contact, leg.sole], spec=self.spec.to_dict(), objective=self.objective,
                     knots=[self.N1, self.Nc, self.N2], t_bounds=list(self.t_bounds), sagittal=self.sagittal,
+                    aim=self.aim, feet_apart=self.feet_apart,
                     frozen=list(self.frozen), solver=self.solver, envelope_margin=self.envelope_margin,
                     ball=repr(self.scenario.ball),
                     problem=f"{type(self).__module__}.{type(self).__qualname__}",  # a derived problem is another NLP
@@ -328,7 +355,7 @@ class KickOCP:
             closest = min(closest, float(np.linalg.norm(p - c)) - r)
         # grid resolution: the toe moves at most (reach) x (angle step) between neighbours
         step = reach * max(float(np.diff(g).max()) for g in grids if len(g) > 1)
-        if sc.needs_out_of_plane():
+        if sc.needs_out_of_plane() or not self.sagittal:
             gap = float(np.linalg.norm(c - hip)) - r
             if gap > math.hypot(reach, sc.half_width) + step:
                 raise InfeasibleKickError(
@@ -387,6 +414,9 @@ class KickOCP:
 
         Q, V, Aacc = full(Qf, leg.q_stance), full(Vf, np.zeros(n)), full(Af, np.zeros(n))
         U = ca.SX.sym("u", na, N + 1)
+        plane = self.stance_plane() if self.feet_apart else None  # (n, c): n·x = c between the feet
+        lo_f, hi_f = sc.kick_foot.min(axis=0), sc.kick_foot.max(axis=0)
+        box_mid, box_reach = (lo_f + hi_f) / 2, (hi_f - lo_f) / 2 + spec.ball_radius  # foot box grown by r_b
         g, lbg, ubg = [], [], []
 
         def add(expr, lo, hi):
@@ -402,6 +432,18 @@ class KickOCP:
             J6 = jac(qt) @ C
             J = J6[:3, :] - ca.skew(r) @ J6[3:, :]  # v_p = v_toe + ω × r
             return p + r, J, R
+
+        def foot_rows(qt, ball):
+            """3-D kicks: the kicking foot's box on its own side of the plane between the feet, its
+            corners above the floor (a tilted foot), and (``ball``) the ball where it lies outside
+            the box grown by the ball's radius (a smooth box, exponent SUPERELLIPSE)."""
+            ps, R_s = place_sole(qt)
+            corners = ca.horzcat(*[ps + R_s @ ca.DM(c) for c in sc.kick_foot])  # (3, 8)
+            add(corners.T @ ca.DM(plane[:3]) - plane[3], FEET_MARGIN, ca.inf)
+            add(corners[2, :] - self.floor, -1e-9, ca.inf)
+            if ball:
+                rel_f = R_s.T @ (ca.DM(self.ball_centre) - ps) - ca.DM(box_mid)
+                add(ca.sum1((rel_f / ca.DM(box_reach)) ** SUPERELLIPSE), 1.0, ca.inf)
 
         tau_scale = np.maximum(np.abs(A.T) @ stall, 1.0)
         m = self.envelope_margin
@@ -419,6 +461,8 @@ class KickOCP:
             t_k = self._knot_time(k, T1, T2)
             ramp = ca.fmin(1.0, (ca.fmin(t_k, T1 + self.t_contact + T2 - t_k) / RAMP_TIME) ** 2)  # from rest
             add(ca.vertcat(p[2], ps[2] - FOOT_CLEARANCE * ramp) - self.floor, 0.0, ca.inf)
+            if self.feet_apart:
+                foot_rows(qt, ball=k <= self.N1 - BALL_FREE_KNOTS)
             self._knot_rows(add, k, qt)
         for k in range(N):
             h = self._knot_time(k + 1, T1, T2) - self._knot_time(k, T1, T2)
@@ -428,6 +472,9 @@ class KickOCP:
             w_mid = ca.DM(A) @ v_mid / no_load
             u_mid = (U[:, k] + U[:, k + 1]) / 2
             add(*act.casadi_rows(u_mid, w_mid, m))
+            if self.feet_apart and k < self.N1 - BALL_FREE_KNOTS:  # the same between the knots (q quadratic)
+                q_mid = (Q[:, k] + Q[:, k + 1]) / 2 + h * (V[:, k] - V[:, k + 1]) / 8
+                foot_rows(C @ q_mid, ball=True)
             add(Qf[:, k + 1] - Qf[:, k] - h / 2 * (Vf[:, k] + Vf[:, k + 1]), 0.0, 0.0)
             add(Vf[:, k + 1] - Vf[:, k] - h / 2 * (Af[:, k] + Af[:, k + 1]), 0.0, 0.0)
         # impact: the striking edge meets the ball's surface, the normal is the real one on the sphere
@@ -440,6 +487,10 @@ class KickOCP:
         if sc.contact_width > 0 or not self.sagittal:
             add(ca.dot(rel, R_i[:, 1]), 0.0, 0.0)                      # perpendicular to the edge
         normal = rel / spec.ball_radius
+        if self.aim:  # the ball leaves along the normal: horizontally along d; and the foot does not slide
+            # across it (friction would turn the launch towards a sideways foot velocity; the impact model has none)
+            add(ca.vertcat(ca.dot(normal, ca.DM(sc.lateral_direction)), ca.dot(v_c, ca.DM(sc.lateral_direction))),
+                0.0, 0.0)
         v_n = ca.dot(v_c, normal)
         add(v_n, 0.0, ca.inf)                                          # moving into the ball
         d = ca.DM(self.direction)
@@ -527,6 +578,9 @@ class KickOCP:
             times = self._knot_times(T1, max(T2, self.t_bounds[0]))
             interp = lambda Y: np.stack([np.interp(times, trajectory.t, Y[:, j]) for j in range(n)], axis=1)  # noqa: E731
             q, v, a, tau = (interp(Y) for Y in (trajectory.q, trajectory.v, trajectory.a, trajectory.tau))
+            aimed = float(trajectory.parameters.get("kick_direction_deg") or 0.0)
+            if self.scenario.directed and abs(aimed) < 1e-9:  # a straight kick as the guess of a directed one
+                q, v, a = self._turned(times, q, v, a, T1)
         T1 = float(np.clip(T1, *self.t_bounds))
         T2 = float(np.clip(T2, *self.t_bounds))
         stall = self.shapes["stall"]
@@ -542,6 +596,62 @@ class KickOCP:
         s0 = sc.edge_offset(sc.contact_stance, sc.lateral_axis_stance)
         return np.concatenate([[T1, T2, s0], q[:, f].T.ravel("F"), v[:, f].T.ravel("F"), a[:, f].T.ravel("F"),
                                u.T.ravel("F")])
+
+    def _turned(self, times, q, v, a, t_impact):
+        """A straight kick's knots with the hip yaw turned towards the kick direction (a guess,
+        not a kick): ψ·b(t) added, b rising smoothly (quintic) from 0 at the start to 1 at the
+        impact and falling back to 0 at the end, with its rates."""
+        j = self._yaw_coordinate()
+        if j is None:
+            return q, v, a
+        psi = math.radians(self.scenario.direction_deg)
+        q, v, a = q.copy(), v.copy(), a.copy()
+        t_end = float(times[-1])
+        for k, t in enumerate(times):
+            up = t <= t_impact
+            T = t_impact if up else max(t_end - t_impact, 1e-6)
+            s = min(max((t if up else t - t_impact) / max(T, 1e-6), 0.0), 1.0)
+            b = 10 * s**3 - 15 * s**4 + 6 * s**5
+            db = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
+            ddb = (60 * s - 180 * s**2 + 120 * s**3) / T**2
+            sign = 1.0 if up else -1.0
+            q[k, j] += psi * (b if up else 1.0 - b)
+            v[k, j] += sign * psi * db
+            a[k, j] += sign * psi * ddb
+        return q, v, a
+
+    def _yaw_coordinate(self):
+        """The leg coordinate that turns the foot about the vertical in the stance (hip yaw), or None."""
+        import pinocchio as pin
+
+        leg = self.leg
+        model, data = leg.pin_model, leg.pin_model.createData()
+        pin.computeJointJacobians(model, data, leg.tree_q(leg.q_stance))
+        J = pin.getFrameJacobian(model, data, leg.sole_id, pin.LOCAL_WORLD_ALIGNED) @ leg.coupling
+        for i in range(leg.nq):
+            w = J[3:, i]
+            if abs(w[2]) > 0.9 * np.linalg.norm(w) > 1e-6:
+                return i
+        return None
+
+    def stance_plane(self) -> np.ndarray:
+        """(n, c) of a plane between the feet in the stance: n the horizontal unit vector from the
+        support box's centre towards the kicking foot's, c halfway between the boxes along it. A
+        3-D kick keeps every corner of its foot's box on the kicking side (n·x ≥ c + FEET_MARGIN):
+        the feet cannot touch, at the price of never crossing in front of the support foot (a
+        plane chosen per knot would allow that; it made IPOPT's problem bilinear and 2.6x slower)."""
+        import pinocchio as pin
+
+        leg, sc = self.leg, self.scenario
+        data = leg.pin_model.createData()
+        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
+        sole = data.oMf[leg.sole_id]
+        kick = (np.asarray(sole.rotation) @ sc.kick_foot.T).T + np.asarray(sole.translation)
+        n = kick.mean(axis=0) - sc.support_foot.mean(axis=0)
+        n[2] = 0.0
+        n /= np.linalg.norm(n)
+        c = 0.5 * (float((kick @ n).min()) + float((sc.support_foot @ n).max()))
+        return np.array([n[0], n[1], n[2], c])
 
     # ------------------------------------------------------------------------------ solve
     def solve(self, warm=None, progress=None) -> OcpSolution:
@@ -813,10 +923,32 @@ class KickOCP:
                             cache_hit=bool(self.cache_info and self.cache_info.hit))
         self._edge_offset = edge_offset
         traj = self._resample(t, Q, V, Acc, tau_joint, T1, v_dir)
+        if not self.changed_hooks():  # the fixed-trunk leg: its frame is the ball's
+            stats.ball_gap_before_impact_m = self.ball_gap_before_impact(traj)
         return OcpSolution(objective=self.objective, trajectory=traj, stats=stats, t_impact=float(T1),
                            t_kick=float(t[-1]), impact_foot_speed=v_dir, ball_exit_speed=v_ball,
                            effective_mass=m_eff, distance=distance, launch_velocity=launch, edge_offset=edge_offset,
                            knots=dict(t=t, q=Q, v=V, a=Acc, tau_act=tau_act))
+
+    def ball_gap_before_impact(self, traj, lead=0.005, step=2) -> float:
+        """The smallest distance from the ball's surface to the kicking foot's box (task
+        Scenario.kick_foot) over the trajectory's samples (every ``step``-th) until ``lead`` s
+        before the impact, numeric Pinocchio. The OCP places the ball at the impact knot only; a
+        3-D swing could pass through it earlier, which this finds (negative)."""
+        import pinocchio as pin
+
+        leg, sc = self.leg, self.scenario
+        data = leg.pin_model.createData()
+        lo, hi = sc.kick_foot.min(axis=0), sc.kick_foot.max(axis=0)
+        gap = math.inf
+        for k in range(0, len(traj.t), step):
+            if traj.t[k] > traj.impact_time - lead:
+                break
+            pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(traj.q[k]))
+            M = data.oMf[leg.sole_id]
+            p = np.asarray(M.rotation).T @ (sc.ball_centre - np.asarray(M.translation))
+            gap = min(gap, float(np.linalg.norm(np.maximum(np.maximum(lo - p, p - hi), 0.0))) - sc.ball.radius)
+        return gap
 
     def _resample(self, t, Q, V, Acc, tau_joint, T1, v_dir):
         """1 kHz KickTrajectory with the collocation's own interpolants (trapezoidal: a linear,

@@ -139,6 +139,11 @@ class StandingKickOCP(KickOCP):
     """The kick OCP standing on the support leg (module docstring)."""
 
     def __init__(self, robot, spec, objective="foot-speed", knots=100, **kw):
+        psi = float(getattr(spec, "kick_direction_deg", 0.0))
+        if abs(psi) > 1e-9 or kw.get("sagittal") is False:
+            raise SpecError(f"the standing OCP kicks straight ahead only (kick_direction_deg = {psi:g}, plane "
+                            f"{'3d' if kw.get('sagittal') is False else 'auto'}): solve a directed or 3-D kick "
+                            "with --mode fixed-trunk")
         kw.setdefault("t_bounds", T_BOUNDS)
         self._standing, self._info = standing_model(robot)
         self._support_names = {robot.joint_names[c] for c in self._info["support_cols"]}

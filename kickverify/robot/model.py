@@ -128,6 +128,34 @@ class RobotModel:
         actuators), for scenes that add bodies to it."""
         return self.mj_spec_builder()
 
+    def mirrored_kick(self) -> "RobotModel":
+        """The same robot kicking with its other leg: every name of the ``[kick]`` table with
+        ``right`` and ``left`` swapped (joints, foot, sole, toe, support), the stance and
+        everything else unchanged; the robot must be mirror-symmetric in those names. For a kick
+        towards the kicking foot's outside (a right foot kicking to the right would have to pass
+        in front of or over the support foot): the mirror of the other foot's inward kick.
+        ValueError naming the first name that has no mirror."""
+        from dataclasses import replace as _replace
+
+        def swap(name):
+            if name is None:
+                return None
+            out = name.replace("right", "\0").replace("left", "right").replace("\0", "left")
+            out = out.replace("Right", "\0").replace("Left", "Right").replace("\0", "Left")
+            if out == name:
+                raise ValueError(f"{self.name}: kick name {name!r} names no side (right/left); the kick cannot be mirrored")
+            return out
+
+        k = self.kick
+        kick = _replace(k, joints=tuple(swap(j) for j in k.joints), hip_pitch=swap(k.hip_pitch), knee=swap(k.knee),
+                        foot=swap(k.foot), sole=swap(k.sole), contact=swap(k.contact), support=swap(k.support))
+        missing = [j for j in kick.joints if j not in self.joint_names]
+        frames = [f for f in (kick.sole, kick.contact, kick.support) if not self.pin_model.existFrame(f)]
+        if missing or frames:
+            raise ValueError(f"{self.name}: the mirrored kick's {(missing + frames)[0]!r} does not exist; the kick "
+                             "cannot be mirrored")
+        return _replace(self, kick=kick)
+
     # ------------------------------------------------------------------ index maps
     def __post_init__(self):
         import mujoco

@@ -63,7 +63,8 @@ Metrics (``ReplayResult``)
 --------------------------
 - impact: the first step with a contact between the ball and a geom of the kicking foot; time on
   the trajectory's clock, foot speed = velocity of the contact frame (``kick.contact`` site)
-  along the kick direction (+x) at that step, before the contact force acts.
+  along the kick direction d (spec ``kick_direction_deg``; +x straight ahead) at that step, before
+  the contact force acts.
 - launch: the ball's velocity on the first step after its last contact with the robot ended:
   speed (3D), direction (azimuth from +x towards +y, elevation above the floor), in degrees.
 - kick distance: horizontal distance from the ball's start to where it came to rest (or the
@@ -171,12 +172,19 @@ class ReplayResult:
     lead_time: float                  #: s of simulated time before the trajectory's t = 0
     t: np.ndarray = field(repr=False)             #: (N,) s, trajectory clock, control rate
     ball_xy: np.ndarray = field(repr=False)       #: (N, 2) m
-    foot_speed: np.ndarray = field(repr=False)    #: (N,) m/s along +x, nan once the robot stops
+    foot_speed: np.ndarray = field(repr=False)    #: (N,) m/s along the kick direction, nan once the robot stops
     trunk_height: np.ndarray = field(repr=False)  #: (N,) m, nan once the robot stops
     frame_times: np.ndarray = field(repr=False)   #: (F,) s, trajectory clock
     frames: np.ndarray = field(repr=False)        #: (F, nq) qpos of the full scene
     ball_z: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)  #: (N,) m, ball centre height (as ball_xy)
     support_cop: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)), repr=False)
+    kick_direction_deg: float = 0.0   #: the direction asked for (spec), azimuth from +x towards +y
+
+    @property
+    def launch_direction_error_deg(self) -> float:
+        """The ball's launch azimuth less the direction asked for, in (-180, 180] deg (nan: no launch)."""
+        e = (self.ball_launch_direction_deg - self.kick_direction_deg + 180.0) % 360.0 - 180.0
+        return float(e) if math.isfinite(e) else math.nan
     """(N, 2) m: standing mode, the support foot's centre of pressure on the floor relative to its sole
     site (world axes), from MuJoCo's contact forces, at the control ticks of the trajectory (as ``t``);
     nan where the foot carries nothing."""
@@ -217,6 +225,8 @@ class ReplayResult:
             ball_contacts=int(self.ball_contacts),
             ball_launch_speed=num(self.ball_launch_speed),
             ball_launch_direction_deg=num(self.ball_launch_direction_deg),
+            kick_direction_deg=float(self.kick_direction_deg),
+            launch_direction_error_deg=num(self.launch_direction_error_deg),
             ball_launch_elevation_deg=num(self.ball_launch_elevation_deg),
             kick_distance_m=num(self.kick_distance_m), distance_capped=bool(self.distance_capped),
             field_length_m=self.field_length_m, ball_stopped=bool(self.ball_stopped),
@@ -459,6 +469,19 @@ def _spec_of(trajectory, spec):
         raise TrajectoryFileError(f"the trajectory's kick parameters are not a valid KickSpec ({exc})") from None
 
 
+def kicking_robot(robot, trajectory):
+    """``robot``, or the robot kicking with its other leg (RobotModel.mirrored_kick) when the
+    trajectory moves exactly that leg's joints (a kick planned for the mirrored leg)."""
+    names = set(trajectory.joint_names)
+    if names == set(robot.kick.joints) or len(names) != len(robot.kick.joints):
+        return robot
+    try:
+        other = robot.mirrored_kick()
+    except ValueError:
+        return robot
+    return other if names == set(other.kick.joints) else robot
+
+
 def _check(robot, trajectory):
     if trajectory.robot != robot.name:
         raise TrajectoryFileError(f"the trajectory is for robot {trajectory.robot!r}, not {robot.name!r}; "
@@ -512,6 +535,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
 
     wall0 = time.perf_counter()
     _check(robot, trajectory)
+    robot = kicking_robot(robot, trajectory)
     if mode not in MODES:
         raise SpecError(f"replay mode {mode!r}: use one of {', '.join(MODES)}")
     if tracking not in TRACKING:
@@ -522,6 +546,9 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     if ball is None:
         ball = BallParams(radius=spec.ball_radius, mass=spec.ball_mass, restitution=spec.restitution)
     ball_pos = ball_start_position(robot, spec)
+    from kickverify.task.scenario import direction_vector
+
+    dx, dy, _ = direction_vector(spec.kick_direction_deg)  # the kick direction d: foot speeds along it
     scene = build_scene(robot, mode, ball, ball_pos, timestep)
     m = scene.model
     dt = float(m.opt.timestep)
@@ -685,7 +712,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
                 if math.isnan(impact_time) and foot_geoms[with_ball].any():
                     mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, csite, vel6, 0)
                     impact_time = d.time - h - lead + t_traj0
-                    impact_speed = float(vel6[3])
+                    impact_speed = float(vel6[3] * dx + vel6[4] * dy)
                 in_contact = True
             elif in_contact:
                 in_contact = False
@@ -697,7 +724,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
             ts_ball[k] = qpos[bq:bq + 2]
             ts_ball_z[k] = qpos[bq + 2]
             mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, csite, vel6, 0)
-            ts_foot[k] = vel6[3]
+            ts_foot[k] = vel6[3] * dx + vel6[4] * dy
             ts_trunk[k] = d.xpos[trunk][2]
         if k < len(ts_cop):
             ts_cop[k] = support_cop(m, d, sup_geoms, floor_geom, d.site_xpos[ssite], f6)
@@ -802,7 +829,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         robot_time=float(robot_time), ball_params=ball, ball_start=ball_pos, lead_time=float(lead),
         t=t_series, ball_xy=ts_ball[:n_ticks], foot_speed=ts_foot[:n_ticks], trunk_height=ts_trunk[:n_ticks],
         frame_times=np.array(frame_t), frames=np.array(frames), ball_z=ts_ball_z[:n_ticks],
-        support_cop=ts_cop[:min(n_ref, n_ticks)],
+        support_cop=ts_cop[:min(n_ref, n_ticks)], kick_direction_deg=float(spec.kick_direction_deg),
         wall_time=time.perf_counter() - wall0,
         foot_touched_ball=touched, self_contact_at_kick=tuple(self_contact), problems=tuple(problems),
     )

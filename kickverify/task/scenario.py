@@ -6,13 +6,18 @@
   spec; contact time, turf friction and rolling deceleration from the ball model), its centre in
   3-D: ``ball_distance`` ahead of the toe's contact point in the stance, ``ball_lateral`` to its
   left, resting on the floor;
-- **the kick direction** d (+x, the robot's forward axis) and **the floor** (the height of the
-  kicking sole in the stance, where the support sole stands too);
+- **the kick direction** d = (cos ψ, sin ψ, 0), ψ = ``kick_direction_deg`` (0: +x, the robot's
+  forward axis; positive to the left), where the ball is to go; the ball's place does not depend
+  on it (a kick in another direction meets the same ball on another side), and **the floor** (the
+  height of the kicking sole in the stance, where the support sole stands too);
 - **the contact geometry**: the striking edge of the foot, a segment of length ``contact_width``
   (robot file, ``[kick] contact_width``; 0 = a point) through the contact frame along the foot's
   lateral axis e_y. A ball meets the edge at the edge point closest to its centre,
   p = toe + s e_y with s = clip((c − toe)·e_y, ±w/2), and the contact normal is the real one on the
   sphere, n = (c − p)/|c − p| (perpendicular to the edge wherever the ball is not beyond its end);
+- **the feet as boxes** (:func:`foot_box`): the corners of the box around the collision geoms of
+  the kicking foot (in its sole frame) and of the support foot (in the stance), which a kick that
+  moves the foot sideways must keep apart (the OP2X's soles are 1.5 mm apart in the stance);
 - **the actuator model** of the kicking leg: :class:`~kickverify.task.actuator.ActuatorModel`,
   the envelope written once (and what a motor does past its no-load speed: back-driven,
   braking only).
@@ -34,6 +39,46 @@ from kickverify.task.ball import BallParams
 KICK_DIRECTION = np.array([1.0, 0.0, 0.0])
 
 
+def direction_vector(degrees: float) -> np.ndarray:
+    """d = (cos ψ, sin ψ, 0): the horizontal unit vector ψ degrees left of +x."""
+    a = np.radians(float(degrees))
+    return np.array([np.cos(a), np.sin(a), 0.0])
+
+
+def foot_box(robot, site: str) -> np.ndarray:
+    """(8, 3) corners, in the frame of ``site``, of the smallest box aligned with that frame
+    holding every collision geom (contype or conaffinity set) of the body the site is on, from
+    each geom's own bounding box in MuJoCo (``geom_aabb``)."""
+    import mujoco
+
+    m = robot.mj_model
+    sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, site)
+    if sid < 0:
+        raise ValueError(f"{robot.name} has no site {site!r}")
+    body = m.site_bodyid[sid]
+    R_site = np.zeros(9)
+    mujoco.mju_quat2Mat(R_site, m.site_quat[sid])
+    R_site = R_site.reshape(3, 3)
+    points = []
+    for g in np.where(m.geom_bodyid == body)[0]:
+        if not (m.geom_contype[g] or m.geom_conaffinity[g]):
+            continue
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, m.geom_quat[g])
+        R = R.reshape(3, 3)
+        c, h = m.geom_aabb[g][:3], m.geom_aabb[g][3:]
+        for sx in (-1, 1):
+            for sy in (-1, 1):
+                for sz in (-1, 1):
+                    p_body = m.geom_pos[g] + R @ (c + h * np.array([sx, sy, sz]))
+                    points.append(R_site.T @ (p_body - m.site_pos[sid]))
+    if not points:
+        raise ValueError(f"the body of site {site!r} of {robot.name} has no collision geom")
+    P = np.array(points)
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
 @dataclass(frozen=True)
 class Scenario:
     robot_name: str
@@ -47,6 +92,9 @@ class Scenario:
     lateral_axis_stance: np.ndarray  #: (3,) the edge's direction e_y in the stance
     hip_pivot: np.ndarray        #: (3,) m, the hip pitch axis point in the stance
     actuators: ActuatorModel
+    direction_deg: float = 0.0   #: ψ, the kick direction in degrees (d = direction_vector(ψ))
+    kick_foot: np.ndarray = None     #: (8, 3) m, the kicking foot's box corners in its sole frame
+    support_foot: np.ndarray = None  #: (8, 3) m, the support foot's box corners in the stance
 
     @classmethod
     def of(cls, robot, spec) -> "Scenario":
@@ -61,11 +109,29 @@ class Scenario:
         c0 = np.array(contact.translation)
         centre = np.array([c0[0] + spec.ball_distance, c0[1] + spec.ball_lateral, floor + spec.ball_radius])
         ball = BallParams(radius=spec.ball_radius, mass=spec.ball_mass, restitution=spec.restitution)
-        return cls(robot_name=robot.name, ball=ball, ball_centre=centre, direction=KICK_DIRECTION.copy(),
+        psi = float(getattr(spec, "kick_direction_deg", 0.0))
+        # the support foot stands where the whole robot's stance puts it (the leg model's frame)
+        full = robot.pin_model.createData()
+        pin.framesForwardKinematics(robot.pin_model, full, robot.stance_configuration())
+        support = full.oMf[robot.pin_model.getFrameId(robot.kick.support)]
+        support_box = (np.asarray(support.rotation) @ foot_box(robot, robot.kick.support).T).T + np.asarray(
+            support.translation)
+        return cls(robot_name=robot.name, ball=ball, ball_centre=centre, direction=direction_vector(psi),
                    floor=floor, contact_frame=leg.contact, contact_width=float(robot.kick.contact_width),
                    contact_stance=c0, lateral_axis_stance=np.array(contact.rotation[:, 1]),
                    hip_pivot=np.array(data.oMi[leg.hip_joint_id].translation),
-                   actuators=ActuatorModel.of(leg.actuators, leg.actuation))
+                   actuators=ActuatorModel.of(leg.actuators, leg.actuation), direction_deg=psi,
+                   kick_foot=foot_box(robot, robot.kick.sole), support_foot=support_box)
+
+    @property
+    def directed(self) -> bool:
+        """True for a kick aimed away from straight ahead (ψ ≠ 0)."""
+        return abs(self.direction_deg) > 1e-9
+
+    @property
+    def lateral_direction(self) -> np.ndarray:
+        """d⊥ = (−sin ψ, cos ψ, 0): horizontal, 90° left of the kick direction."""
+        return np.array([-self.direction[1], self.direction[0], 0.0])
 
     @property
     def half_width(self) -> float:
@@ -86,3 +152,15 @@ class Scenario:
         foot must then move sideways, so the out-of-plane joints may not be held."""
         lateral = float(np.dot(self.ball_centre - self.contact_stance, self.lateral_axis_stance))
         return abs(lateral) > max(self.half_width - margin, 0.0)
+
+
+def kicks_outward(robot, spec) -> bool:
+    """True when ``spec`` aims the kick towards the outside of ``robot``'s kicking foot (away from
+    the support foot: a right foot kicking to the right). With the toe as the striking edge and the
+    soles side by side, such a kick would have the foot pass in front of or over the support foot;
+    the other foot's inward kick (``robot.mirrored_kick()``) is the mirror image of it."""
+    sc = Scenario.of(robot, spec)
+    if not sc.directed:
+        return False
+    side = float(sc.support_foot[:, 1].mean() - sc.contact_stance[1])  # support foot to the left: > 0
+    return sc.direction_deg * side < 0
