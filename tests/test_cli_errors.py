@@ -59,6 +59,8 @@ CASES = [
     (["solve", "--direction", "20", "--plane", "sagittal", "--out", "{tmp}/o.npz"], "o.npz"),
     (["analytic", "--spec", "{tmp}/aimed.toml", "--out", "{tmp}/o.npz"], "o.npz"),
     (["analytic", "--design", "improved", "--spec", "{tmp}/aimed.toml", "--out", "{tmp}/o.npz"], "o.npz"),
+    (["report", "--spec", "{tmp}/aimed.toml", "--out", "{tmp}/rep"], "rep"),
+    (["check", "--spec", "{tmp}/aimed.toml", "--junit", "{tmp}/j.xml"], "j.xml"),
     (["replay", "{tmp}/missing.npz"], None),
     (["replay", "{tmp}/garbage.npz"], None),
     (["replay", "{tmp}/garbage.npz", "--mode", "flying"], None),

@@ -78,9 +78,12 @@ REFINE_TOL = 0.01           #: relative interval defect above which the knots ar
 MAX_KNOTS = 400             #: most collocation intervals (memory: ~1 GB at 400)
 DISTANCE_SCALE = 2.0        #: m; the distance objective in units of a typical kick's (IPOPT scaling)
 A_BIG = 1e3                 #: rad/s², bound on the joint accelerations (numerical, never active)
+FOOT_LIFT_3D = 0.005        #: m, a 3-D kick's foot box above the floor away from the rest poses (ramped as RAMP_TIME):
+#: a foot that turns or slides on the floor is held by friction in the replay (-14 % foot speed at +20 deg)
 FEET_MARGIN = 0.0005        #: m, the kicking foot's box from the plane between the feet in the stance (3-D kicks)
 BALL_FREE_KNOTS = 1         #: 3-D kicks keep the ball outside the foot at the knots up to this many before the impact
 SUPERELLIPSE = 8            #: exponent of the smooth box (foot box grown by the ball's radius) the ball stays outside
+THREE_D_TOL = 1e-6          #: IPOPT tol of 3-D kicks (1e-8: the same optimum to 1e-4, 30 % more iterations)
 PLANES = ("auto", "sagittal", "3d")  #: the OCP's joints: auto (sagittal unless the ball or the aim needs more)
 SOLVERS = ("ipopt", "fatrop")  #: NLP solvers (kickverify.ocp.fatrop: the stage form for Fatrop)
 #: Fatrop's options: its monotone barrier from mu 1e-3 (1e-1, its default, drives mu to 1e-9 long
@@ -433,14 +436,14 @@ class KickOCP:
             J = J6[:3, :] - ca.skew(r) @ J6[3:, :]  # v_p = v_toe + ω × r
             return p + r, J, R
 
-        def foot_rows(qt, ball):
+        def foot_rows(qt, ball, lift=0.0):
             """3-D kicks: the kicking foot's box on its own side of the plane between the feet, its
             corners above the floor (a tilted foot), and (``ball``) the ball where it lies outside
             the box grown by the ball's radius (a smooth box, exponent SUPERELLIPSE)."""
             ps, R_s = place_sole(qt)
             corners = ca.horzcat(*[ps + R_s @ ca.DM(c) for c in sc.kick_foot])  # (3, 8)
             add(corners.T @ ca.DM(plane[:3]) - plane[3], FEET_MARGIN, ca.inf)
-            add(corners[2, :] - self.floor, -1e-9, ca.inf)
+            add(corners[2, :] - self.floor - lift, -1e-9, ca.inf)
             if ball:
                 rel_f = R_s.T @ (ca.DM(self.ball_centre) - ps) - ca.DM(box_mid)
                 add(ca.sum1((rel_f / ca.DM(box_reach)) ** SUPERELLIPSE), 1.0, ca.inf)
@@ -462,7 +465,7 @@ class KickOCP:
             ramp = ca.fmin(1.0, (ca.fmin(t_k, T1 + self.t_contact + T2 - t_k) / RAMP_TIME) ** 2)  # from rest
             add(ca.vertcat(p[2], ps[2] - FOOT_CLEARANCE * ramp) - self.floor, 0.0, ca.inf)
             if self.feet_apart:
-                foot_rows(qt, ball=k <= self.N1 - BALL_FREE_KNOTS)
+                foot_rows(qt, ball=k <= self.N1 - BALL_FREE_KNOTS, lift=FOOT_LIFT_3D * ramp)
             self._knot_rows(add, k, qt)
         for k in range(N):
             h = self._knot_time(k + 1, T1, T2) - self._knot_time(k, T1, T2)
@@ -474,7 +477,9 @@ class KickOCP:
             add(*act.casadi_rows(u_mid, w_mid, m))
             if self.feet_apart and k < self.N1 - BALL_FREE_KNOTS:  # the same between the knots (q quadratic)
                 q_mid = (Q[:, k] + Q[:, k + 1]) / 2 + h * (V[:, k] - V[:, k + 1]) / 8
-                foot_rows(C @ q_mid, ball=True)
+                t_mid = (self._knot_time(k, T1, T2) + self._knot_time(k + 1, T1, T2)) / 2
+                ramp_mid = ca.fmin(1.0, (ca.fmin(t_mid, T1 + self.t_contact + T2 - t_mid) / RAMP_TIME) ** 2)
+                foot_rows(C @ q_mid, ball=True, lift=FOOT_LIFT_3D * ramp_mid)
             add(Qf[:, k + 1] - Qf[:, k] - h / 2 * (Vf[:, k] + Vf[:, k + 1]), 0.0, 0.0)
             add(Vf[:, k + 1] - Vf[:, k] - h / 2 * (Af[:, k] + Af[:, k + 1]), 0.0, 0.0)
         # impact: the striking edge meets the ball's surface, the normal is the real one on the sphere
@@ -735,6 +740,8 @@ class KickOCP:
                     # adaptive barrier update: on the kick it needs 3-7x fewer iterations than the
                     # monotone default where the sole grazes the floor (563 -> 83 on one spec), same optimum
                     "ipopt.mu_strategy": "adaptive"}
+            if not self.sagittal:  # 3-D: the last 0.01 % of the optimum took 30 % of the iterations (+20 deg: 373 -> 263)
+                opts["ipopt.tol"] = THREE_D_TOL
             opts.update(self.ipopt_options)
             return opts
         s = structure

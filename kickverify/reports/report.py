@@ -405,6 +405,12 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
             render_mod.prepare_environment()  # before mujoco is imported
     model = load_robot(robot)  # bad input fails here, before any progress is printed
     spec_obj = load_spec(spec)
+    if abs(spec_obj.kick_direction_deg) > 1e-9:
+        from kickverify.errors import SpecError
+
+        raise SpecError(f"kick_direction_deg = {spec_obj.kick_direction_deg:g}: the report compares the closed-form "
+                        "designs with the optimum, and the designs kick straight ahead only; for a directed kick use "
+                        "kickverify solve --direction DEG --out K.npz and kickverify replay K.npz")
     say(f"robot {model.name} loaded")
     if n_workers and in_walk_trials:
         _preload()

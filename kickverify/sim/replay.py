@@ -62,8 +62,9 @@ Halving ``timestep`` halves the refined step too.
 Metrics (``ReplayResult``)
 --------------------------
 - impact: the first step with a contact between the ball and a geom of the kicking foot; time on
-  the trajectory's clock, foot speed = velocity of the contact frame (``kick.contact`` site)
-  along the kick direction d (spec ``kick_direction_deg``; +x straight ahead) at that step, before
+  the trajectory's clock, foot speed = velocity of the striking edge's point that meets the ball
+  (the ``kick.contact`` site moved along the edge to the contact, as the task's contact point;
+  for a foot turning only about the edge's own axis the site's velocity) along the kick direction d (spec ``kick_direction_deg``; +x straight ahead) at that step, before
   the contact force acts.
 - launch: the ball's velocity on the first step after its last contact with the robot ended:
   speed (3D), direction (azimuth from +x towards +y, elevation above the floor), in degrees.
@@ -469,6 +470,22 @@ def _spec_of(trajectory, spec):
         raise TrajectoryFileError(f"the trajectory's kick parameters are not a valid KickSpec ({exc})") from None
 
 
+def _edge_point_speed(d, csite, vel6, bgeom, foot_geoms, half_width, dx, dy) -> float:
+    """Speed along d = (dx, dy) of the striking edge's point that meets the ball (the task's
+    contact point, toe + s e_y with s where the ball-foot contact lies along the edge, clipped to
+    its half width), from the contact site's velocity ``vel6`` (rotation, translation; world
+    axes): v_site + ω × s e_y. For a kick in the sagittal plane ω is along e_y and this is the
+    site's own speed; a turning foot's edge point moves otherwise."""
+    g = d.contact.geom[:d.ncon]
+    idx = [i for i in range(d.ncon) if (g[i, 0] == bgeom and foot_geoms[g[i, 1]]) or (g[i, 1] == bgeom and foot_geoms[g[i, 0]])]
+    v = np.array(vel6[3:6])
+    if idx and half_width > 0:
+        ey = d.site_xmat[csite].reshape(3, 3)[:, 1]
+        s = float(np.clip(np.dot(d.contact.pos[idx[0]] - d.site_xpos[csite], ey), -half_width, half_width))
+        v = v + np.cross(np.array(vel6[:3]), s * ey)
+    return float(v[0] * dx + v[1] * dy)
+
+
 def kicking_robot(robot, trajectory):
     """``robot``, or the robot kicking with its other leg (RobotModel.mirrored_kick) when the
     trajectory moves exactly that leg's joints (a kick planned for the mirrored leg)."""
@@ -549,6 +566,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     from kickverify.task.scenario import direction_vector
 
     dx, dy, _ = direction_vector(spec.kick_direction_deg)  # the kick direction d: foot speeds along it
+    half_width = 0.5 * float(robot.kick.contact_width)
     scene = build_scene(robot, mode, ball, ball_pos, timestep)
     m = scene.model
     dt = float(m.opt.timestep)
@@ -712,7 +730,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
                 if math.isnan(impact_time) and foot_geoms[with_ball].any():
                     mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, csite, vel6, 0)
                     impact_time = d.time - h - lead + t_traj0
-                    impact_speed = float(vel6[3] * dx + vel6[4] * dy)
+                    impact_speed = _edge_point_speed(d, csite, vel6, bgeom, foot_geoms, half_width, dx, dy)
                 in_contact = True
             elif in_contact:
                 in_contact = False
