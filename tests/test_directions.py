@@ -104,15 +104,18 @@ def test_launch_error_wraps():
 
 
 @pytest.mark.slow
-def test_directed_ocp_aims_and_keeps_the_feet_apart(robot):
-    """A coarse (30 interval) 3-D OCP aimed 20 deg left: the planned ball leaves at 20 deg, the
-    hip yaw turns, and at every knot each corner of the kicking foot's box lies right of the
-    plane between the feet (y <= -margin), recomputed here with numeric Pinocchio."""
+def test_directed_ocp_aims_keeps_the_feet_apart_and_replays(robot):
+    """The 3-D OCP aimed 20 deg left (100 intervals): the planned ball leaves at 20 deg, the hip
+    yaw turns, and at every knot each corner of the kicking foot's box lies right of the plane
+    between the feet (y <= -margin) and above the floor, recomputed here with numeric Pinocchio;
+    the foot stays off the ball until the impact. Replayed in MuJoCo (trunk fixed): the ball
+    leaves within 5 deg of the aim and the foot meets it at the planned speed (3 %)."""
     from kickverify.analytic import generate
     from kickverify.ocp.problem import FEET_MARGIN, KickOCP
+    from kickverify.sim.replay import replay
 
     spec = KickSpec(kick_direction_deg=20.0)
-    ocp = KickOCP(robot, spec, "foot-speed", knots=30)
+    ocp = KickOCP(robot, spec, "foot-speed", knots=100)
     sol = ocp.solve(generate(robot, replace(spec, kick_direction_deg=0.0)).trajectory)
     lv = sol.launch_velocity
     assert math.degrees(math.atan2(lv[1], lv[0])) == pytest.approx(20.0, abs=1e-3)
@@ -121,13 +124,19 @@ def test_directed_ocp_aims_and_keeps_the_feet_apart(robot):
     assert np.abs(sol.knots["q"][:, yaw]).max() > 0.1
     data = leg.pin_model.createData()
     box = foot_box(robot, "right_sole")
-    worst = -np.inf
+    side, low = -np.inf, np.inf
     for q in sol.knots["q"]:
         pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(q))
         M = data.oMf[leg.sole_id]
         corners = (np.asarray(M.rotation) @ box.T).T + np.asarray(M.translation)
-        worst = max(worst, float(corners[:, 1].max()))
-    assert worst <= -FEET_MARGIN + 1e-7
+        side, low = max(side, float(corners[:, 1].max())), min(low, float(corners[:, 2].min()))
+    assert side <= -FEET_MARGIN + 1e-7
+    assert low >= ocp.floor - 1e-7
+    assert sol.stats.ball_gap_before_impact_m > 0.0
+    res = replay(robot, sol.trajectory, "fixed-trunk")
+    assert res.valid_kick
+    assert abs(res.launch_direction_error_deg) < 5.0
+    assert res.impact_foot_speed == pytest.approx(sol.impact_foot_speed, rel=0.03)
 
 
 def test_mirrored_kick_names_and_task(robot):
