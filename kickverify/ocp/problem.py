@@ -27,10 +27,12 @@ constraints, solver, checks.
   poses; sagittal kicks (default) hold the out-of-plane joints at the stance. 3-D kicks (a kick
   direction ψ ≠ 0, a ball beyond the striking edge, or ``sagittal=False``) move every leg joint
   and add: the aim, n·d⊥ = 0 and v_c·d⊥ = 0 at the impact (the ball leaves horizontally along d
-  and the foot does not slide across it, which friction in the replay would turn into a sideways
-  launch; not for a ball beyond the edge kicked straight, whose corner hit sends it sideways); the feet apart, every
+  and the foot does not slide across it, at the impact and over the contact, which friction in
+  the replay would turn into a sideways launch; not for a ball beyond the edge kicked straight, whose corner hit sends it sideways); the feet apart, every
   corner of the kicking foot's box on its side of the vertical plane between the feet in the
-  stance (FEET_MARGIN) and above the floor; the ball where it lies, outside the foot's box grown
+  stance (FEET_MARGIN) and above the floor; the ball met by the edge, not a face of the toe (the
+  normal between the front face's and the top face's, n·x_foot ≥ 0 and n·z_foot ≥ 0: a rolled
+  foot otherwise meets the ball with its front face, whose normal the edge model does not know); the ball where it lies, outside the foot's box grown
   by the ball's radius (a smooth box, exponent SUPERELLIPSE) at the knots and interval midpoints
   until BALL_FREE_KNOTS before the impact. The durations carry
   a small price (TIME_PRICE) so that they do not drift where the objective is flat.
@@ -492,6 +494,8 @@ class KickOCP:
         if sc.contact_width > 0 or not self.sagittal:
             add(ca.dot(rel, R_i[:, 1]), 0.0, 0.0)                      # perpendicular to the edge
         normal = rel / spec.ball_radius
+        if not self.sagittal:  # the ball meets the edge, not a face: n between the front and top faces' normals
+            add(ca.vertcat(ca.dot(normal, R_i[:, 0]), ca.dot(normal, R_i[:, 2])), 0.0, ca.inf)
         if self.aim:  # the ball leaves along the normal: horizontally along d; and the foot does not slide
             # across it (friction would turn the launch towards a sideways foot velocity; the impact model has none)
             add(ca.vertcat(ca.dot(normal, ca.DM(sc.lateral_direction)), ca.dot(v_c, ca.DM(sc.lateral_direction))),
@@ -529,6 +533,8 @@ class KickOCP:
         for k in range(ki + 1, ki + self.Nc + 1):
             _, J_k, _ = edge_point(C @ Q[:, k])
             add(ca.dot(J_k @ V[:, k], d) - v_dir, 0.0, ca.inf)
+            if self.aim:  # nor slide across the ball while it is on the foot
+                add(ca.dot(J_k @ V[:, k], ca.DM(sc.lateral_direction)), 0.0, 0.0)
         if self.objective == "foot-speed":
             f = -v_dir + reg + time_price
         elif self.objective == "ball-speed":
