@@ -133,6 +133,7 @@ def test_directed_ocp_aims_keeps_the_feet_apart_and_replays(robot):
     assert side <= -FEET_MARGIN + 1e-7
     assert low >= ocp.floor - 1e-7
     assert sol.stats.ball_gap_before_impact_m > 0.0
+    assert sol.impact_foot_speed == pytest.approx(2.462, rel=0.01)  # golden: README "Kick directions"
     res = replay(robot, sol.trajectory, "fixed-trunk")
     assert res.valid_kick
     assert abs(res.launch_direction_error_deg) < 5.0
@@ -198,3 +199,21 @@ def test_outward_kick_is_the_other_foots_mirror_image(robot):
     assert np.allclose(b.launch_velocity, np.diag([1, -1, 1]) @ a.launch_velocity, atol=1e-3)
     res = replay(robot, b.trajectory, "fixed-trunk")
     assert res.valid_kick and res.ball_launch_direction_deg < 0.0
+
+
+@pytest.mark.slow
+def test_three_d_optimum_beats_the_sagittal_one_straight_ahead(robot):
+    """Straight ahead, the hip yaw and roll add foot speed: the 3-D optimum (100 intervals, from the
+    paper kick) against the sagittal one of the same spec. Golden figures: README "Kick directions"."""
+    from kickverify.analytic import generate
+    from kickverify.ocp.problem import KickOCP
+
+    spec = KickSpec()
+    guess = generate(robot, spec).trajectory
+    flat = KickOCP(robot, spec, "foot-speed", knots=100).solve(guess)
+    full = KickOCP(robot, spec, "foot-speed", knots=100, sagittal=False).solve(guess)
+    lv = full.launch_velocity
+    assert abs(math.degrees(math.atan2(lv[1], lv[0]))) < 1e-3
+    assert flat.impact_foot_speed == pytest.approx(1.792, rel=0.005)
+    assert full.impact_foot_speed == pytest.approx(2.03, rel=0.01)
+    assert full.impact_foot_speed > 1.1 * flat.impact_foot_speed
