@@ -173,7 +173,7 @@ def cmd_analytic(args) -> int:
 
 
 def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS, solver="ipopt", compiled=None,
-                  mode="fixed-trunk", envelope_margin=None, plane="auto") -> dict:
+                  mode="fixed-trunk", envelope_margin=None, plane="auto", max_cpu_s=None) -> dict:
     """The OCP (best of its starts), the analytic kick of the same spec, their audits and the gap
     (analytic/optimal): both kicks through the study's chain (study.compare.run_chain, no replay;
     the optimum is made first and must be, the analytic kick may fail with its reason)."""
@@ -182,7 +182,7 @@ def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS, s
     chain = compare.run_chain(robot, spec, kicks=(objective, "analytic"), modes=(), required=(objective,),
                               solve_options=dict(knots=knots, progress=progress, starts=starts, solver=solver,
                                                  compiled=compiled, mode=mode, envelope_margin=envelope_margin,
-                                                 plane=plane))
+                                                 plane=plane, max_cpu_s=max_cpu_s))
     sol, opt_audit = chain.solutions[objective], chain.audits[objective]
     # the numeric impact check models the fixed-trunk leg; a standing optimum has its contact figures
     opt_imp = chain.impacts.get(objective) if mode == "fixed-trunk" else None
@@ -307,7 +307,7 @@ def cmd_solve(args) -> int:
         raise SpecError(f"--starts {args.starts!r}: give a comma-separated list of {', '.join(STARTS)}")
     summary, sol = solve_summary(robot, spec, args.objective, args.knots, progress, starts, solver=args.solver,
                                  compiled=True if args.compiled else None, mode=args.mode,
-                                 envelope_margin=args.envelope_margin, plane=args.plane)
+                                 envelope_margin=args.envelope_margin, plane=args.plane, max_cpu_s=args.max_cpu)
     if args.out:
         sol.trajectory.save(args.out)
     if args.json:
@@ -571,6 +571,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="joints the fixed-trunk kick moves: auto (sagittal unless the ball lies beyond the toe's "
                           "edge or the kick is aimed elsewhere), sagittal, or 3d (every leg joint, the ball sent along "
                           "the kick direction, the foot kept off the support foot)")
+    sol.add_argument("--max-cpu", type=float, default=None, metavar="S",
+                     help="IPOPT's CPU-time limit per problem, s (default 120; a 3-D kick at +-45 deg needs ~400)")
     sol.add_argument("--leg", default="auto", choices=["auto", "robot", "other"],
                      help="kicking leg: the robot file's (robot), its mirror (other), or auto: the other leg for a "
                           "kick aimed to the outside of the robot file's kicking foot")

@@ -23,7 +23,7 @@ def figure_of(solution, objective) -> float:
 
 def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, progress=None, warm=None,
           starts=STARTS, known=None, solver="ipopt", compiled=None, mode="fixed-trunk", envelope_margin=None,
-          ball=None, reuse=False, plane="auto"):
+          ball=None, reuse=False, plane="auto", max_cpu_s=None):
     """Solve the kick OCP (see :mod:`kickverify.ocp.problem`) from several starts and keep the best.
 
     ``starts``: names from :data:`STARTS`, tried in that order; each is solved to convergence
@@ -49,6 +49,7 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
     beyond the striking edge or the spec aims the kick away from straight ahead), ``"sagittal"`` or
     ``"3d"`` (every leg joint, the ball sent along the kick direction, the feet kept apart); for
     a directed kick the analytic start is the straight paper kick with its hip yaw turned (a guess).
+    ``max_cpu_s``: IPOPT's CPU-time limit per problem (None: 120 s; a 3-D kick at ±45° needs more).
 
     Returns the best :class:`~kickverify.ocp.problem.OcpSolution`; its ``starts`` lists every
     start as dict(start, status, figure, iterations, solve_time_s, agreed). Raises
@@ -76,6 +77,12 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
         raise SpecError(f"plane {plane!r}: use one of {', '.join(PLANES)}")
     if plane != "auto":
         refine["sagittal"] = plane == "sagittal"
+    if max_cpu_s is not None:
+        if not (isinstance(max_cpu_s, (int, float)) and 0 < max_cpu_s <= 86400):
+            raise SpecError(f"max_cpu_s = {max_cpu_s!r}: give IPOPT's CPU-time limit per problem in seconds, 0 to 86400")
+        if solver != "ipopt":
+            raise SpecError("the CPU-time limit (--max-cpu) is IPOPT's: use --solver ipopt")
+        refine["ipopt_options"] = {"ipopt.max_cpu_time": float(max_cpu_s)}
     if envelope_margin is not None:
         refine["envelope_margin"] = envelope_margin
     if ball is not None:
@@ -109,7 +116,7 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
                     best_foot = solve(robot, spec, "foot-speed", knots=knots, progress=progress,
                                       starts=tuple(s for s in starts if s != "foot-speed") or ("rest",),
                                       solver=solver, compiled=compiled, mode=mode, envelope_margin=envelope_margin,
-                                      ball=ball, plane=plane)
+                                      ball=ball, plane=plane, max_cpu_s=max_cpu_s)
                     return best_foot.trajectory
                 plan.append(("foot-speed", make_foot))
     records, solutions = [], []
@@ -124,7 +131,8 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
         problems[knots] = cls(robot, spec, objective, knots=knots, solver=solver, compiled=compiled, **options)
         call = dict(knots=knots, starts=list(starts), warm_start=bool(warm_start), warm=optima.trajectory_digest(warm),
                     known={k: optima.trajectory_digest(v) for k, v in sorted((known or {}).items())},
-                    solver=solver, compiled=bool(compiled), mode=mode, max_knots=refine.get("max_knots"), plane=plane)
+                    solver=solver, compiled=bool(compiled), mode=mode, max_knots=refine.get("max_knots"), plane=plane,
+                    max_cpu_s=max_cpu_s)
         store_key = optima.key(problems[knots].cache_key(), call)
         hit = optima.load(store_key)
         if hit is not None:
