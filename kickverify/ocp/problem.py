@@ -205,11 +205,15 @@ class KickOCP:
             raise SpecError("Fatrop's stage form covers the sagittal kick only: use --solver ipopt for a 3-D kick "
                             "(a kick direction or --plane 3d)")
         self.sagittal = sagittal
-        self.feet_apart = not sagittal  #: a 3-D kick keeps its foot out of the support foot's box
         self.frozen = self._frozen_coordinates(sagittal)
         self.free = [i for i in range(self.leg.nq) if i not in self.frozen]
         self.shapes = dict(n=self.leg.nq, na=len(self.leg.actuators), stall=self.scenario.actuators.stall)
         self._geometry()
+
+    @property
+    def feet_apart(self) -> bool:
+        """A 3-D kick keeps its foot out of the support foot's box (a sagittal one cannot reach it)."""
+        return not self.sagittal
 
     @property
     def dyn(self):
@@ -240,7 +244,7 @@ class KickOCP:
         return dict(model=h.hexdigest(), robot=self.robot.name, actuators=[repr(a) for a in leg.actuators],
                     frames=[leg.contact, leg.sole], spec=self.spec.to_dict(), objective=self.objective,
                     knots=[self.N1, self.Nc, self.N2], t_bounds=list(self.t_bounds), sagittal=self.sagittal,
-                    aim=self.aim, feet_apart=self.feet_apart,
+                    aim=self.aim,
                     frozen=list(self.frozen), solver=self.solver, envelope_margin=self.envelope_margin,
                     ball=repr(self.scenario.ball),
                     problem=f"{type(self).__module__}.{type(self).__qualname__}",  # a derived problem is another NLP
@@ -288,25 +292,22 @@ class KickOCP:
         """Coordinate torques at the knots from the actuator torques (rows: knots)."""
         return tau_act @ self.leg.actuation
 
-    def _out_of_plane_joints(self) -> list[int]:
-        """Leg coordinates that do not rotate about the lateral (y) axis in the stance: held at
-        the stance for a sagittal kick, the analytic kick's own plane of motion."""
+    def _foot_rotation_rates(self) -> np.ndarray:
+        """(3, n): the kicking foot's angular velocity (world axes) per unit speed of each leg
+        coordinate, in the stance."""
         import pinocchio as pin
 
         leg = self.leg
         model, data = leg.pin_model, leg.pin_model.createData()
-        qt = leg.tree_q(leg.q_stance)
-        pin.computeJointJacobians(model, data, qt)
-        frozen = []
-        for i in range(leg.nq):
-            dq = np.zeros(leg.nq)
-            dq[i] = 1.0
-            # angular velocity of the foot for a unit speed of coordinate i
-            J = pin.getFrameJacobian(model, data, leg.sole_id, pin.LOCAL_WORLD_ALIGNED) @ leg.coupling
-            w = J[3:] @ dq
-            if np.linalg.norm(w[[0, 2]]) > 1e-6 and abs(w[1]) < 0.9 * np.linalg.norm(w):
-                frozen.append(i)
-        return frozen
+        pin.computeJointJacobians(model, data, leg.tree_q(leg.q_stance))
+        return (pin.getFrameJacobian(model, data, leg.sole_id, pin.LOCAL_WORLD_ALIGNED) @ leg.coupling)[3:]
+
+    def _out_of_plane_joints(self) -> list[int]:
+        """Leg coordinates that do not rotate about the lateral (y) axis in the stance: held at
+        the stance for a sagittal kick, the analytic kick's own plane of motion."""
+        W = self._foot_rotation_rates()
+        return [i for i in range(self.leg.nq)
+                if np.linalg.norm(W[[0, 2], i]) > 1e-6 and abs(W[1, i]) < 0.9 * np.linalg.norm(W[:, i])]
 
     # ------------------------------------------------------------------------------ geometry
     def _geometry(self):
@@ -438,6 +439,10 @@ class KickOCP:
             J = J6[:3, :] - ca.skew(r) @ J6[3:, :]  # v_p = v_toe + ω × r
             return p + r, J, R
 
+        def ramp_at(t):
+            """0 at the rest poses, rising quadratically to 1 over RAMP_TIME (CasADi)."""
+            return ca.fmin(1.0, (ca.fmin(t, T1 + self.t_contact + T2 - t) / RAMP_TIME) ** 2)
+
         def foot_rows(qt, ball, lift=0.0):
             """3-D kicks: the kicking foot's box on its own side of the plane between the feet, its
             corners above the floor (a tilted foot), and (``ball``) the ball where it lies outside
@@ -463,8 +468,7 @@ class KickOCP:
             ps, _ = place_sole(qt)
             # above the floor; the sole clears it by FOOT_CLEARANCE away from the rest poses (a foot
             # planned to skim the floor would scrape it in the replay), ramped over RAMP_TIME
-            t_k = self._knot_time(k, T1, T2)
-            ramp = ca.fmin(1.0, (ca.fmin(t_k, T1 + self.t_contact + T2 - t_k) / RAMP_TIME) ** 2)  # from rest
+            ramp = ramp_at(self._knot_time(k, T1, T2))
             add(ca.vertcat(p[2], ps[2] - FOOT_CLEARANCE * ramp) - self.floor, 0.0, ca.inf)
             if self.feet_apart:
                 foot_rows(qt, ball=k <= self.N1 - BALL_FREE_KNOTS, lift=FOOT_LIFT_3D * ramp)
@@ -480,8 +484,7 @@ class KickOCP:
             if self.feet_apart and k < self.N1 - BALL_FREE_KNOTS:  # the same between the knots (q quadratic)
                 q_mid = (Q[:, k] + Q[:, k + 1]) / 2 + h * (V[:, k] - V[:, k + 1]) / 8
                 t_mid = (self._knot_time(k, T1, T2) + self._knot_time(k + 1, T1, T2)) / 2
-                ramp_mid = ca.fmin(1.0, (ca.fmin(t_mid, T1 + self.t_contact + T2 - t_mid) / RAMP_TIME) ** 2)
-                foot_rows(C @ q_mid, ball=True, lift=FOOT_LIFT_3D * ramp_mid)
+                foot_rows(C @ q_mid, ball=True, lift=FOOT_LIFT_3D * ramp_at(t_mid))
             add(Qf[:, k + 1] - Qf[:, k] - h / 2 * (Vf[:, k] + Vf[:, k + 1]), 0.0, 0.0)
             add(Vf[:, k + 1] - Vf[:, k] - h / 2 * (Af[:, k] + Af[:, k + 1]), 0.0, 0.0)
         # impact: the striking edge meets the ball's surface, the normal is the real one on the sphere
@@ -633,17 +636,8 @@ class KickOCP:
 
     def _yaw_coordinate(self):
         """The leg coordinate that turns the foot about the vertical in the stance (hip yaw), or None."""
-        import pinocchio as pin
-
-        leg = self.leg
-        model, data = leg.pin_model, leg.pin_model.createData()
-        pin.computeJointJacobians(model, data, leg.tree_q(leg.q_stance))
-        J = pin.getFrameJacobian(model, data, leg.sole_id, pin.LOCAL_WORLD_ALIGNED) @ leg.coupling
-        for i in range(leg.nq):
-            w = J[3:, i]
-            if abs(w[2]) > 0.9 * np.linalg.norm(w) > 1e-6:
-                return i
-        return None
+        W = self._foot_rotation_rates()
+        return next((i for i in range(self.leg.nq) if abs(W[2, i]) > 0.9 * np.linalg.norm(W[:, i]) > 1e-6), None)
 
     def stance_plane(self) -> np.ndarray:
         """(n, c) of a plane between the feet in the stance: n the horizontal unit vector from the
