@@ -122,6 +122,11 @@ def print_improved(f: dict) -> None:
           f"(impact placed by '{f['impact']}', {f['lines_evaluated']} lines evaluated)")
     print(f"  foot speed at impact {f['impact_foot_speed']:.4f} m/s along the kick; ball exit speed "
           f"{f['ball_exit_speed']:.4f} m/s along the kick, distance {f['distance']:.3f} m (impact model, closed form)")
+    if f.get("turn"):
+        turn = ", ".join(f"{name} {value:+.4f}" for name, value in f["turn"].items())
+        print(f"  aimed at {f['kick_direction_deg']:+.1f} deg with {f['kicking_foot']}: turned by {turn} rad "
+              f"(the prepare turns the leg, the return turns it back); the ball leaves at "
+              f"{f['launch_direction_deg']:+.2f} deg (impact model)")
     if f["ignored"]:
         print(f"  not used by this design: {', '.join(f['ignored'])}")
 
@@ -147,8 +152,9 @@ def cmd_analytic(args) -> int:
         raise SpecError("--impact applies to --design improved only (the paper meets the ball at the first contact "
                         "of its eq-(10) circle)")
     robot = load_robot(args.robot)
-    spec = _spec_from_args(args)
+    spec = _spec_from_args(args).with_overrides(kick_direction_deg=args.direction)
     if args.design == "improved":
+        robot = _kicking_leg(robot, spec, args.leg, quiet=args.json)
         from kickverify.analytic.improved import DEFAULT_IMPACT
         from kickverify.analytic.improved import generate as generate_improved
 
@@ -543,6 +549,12 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument("--impact", choices=["balanced", "ball-speed", "distance"], default=None,
                      help="improved design: what the impact placement maximises (default balanced: exit speed "
                           "along the kick times its closed-form distance)")
+    ana.add_argument("--direction", type=float, default=None, metavar="DEG",
+                     help="kick direction, deg from straight ahead, positive to the left, -45 to 45 (spec "
+                          "kick_direction_deg; --design improved only: the leg turned by its hip yaw and roll)")
+    ana.add_argument("--leg", default="auto", choices=["auto", "robot", "other"],
+                     help="kicking leg of a directed kick: the robot file's (robot), its mirror (other), or auto: "
+                          "the other leg for a kick aimed to the outside of the robot file's kicking foot")
     ana.add_argument("--out", default=None, help="write the KickTrajectory (.npz)")
     ana.add_argument("--json", action="store_true", help="machine-readable output")
     ana.set_defaults(func=cmd_analytic)

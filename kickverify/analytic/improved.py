@@ -171,6 +171,16 @@ DEFAULT_IMPACT = "balanced"
 NO_CONTACT = "the striking edge does not reach the ball on this line"
 CONTACT_STEP = 0.01           #: rad: scan step of the first-contact search
 CONTACT_TOL = 1e-10           #: rad: bisection tolerance of θ_k
+TURN_TOL = 1e-10              #: Newton tolerance of the turn (rad, and m of the edge's lateral error)
+TURN_MAX_ITER = 30
+TURN_RANGE_MARGIN = 0.01      #: rad kept from the limits of the turning joints
+TURN_ITERATIONS = 4           #: the turn is solved at the impact pose, which the turn moves: repeat
+TURN_POSE_TOL = 1e-4          #: rad: ... until the impact pose moves less than this
+FEET_MARGIN = 0.0005          #: m: a turned foot's box stays this far from the plane between the feet
+BALL_FREE_SWING = 0.02        #: rad before θ_k from which the box may touch the ball (where the edge meets it)
+TURN_GUESS = (0.25, 0.1)      #: (θ, k) of the first turn, before any impact pose is known
+TURN_EDGE_OFFSET = 0.0        #: m: where on the striking edge (from its middle) the turned kick meets the ball
+EDGE_MARGIN = 0.02            #: m: the ball meets the striking edge at least this far from its ends
 
 
 # --------------------------------------------------------------------------------------------
@@ -230,7 +240,8 @@ def envelope_swing_time(angle: float, omega_inf: float, time_constant: float) ->
 class Segment:
     """One piece of the plan over [t0, t1): a scalar ξ with a constant acceleration (``law``
     "constant", ``alpha``) or the envelope law (S1) (``law`` "envelope", ``omega_inf``,
-    ``time_constant``; from rest), and (θ, k) = (theta0, knee0) + (dtheta, dknee) (ξ − xi0)."""
+    ``time_constant``; from rest), and (θ, k, s) = (theta0, knee0, turn0) + (dtheta, dknee, dturn) (ξ − xi0)
+    (s: the fraction of the turn of a directed kick, §5; 0 for a kick straight ahead)."""
 
     phase: int
     t0: float
@@ -245,6 +256,8 @@ class Segment:
     dtheta: float
     knee0: float
     dknee: float
+    turn0: float = 0.0         #: turn fraction s (§5) at ξ = xi0; s = turn0 + dturn (ξ − xi0)
+    dturn: float = 0.0
 
     def xi(self, tau):
         """(ξ − ξ_0, ξ̇, ξ̈) at time ``tau`` after the segment's start (float or array)."""
@@ -284,6 +297,7 @@ class ImprovedPlan:
     segments: tuple            #: Segment, in time order
     phase_boundaries: tuple    #: 0, end of prepare, swing (impact), continue, return (= t_k)
     phase_labels: tuple = PHASE_LABELS
+    turned: bool = False       #: a directed kick: the prepare turns the leg, the return turns it back (§5)
     _starts: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -333,21 +347,38 @@ class ImprovedPlan:
             out[5][sel] = seg.dknee * a
         return tuple(out)
 
+    def sample_turn_array(self, t):
+        """(s, ṡ, s̈): the turn fraction of a directed kick (§5) at each time of ``t`` (0 outside
+        [0, t_k), and everywhere for a kick straight ahead)."""
+        t = np.asarray(t, dtype=float)
+        out = [np.zeros_like(t) for _ in range(3)]
+        for seg in self.segments:
+            sel = (t >= seg.t0) & (t < seg.t1)
+            if not sel.any() or (seg.turn0 == 0.0 and seg.dturn == 0.0):
+                continue
+            d, v, a = seg.xi(t[sel] - seg.t0)
+            out[0][sel] = seg.turn0 + seg.dturn * d
+            out[1][sel] = seg.dturn * v
+            out[2][sel] = seg.dturn * a
+        return tuple(out)
+
     def phase_index(self, t):
         """Index into ``phase_labels`` at each time of ``t`` (the last phase includes t_k)."""
         b = np.asarray(self.phase_boundaries)
         return np.clip(np.searchsorted(b, np.asarray(t, float), side="right") - 1, 0, len(self.phase_labels) - 1)
 
 
-def _rest_to_rest(phase, t0, alpha, theta0, theta1, knee0, knee1):
-    """Two constant-acceleration halves (±α on u ∈ [0, 1]) from (θ0, k0) to (θ1, k1) (§4, R1)."""
+def _rest_to_rest(phase, t0, alpha, theta0, theta1, knee0, knee1, turn0=0.0, turn1=0.0):
+    """Two constant-acceleration halves (±α on u ∈ [0, 1]) from (θ0, k0, s0) to (θ1, k1, s1) (§4, R1)."""
     half = 1.0 / math.sqrt(alpha)
     peak = math.sqrt(alpha)
     common = dict(phase=phase, law="constant", omega_inf=0.0, time_constant=0.0,
-                  dtheta=theta1 - theta0, dknee=knee1 - knee0)
-    segs = [Segment(t0=t0, t1=t0 + half, xi0=0.0, xi_dot0=0.0, alpha=alpha, theta0=theta0, knee0=knee0, **common),
+                  dtheta=theta1 - theta0, dknee=knee1 - knee0, dturn=turn1 - turn0)
+    segs = [Segment(t0=t0, t1=t0 + half, xi0=0.0, xi_dot0=0.0, alpha=alpha, theta0=theta0, knee0=knee0,
+                    turn0=turn0, **common),
             Segment(t0=t0 + half, t1=t0 + 2 * half, xi0=0.5, xi_dot0=peak, alpha=-alpha,
-                    theta0=theta0 + 0.5 * (theta1 - theta0), knee0=knee0 + 0.5 * (knee1 - knee0), **common)]
+                    theta0=theta0 + 0.5 * (theta1 - theta0), knee0=knee0 + 0.5 * (knee1 - knee0),
+                    turn0=turn0 + 0.5 * (turn1 - turn0), **common)]
     return segs, t0 + 2 * half
 
 
@@ -367,39 +398,46 @@ def swing_states(theta_kick, omega_inf, time_constant, theta_pre, theta_ext, alp
                 theta_post=theta_ret + omega_ret * omega_ret / (2.0 * alpha_brake), t_brake=omega_ret / alpha_brake)
 
 
-def waypoints(theta_pre, theta_post, knee_offset, knee_rate, prepare_via_line, return_via_line):
-    """The rest-to-rest moves of prepare and return as lists of ((θ0, k0), (θ1, k1)): straight from
-    the stance to the swing's start and back, or (``*_via_line``) by the swing line's own point at
-    θ = 0, (0, k_c), with the knee alone between it and the stance (used where the straight line
-    would take the sole below the floor). Zero-length moves are dropped."""
+def waypoints(theta_pre, theta_post, knee_offset, knee_rate, prepare_via_line, return_via_line, turned=False):
+    """The rest-to-rest moves of prepare and return as lists of ((θ0, k0, s0), (θ1, k1, s1)):
+    straight from the stance to the swing's start and back, or (``*_via_line``) by the swing line's
+    own point at θ = 0, (0, k_c), with the knee alone between it and the stance (used where the
+    straight line would take the sole below the floor). s is the turn fraction (§5): a directed
+    kick (``turned``) turns on the first move of the prepare and back on the last of the return;
+    0 throughout otherwise. Zero-length moves are dropped."""
     knee = lambda th: knee_offset - knee_rate * th  # noqa: E731  (P1)
-    stance, cross = (0.0, 0.0), (0.0, knee_offset)
-    pre = [stance, cross, (theta_pre, knee(theta_pre))] if prepare_via_line else [stance, (theta_pre, knee(theta_pre))]
-    ret = [(theta_post, knee(theta_post)), cross, stance] if return_via_line else [(theta_post, knee(theta_post)), stance]
+    s = 1.0 if turned else 0.0
+    stance, cross = (0.0, 0.0, 0.0), (0.0, knee_offset, s)
+    start, end = (theta_pre, knee(theta_pre), s), (theta_post, knee(theta_post), s)
+    pre = [stance, cross, start] if prepare_via_line else [stance, start]
+    ret = [end, cross, stance] if return_via_line else [end, stance]
     pairs = lambda pts: [(a, b) for a, b in zip(pts[:-1], pts[1:]) if a != b]  # noqa: E731
     return pairs(pre), pairs(ret)
 
 
 def build_plan(theta_kick, knee_offset, knee_rate, omega_inf, time_constant, theta_pre, theta_ext,
                alpha_continue, alpha_brake, prepare_alphas=(), return_alphas=(), prepare_via_line=False,
-               return_via_line=False) -> ImprovedPlan:
+               return_via_line=False, turned=False) -> ImprovedPlan:
     """The plan from the design's constants: closed form, no robot, no iteration. ``*_alphas``: α of
-    (R1) for each move of :func:`waypoints` (prepare, return), in order."""
+    (R1) for each move of :func:`waypoints` (prepare, return), in order; ``turned``: a directed
+    kick (§5), turned on the swing line (s = 1)."""
     knee = lambda th: knee_offset - knee_rate * th  # noqa: E731  (P1)
     st = swing_states(theta_kick, omega_inf, time_constant, theta_pre, theta_ext, alpha_continue, alpha_brake)
     pre_moves, ret_moves = waypoints(theta_pre, st["theta_post"], knee_offset, knee_rate, prepare_via_line,
-                                     return_via_line)
+                                     return_via_line, turned)
+    s_line = 1.0 if turned else 0.0
     if len(pre_moves) != len(prepare_alphas) or len(ret_moves) != len(return_alphas):
         raise ValueError(f"build_plan: {len(pre_moves)} prepare and {len(ret_moves)} return moves need as many alphas")
     segs, t = [], 0.0
-    for ((th0, k0), (th1, k1)), alpha in zip(pre_moves, prepare_alphas):
-        more, t = _rest_to_rest(0, t, alpha, th0, th1, k0, k1)
+    for ((th0, k0, s0), (th1, k1, s1)), alpha in zip(pre_moves, prepare_alphas):
+        more, t = _rest_to_rest(0, t, alpha, th0, th1, k0, k1, s0, s1)
         segs += more
     b_prepare = t
 
     def on_line(phase, t0, t1, xi0, xi_dot0, law, alpha=0.0, w=0.0, T=0.0):
         return Segment(phase=phase, t0=t0, t1=t1, law=law, xi0=xi0, xi_dot0=xi_dot0, alpha=alpha,
-                       omega_inf=w, time_constant=T, theta0=xi0, dtheta=1.0, knee0=knee(xi0), dknee=-knee_rate)
+                       omega_inf=w, time_constant=T, theta0=xi0, dtheta=1.0, knee0=knee(xi0), dknee=-knee_rate,
+                       turn0=s_line)
 
     segs.append(on_line(1, t, t + st["t_swing"], theta_pre, 0.0, "envelope", w=omega_inf, T=time_constant))
     t += st["t_swing"]
@@ -410,8 +448,8 @@ def build_plan(theta_kick, knee_offset, knee_rate, omega_inf, time_constant, the
     b_continue = t
     segs.append(on_line(3, t, t + st["t_brake"], st["theta_ret"], st["omega_ret"], "constant", alpha=-alpha_brake))
     t += st["t_brake"]
-    for ((th0, k0), (th1, k1)), alpha in zip(ret_moves, return_alphas):
-        more, t = _rest_to_rest(3, t, alpha, th0, th1, k0, k1)
+    for ((th0, k0, s0), (th1, k1, s1)), alpha in zip(ret_moves, return_alphas):
+        more, t = _rest_to_rest(3, t, alpha, th0, th1, k0, k1, s0, s1)
         segs += more
     return ImprovedPlan(theta_kick=theta_kick, knee_kick=knee(theta_kick), knee_offset=knee_offset,
                         knee_rate=knee_rate, omega_inf=omega_inf, time_constant=time_constant,
@@ -422,7 +460,8 @@ def build_plan(theta_kick, knee_offset, knee_rate, omega_inf, time_constant, the
                         prepare_alphas=tuple(float(a) for a in prepare_alphas),
                         return_alphas=tuple(float(a) for a in return_alphas),
                         prepare_via_line=prepare_via_line, return_via_line=return_via_line,
-                        segments=tuple(segs), phase_boundaries=(0.0, b_prepare, b_swing, b_continue, t))
+                        segments=tuple(segs), phase_boundaries=(0.0, b_prepare, b_swing, b_continue, t),
+                        turned=bool(turned))
 
 
 # --------------------------------------------------------------------------------------------
@@ -466,20 +505,116 @@ class _Leg:
             self.knee_hi = leg.upper[k] - leg.q_stance[k] - KNEE_RANGE_MARGIN
         else:
             self.knee_lo = self.knee_hi = 0.0
+        self.turn = np.zeros(leg.nq)     #: the turn of a directed kick (§5): leg-coordinate offsets
 
-    def pose(self, theta, knee):
+    def pose(self, theta, knee, turn=1.0):
+        """Leg coordinates at swing angle θ, knee offset k and turn fraction s (§5; the turn is
+        zero for a kick straight ahead)."""
         q = self.leg.q_stance.copy()
         q[self.i_hip] += theta / self.hip_sign
         if self.i_knee is not None:
             q[self.i_knee] += knee
+        if self.turned:
+            q += turn * self.turn
         return q
 
-    def direction(self, dtheta, dknee):
+    def direction(self, dtheta, dknee, dturn=0.0):
         e = np.zeros(self.leg.nq)
         e[self.i_hip] = dtheta / self.hip_sign
         if self.i_knee is not None:
             e[self.i_knee] = dknee
+        if self.turned:
+            e += dturn * self.turn
         return e
+
+    # ---- directed kicks (§5)
+    @property
+    def turned(self) -> bool:
+        return bool(np.any(self.turn != 0.0))
+
+    def turn_coordinates(self):
+        """(yaw, hip roll, ankle roll) leg coordinates: the ones that turn the sole about the
+        vertical and about the forward axis in the stance (the hip's roll is the first of the
+        latter, the ankle's the last). SpecError if the leg has no such joints."""
+        import pinocchio as pin
+
+        qt = self.C @ self.leg.q_stance
+        pin.computeJointJacobians(self.model, self.data, qt)
+        pin.framesForwardKinematics(self.model, self.data, qt)
+        W = (pin.getFrameJacobian(self.model, self.data, self.leg.sole_id, pin.LOCAL_WORLD_ALIGNED) @ self.C)[3:]
+        norm = np.linalg.norm(W, axis=0)
+        yaw = [i for i in range(self.leg.nq) if norm[i] > 1e-6 and abs(W[2, i]) > 0.9 * norm[i]]
+        roll = [i for i in range(self.leg.nq) if norm[i] > 1e-6 and abs(W[0, i]) > 0.9 * norm[i]]
+        if not yaw or len(roll) < 2:
+            raise SpecError(f"{self.robot.name}'s kicking leg has no hip yaw and two roll joints (hip and ankle): "
+                            "the closed-form designs cannot turn the kick; solve the 3-D optimum instead "
+                            "(kickverify solve --direction DEG)")
+        return yaw[0], roll[0], roll[-1]
+
+    def sole_pose(self, q):
+        self.pin.framesForwardKinematics(self.model, self.data, self.C @ q)
+        sole = self.data.oMf[self.leg.sole_id]
+        return np.array(sole.translation), np.array(sole.rotation)
+
+    def clearances(self, q, scenario, plane):
+        """(lowest corner of the kicking foot's box above the floor, its least distance past the
+        plane between the feet, the ball's distance outside the box less its radius), m."""
+        p, R = self.sole_pose(q)
+        corners = (R @ scenario.kick_foot.T).T + p
+        floor = float(corners[:, 2].min() - self.floor)
+        feet = float((corners @ plane[:3]).min() - plane[3])
+        lo, hi = scenario.kick_foot.min(axis=0), scenario.kick_foot.max(axis=0)
+        local = R.T @ (scenario.ball_centre - p)
+        ball = float(np.linalg.norm(local - np.clip(local, lo, hi))) - scenario.ball.radius
+        return floor, feet, ball
+
+    def solve_turn(self, scenario, theta, knee, edge_offset=0.0):
+        """The turn (§5): leg-coordinate offsets of the hip yaw, hip roll and ankle roll that
+        point the foot along d, keep the sole level about its forward axis, and bring the striking
+        edge's point ``edge_offset`` (m from its middle, along e_y) onto the vertical plane through
+        the ball along d, at the pose (θ, k). Newton's method with a finite-difference Jacobian;
+        SpecError if the joint ranges do not allow it."""
+        iy, ir, ia = self.turn_coordinates()
+        d, dl, c = scenario.direction, scenario.lateral_direction, scenario.ball_centre
+        psi = math.atan2(d[1], d[0])
+        base = self.pose(theta, knee, 0.0)
+
+        def residual(x):
+            q = base.copy()
+            q[[iy, ir, ia]] += x
+            self.pin.framesForwardKinematics(self.model, self.data, self.C @ q)
+            R = np.array(self.data.oMf[self.leg.sole_id].rotation)
+            toe = self.data.oMf[self.leg.contact_id]
+            heading = math.atan2(R[1, 0], R[0, 0])
+            point = np.array(toe.translation) + edge_offset * np.array(toe.rotation[:, 1])
+            return np.array([math.remainder(heading - psi, 2 * math.pi), float(R[:, 2] @ dl), float((c - point) @ dl)])
+
+        x = np.zeros(3)
+        x[0] = psi  # a yaw axis along the vertical turns the foot by its angle
+        f = residual(x)
+        for _ in range(TURN_MAX_ITER):
+            if np.linalg.norm(f) < TURN_TOL:
+                break
+            J = np.empty((3, 3))
+            for j in range(3):
+                h = np.zeros(3)
+                h[j] = 1e-7
+                J[:, j] = (residual(x + h) - f) / 1e-7
+            x = x - np.linalg.solve(J, f)
+            f = residual(x)
+        else:
+            raise SpecError(f"the kick cannot be turned to {scenario.direction_deg:+g} deg: the foot cannot be "
+                            "pointed along the kick with the ball on its striking edge (no convergence)")
+        turn = np.zeros(self.leg.nq)
+        turn[[iy, ir, ia]] = x
+        q = base + turn
+        bad = [self.leg.joint_names[i] for i in (iy, ir, ia)
+               if not self.leg.lower[i] + TURN_RANGE_MARGIN <= q[i] <= self.leg.upper[i] - TURN_RANGE_MARGIN]
+        if bad:
+            raise SpecError(f"the kick cannot be turned to {scenario.direction_deg:+g} deg: it would take "
+                            f"{', '.join(bad)} out of range (hip yaw {x[0]:+.3f}, hip roll {x[1]:+.3f}, ankle roll "
+                            f"{x[2]:+.3f} rad): aim the kick closer to straight ahead")
+        return turn
 
     def terms(self, poses, e) -> _Terms:
         pin, model, data, C = self.pin, self.model, self.data, self.C
@@ -690,16 +825,27 @@ def _swing_law(legx: _Leg, knee_offset, knee_rate, theta_kick):
     raise KickverifyError("the improved swing's range did not settle: a bug in kickverify")
 
 
-def _check_line(legx: _Leg, knee_offset, knee_rate, theta_a, theta_b) -> str:
-    """"" if the swing line keeps the knee in range and the sole above the floor over [θ_a, θ_b]."""
+def _check_line(legx: _Leg, knee_offset, knee_rate, theta_a, theta_b, scenario=None, theta_kick=None) -> str:
+    """"" if the swing line keeps the knee in range and the sole above the floor over [θ_a, θ_b];
+    for a turned kick (§5) also every corner of the foot's box above the floor clearance and on
+    its side of the plane between the feet, and the box clear of the ball before θ_k."""
     for th in (theta_a, theta_b):
         k = knee_offset - knee_rate * th
         if not legx.knee_lo <= k <= legx.knee_hi:
             return f"knee offset {k:.3f} rad at theta = {th:.3f} rad outside its range"
     n = max(2, int(math.ceil((theta_b - theta_a) / 0.01)) + 1)
     for th in np.linspace(theta_a, theta_b, n):
-        if legx.sole_height(legx.pose(th, knee_offset - knee_rate * th)) < SOLE_CLEARANCE:
+        q = legx.pose(th, knee_offset - knee_rate * th)
+        if legx.sole_height(q) < SOLE_CLEARANCE:
             return f"sole below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {th:.3f} rad"
+        if legx.turned:
+            floor, feet, ball = legx.clearances(q, scenario, scenario.feet_plane)
+            if floor < SOLE_CLEARANCE:
+                return f"a corner of the turned foot below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {th:.3f} rad"
+            if feet < FEET_MARGIN:
+                return f"the turned foot reaches the support foot at theta = {th:.3f} rad"
+            if theta_kick is not None and th < theta_kick - BALL_FREE_SWING and ball < 0.0:
+                return f"the turned foot's box meets the ball before the edge does (theta = {th:.3f} rad)"
     return ""
 
 
@@ -715,7 +861,8 @@ def _evaluate(legx: _Leg, scenario, spec, knee_offset, knee_rate) -> _Candidate:
         w, T, theta_pre, omega_k = _swing_law(legx, knee_offset, knee_rate, theta_k)
     except SpecError as exc:
         return bad(str(exc))
-    why = _check_line(legx, knee_offset, knee_rate, theta_pre, min(theta_k + _theta_ext(spec, omega_k), legx.theta_hi))
+    why = _check_line(legx, knee_offset, knee_rate, theta_pre, min(theta_k + _theta_ext(spec, omega_k), legx.theta_hi),
+                      scenario, theta_k)
     if why:
         return bad(why)
     q = legx.pose(theta_k, knee_offset - knee_rate * theta_k)
@@ -792,6 +939,9 @@ class ImprovedKick:
     lines_evaluated: int         #: swing lines (k_c, κ) the search evaluated
     impact: str = DEFAULT_IMPACT  #: the criterion the impact placement maximised (§3)
     ignored: tuple = ()          #: spec fields of the paper's design this design does not use
+    turn: dict = field(default_factory=dict)  #: a directed kick's turn (§5): joint name -> rad
+    kick_direction_deg: float = 0.0    #: ψ, where the ball is to go
+    launch_direction_deg: float = 0.0  #: where the impact model sends it (the contact normal)
 
     def figures(self) -> dict:
         p = self.plan
@@ -808,6 +958,8 @@ class ImprovedKick:
             f_gait=p.f_gait, t_impact=p.t_impact, impact_foot_speed=self.trajectory.impact_foot_speed,
             ball_exit_speed=self.exit_speed, distance=self.distance, effective_mass=self.effective_mass,
             lines_evaluated=self.lines_evaluated, impact=self.impact, ignored=list(self.ignored),
+            kick_direction_deg=self.kick_direction_deg, launch_direction_deg=self.launch_direction_deg,
+            turn=dict(self.turn), kicking_foot=self.trajectory.parameters.get("kicking_foot"),
         )
 
 
@@ -821,9 +973,6 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) 
     from kickverify.task.impact import impact_figures
 
     spec = spec or KickSpec()
-    from kickverify.analytic.joint import refuse_directed
-
-    refuse_directed(spec, "improved")
     if impact not in IMPACT_CRITERIA:
         raise SpecError(f"impact criterion {impact!r}: use one of {', '.join(IMPACT_CRITERIA)}")
     ignored = tuple(n for n in _PAPER_ONLY if getattr(spec, n) not in (None, 0.0))
@@ -837,11 +986,20 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) 
         raise SpecError(f"t_ext = {spec.t_ext:g} s must be >= 0")
     legx = _Leg(robot)
     scenario = Scenario.of(robot, spec)
-    candidates, n_lines = _search(legx, scenario, spec, impact)
+    if scenario.directed:
+        from kickverify.task.scenario import kicks_outward
+
+        if kicks_outward(robot, spec):
+            raise SpecError(f"kick_direction_deg = {spec.kick_direction_deg:g} is to the outside of {robot.kick.foot}: "
+                            "its turned foot would pass through the support foot; kick with the other leg "
+                            "(robot.mirrored_kick(); on the command line --leg auto)")
+        candidates, n_lines = _turned_search(legx, scenario, spec, impact)
+    else:
+        candidates, n_lines = _search(legx, scenario, spec, impact)
     first_error = None
     for best in candidates:  # the best line whose continue, braking and return fit the leg's limits
         try:
-            plan = _plan(legx, spec, best)
+            plan = _plan(legx, spec, best, scenario)
             break
         except SpecError as exc:
             first_error = first_error or exc
@@ -852,12 +1010,52 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) 
                          v=legx.direction(1.0, -plan.knee_rate) * plan.omega_kick, scenario=scenario)
     traj.impact_foot_speed = float(imp.foot_speed_kick)
     traj.parameters["impact_foot_velocity"] = [float(x) for x in imp.foot_velocity]
+    turn = {}
+    if legx.turned:
+        iy, ir, ia = legx.turn_coordinates()
+        names = legx.leg.joint_names
+        turn = {names[i]: float(legx.turn[i]) for i in (iy, ir, ia)}
+        lateral = scenario.edge_offset(*_toe(legx, legx.pose(plan.theta_kick, plan.knee_kick)))
+        if abs(lateral) > scenario.half_width - EDGE_MARGIN + 1e-9:
+            raise SpecError(f"the turned kick meets the ball {lateral * 1e3:+.1f} mm from the middle of the striking "
+                            f"edge, within {EDGE_MARGIN * 1e3:g} mm of its end: aim closer to straight ahead")
+        traj.parameters["turn"] = turn
+        traj.parameters["edge_offset"] = float(lateral)
     return ImprovedKick(plan=plan, trajectory=traj, spec=spec, exit_speed=float(imp.ball_exit_speed),
                         distance=float(imp.distance), effective_mass=float(imp.effective_mass),
-                        lines_evaluated=n_lines, impact=impact, ignored=ignored)
+                        lines_evaluated=n_lines, impact=impact, ignored=ignored, turn=turn,
+                        kick_direction_deg=float(spec.kick_direction_deg),
+                        launch_direction_deg=float(np.degrees(np.arctan2(imp.normal[1], imp.normal[0]))))
 
 
-def _plan(legx: _Leg, spec, best: _Candidate) -> ImprovedPlan:
+def _toe(legx: _Leg, q):
+    """(contact frame position, its lateral axis e_y) at ``q``."""
+    legx.pin.framesForwardKinematics(legx.model, legx.data, legx.C @ q)
+    toe = legx.data.oMf[legx.leg.contact_id]
+    return np.array(toe.translation), np.array(toe.rotation[:, 1])
+
+
+def _turned_search(legx: _Leg, scenario, spec, impact: str) -> tuple[list, int]:
+    """§5: the turn solved at the impact pose of the best line, the lines searched again with it,
+    until the impact pose settles (the turn moves where the edge meets the ball, which moves the
+    impact pose a little)."""
+    theta_g, knee_g = TURN_GUESS
+    total = 0
+    for _ in range(TURN_ITERATIONS):
+        legx.turn = np.zeros(legx.leg.nq)
+        legx.turn = legx.solve_turn(scenario, theta_g, knee_g, TURN_EDGE_OFFSET)
+        candidates, n = _search(legx, scenario, spec, impact)
+        total += n
+        best = candidates[0]
+        knee_k = best.knee_offset - best.knee_rate * best.theta_kick
+        moved = abs(best.theta_kick - theta_g) + abs(knee_k - knee_g)
+        theta_g, knee_g = best.theta_kick, knee_k
+        if moved < TURN_POSE_TOL:
+            break
+    return candidates, total
+
+
+def _plan(legx: _Leg, spec, best: _Candidate, scenario=None) -> ImprovedPlan:
     k_c, kappa, theta_k = best.knee_offset, best.knee_rate, best.theta_kick
     e = legx.direction(1.0, -kappa)
     stall, no_load = legx.stall, legx.no_load
@@ -887,43 +1085,52 @@ def _plan(legx: _Leg, spec, best: _Candidate) -> ImprovedPlan:
     if theta_post > legx.theta_hi:
         raise SpecError(f"joint limit: the kick would swing to theta_post = {theta_post:.4f} rad, beyond the hip's "
                         f"forward range {legx.theta_hi + HIP_RANGE_MARGIN:.4f} rad: lower theta_ext or move the ball closer")
-    why = _check_line(legx, k_c, kappa, best.theta_pre, theta_post)
+    why = _check_line(legx, k_c, kappa, best.theta_pre, theta_post, scenario)
     if why:
         raise SpecError(f"the improved kick's swing line fails past the impact ({why}): lower theta_ext")
     # prepare and return: straight where the sole stays above the floor, else by the swing line
     alphas, via = {}, {}
     for part in ("prepare", "return"):
         for via_line in (False, True):
-            pre, ret = waypoints(best.theta_pre, theta_post, k_c, kappa, via_line, via_line)
+            pre, ret = waypoints(best.theta_pre, theta_post, k_c, kappa, via_line, via_line, legx.turned)
             moves = pre if part == "prepare" else ret
             try:
-                alphas[part] = [_move_acceleration(legx, a, b) for a, b in moves]
+                alphas[part] = [_move_acceleration(legx, a, b, scenario, ball=part == "prepare") for a, b in moves]
             except _BelowFloor:
                 continue
             via[part] = via_line
             break
         else:
             raise SpecError(f"the improved kick's {part} would take the sole below the floor or the knee out of its "
-                            "range: move the ball or lower theta_ext")
+                            f"range{', the foot into the support foot or the ball' if legx.turned else ''}: move the "
+                            "ball or lower theta_ext")
     return build_plan(theta_k, k_c, kappa, best.omega_inf, best.time_constant, best.theta_pre, theta_ext,
-                      alpha_c, alpha_b, alphas["prepare"], alphas["return"], via["prepare"], via["return"])
+                      alpha_c, alpha_b, alphas["prepare"], alphas["return"], via["prepare"], via["return"],
+                      turned=legx.turned)
 
 
 class _BelowFloor(Exception):
     pass
 
 
-def _move_acceleration(legx: _Leg, start, end) -> float:
-    """α of (R1) for the rest-to-rest move from (θ, k) ``start`` to ``end``; _BelowFloor if the
-    straight line takes the sole below the floor or the knee out of its range."""
-    (th0, k0), (th1, k1) = start, end
+def _move_acceleration(legx: _Leg, start, end, scenario=None, ball=True) -> float:
+    """α of (R1) for the rest-to-rest move from (θ, k, s) ``start`` to ``end``; _BelowFloor if the
+    straight line takes the sole below the floor or the knee out of its range, or (a turned kick,
+    §5) any corner of the foot's box below the floor or past the plane between the feet, or
+    (``ball``: before the impact) the box into the ball."""
+    (th0, k0, s0), (th1, k1, s1) = start, end
     us = np.linspace(0.0, 1.0, LINE_SAMPLES + 1)
-    poses = [legx.pose(th0 + u * (th1 - th0), k0 + u * (k1 - k0)) for u in us]
+    poses = [legx.pose(th0 + u * (th1 - th0), k0 + u * (k1 - k0), s0 + u * (s1 - s0)) for u in us]
     for u, q in zip(us[1:-1], poses[1:-1]):
         k = k0 + u * (k1 - k0)
         if legx.sole_height(q) < -1e-6 or not legx.knee_lo - KNEE_RANGE_MARGIN <= k <= legx.knee_hi + KNEE_RANGE_MARGIN:
             raise _BelowFloor
-    return rest_to_rest_acceleration(legx.terms(poses, legx.direction(th1 - th0, k1 - k0)), legx.stall, legx.no_load)
+        if legx.turned:
+            floor, feet, gap = legx.clearances(q, scenario, scenario.feet_plane)
+            if floor < -1e-6 or feet < FEET_MARGIN or (ball and gap < 0.0):
+                raise _BelowFloor
+    return rest_to_rest_acceleration(legx.terms(poses, legx.direction(th1 - th0, k1 - k0, s1 - s0)), legx.stall,
+                                     legx.no_load)
 
 
 def _trajectory(legx: _Leg, plan: ImprovedPlan, spec) -> KickTrajectory:
@@ -944,6 +1151,11 @@ def _trajectory(legx: _Leg, plan: ImprovedPlan, spec) -> KickTrajectory:
         Q[:, legx.i_knee] += k
         V[:, legx.i_knee] = kd
         A[:, legx.i_knee] = kdd
+    if legx.turned:  # §5: the turn fraction s(t) times the turn
+        s, sd, sdd = plan.sample_turn_array(t)
+        Q += np.outer(s, legx.turn)
+        V += np.outer(sd, legx.turn)
+        A += np.outer(sdd, legx.turn)
     for i in range(len(t)):
         T[i] = kin.torques(Q[i], V[i], A[i])
     # the envelope and the ranges, checked (a failure here is a bug: the bounds are by construction)
@@ -965,7 +1177,7 @@ def _trajectory(legx: _Leg, plan: ImprovedPlan, spec) -> KickTrajectory:
     params.update(design="improved", theta_kick=plan.theta_kick, knee_kick=plan.knee_kick,
                   knee_offset=plan.knee_offset, knee_rate=plan.knee_rate, omega_inf=plan.omega_inf,
                   time_constant=plan.time_constant, omega_kick=plan.omega_kick, theta_pre=plan.theta_pre,
-                  theta_post=plan.theta_post, phase_labels_meaning=(
+                  theta_post=plan.theta_post, kicking_foot=legx.robot.kick.foot, phase_labels_meaning=(
                       "prepare: rest to rest from the stance to the swing's start; swing: envelope law (S1) to "
                       "the impact; continue: theta_ext past it; return: brake to rest, then rest to rest to the stance"))
     return KickTrajectory(t=t, joint_names=list(leg.joint_names), q=Q, v=V, a=A, tau=T, phase=plan.phase_index(t),

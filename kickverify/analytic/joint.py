@@ -652,17 +652,18 @@ def circle_within_reach(robot, spec: KickSpec | None = None) -> tuple[bool, str]
 
 
 def refuse_directed(spec: KickSpec, design: str) -> None:
-    """SpecError for a kick aimed away from straight ahead: the closed-form designs kick along +x.
+    """SpecError for a kick aimed away from straight ahead: the paper's design kicks along +x.
 
-    Turning the kick by the hip yaw is not enough on a robot like the OP2X: its soles stand 1.5 mm
-    apart, so a kicking foot turned in the stance, or while it passes the support foot low in the
-    swing, goes through the support foot (an inward turn with its toe, an outward one with its
-    heel); a directed closed form needs a phase that moves the foot clear first."""
+    Turning its eq-(10) circle by the hip yaw alone is not enough on a robot like the OP2X: its
+    soles stand 1.5 mm apart, so a kicking foot turned in the stance goes through the support foot
+    (an inward turn with its toe, an outward one with its heel). The improved design turns the leg
+    with the hip yaw, roll and ankle roll on its prepare, the foot clear of the support foot
+    (:mod:`kickverify.analytic.improved`, §5)."""
     psi = float(getattr(spec, "kick_direction_deg", 0.0))
     if abs(psi) > 1e-9:
-        raise SpecError(f"kick_direction_deg = {psi:g}: the {design} design kicks straight ahead only (a foot turned "
-                        "by the hip yaw would pass through the support foot); for a directed kick solve the 3-D "
-                        "optimum: kickverify solve --direction DEG")
+        raise SpecError(f"kick_direction_deg = {psi:g}: the {design} design kicks straight ahead only; for a directed "
+                        "closed-form kick use the improved design (--design improved), for the optimum kickverify "
+                        "solve --direction DEG")
 
 
 def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:

@@ -640,23 +640,11 @@ class KickOCP:
         return next((i for i in range(self.leg.nq) if abs(W[2, i]) > 0.9 * np.linalg.norm(W[:, i]) > 1e-6), None)
 
     def stance_plane(self) -> np.ndarray:
-        """(n, c) of a plane between the feet in the stance: n the horizontal unit vector from the
-        support box's centre towards the kicking foot's, c halfway between the boxes along it. A
-        3-D kick keeps every corner of its foot's box on the kicking side (n·x ≥ c + FEET_MARGIN):
-        the feet cannot touch, at the price of never crossing in front of the support foot (a
-        plane chosen per knot would allow that; it made IPOPT's problem bilinear and 2.6x slower)."""
-        import pinocchio as pin
-
-        leg, sc = self.leg, self.scenario
-        data = leg.pin_model.createData()
-        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
-        sole = data.oMf[leg.sole_id]
-        kick = (np.asarray(sole.rotation) @ sc.kick_foot.T).T + np.asarray(sole.translation)
-        n = kick.mean(axis=0) - sc.support_foot.mean(axis=0)
-        n[2] = 0.0
-        n /= np.linalg.norm(n)
-        c = 0.5 * (float((kick @ n).min()) + float((sc.support_foot @ n).max()))
-        return np.array([n[0], n[1], n[2], c])
+        """(n, c) of the plane between the feet in the stance (``Scenario.feet_plane``): a 3-D kick
+        keeps every corner of its foot's box on the kicking side (n·x ≥ c + FEET_MARGIN). A plane
+        chosen per knot would let the foot cross in front of the support foot; it made IPOPT's
+        problem bilinear and 2.6x slower."""
+        return self.scenario.feet_plane
 
     # ------------------------------------------------------------------------------ solve
     def solve(self, warm=None, progress=None) -> OcpSolution:

@@ -79,6 +79,20 @@ def foot_box(robot, site: str) -> np.ndarray:
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
 
 
+def feet_plane(kick_corners, support_corners) -> np.ndarray:
+    """(n, c) of a vertical plane between two feet's box corners (world frame): n the horizontal
+    unit vector from the support box's centre towards the kicking box's, c halfway between the
+    boxes along it. A kick that moves the foot sideways keeps every corner of its box on the
+    kicking side (n·x ≥ c + margin): the feet cannot touch, at the price of never crossing in
+    front of the support foot."""
+    kick_corners, support_corners = np.asarray(kick_corners, float), np.asarray(support_corners, float)
+    n = kick_corners.mean(axis=0) - support_corners.mean(axis=0)
+    n[2] = 0.0
+    n /= np.linalg.norm(n)
+    c = 0.5 * (float((kick_corners @ n).min()) + float((support_corners @ n).max()))
+    return np.array([n[0], n[1], n[2], c])
+
+
 @dataclass(frozen=True)
 class Scenario:
     robot_name: str
@@ -95,6 +109,7 @@ class Scenario:
     direction_deg: float = 0.0   #: ψ, the kick direction in degrees (d = direction_vector(ψ))
     kick_foot: np.ndarray = None     #: (8, 3) m, the kicking foot's box corners in its sole frame
     support_foot: np.ndarray = None  #: (8, 3) m, the support foot's box corners in the stance
+    feet_plane: np.ndarray = None    #: (4,) (n, c): the plane n·x = c between the feet in the stance
 
     @classmethod
     def of(cls, robot, spec) -> "Scenario":
@@ -116,12 +131,15 @@ class Scenario:
         support = full.oMf[robot.pin_model.getFrameId(robot.kick.support)]
         support_box = (np.asarray(support.rotation) @ foot_box(robot, robot.kick.support).T).T + np.asarray(
             support.translation)
+        kick_box = foot_box(robot, robot.kick.sole)
+        sole = data.oMf[leg.sole_id]
+        plane = feet_plane((np.asarray(sole.rotation) @ kick_box.T).T + np.asarray(sole.translation), support_box)
         return cls(robot_name=robot.name, ball=ball, ball_centre=centre, direction=direction_vector(psi),
                    floor=floor, contact_frame=leg.contact, contact_width=float(robot.kick.contact_width),
                    contact_stance=c0, lateral_axis_stance=np.array(contact.rotation[:, 1]),
                    hip_pivot=np.array(data.oMi[leg.hip_joint_id].translation),
                    actuators=ActuatorModel.of(leg.actuators, leg.actuation), direction_deg=psi,
-                   kick_foot=foot_box(robot, robot.kick.sole), support_foot=support_box)
+                   kick_foot=kick_box, support_foot=support_box, feet_plane=plane)
 
     @property
     def directed(self) -> bool:

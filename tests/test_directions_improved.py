@@ -1,0 +1,189 @@
+"""The improved closed-form design aimed away from straight ahead (issue 14 part 2, §5 of
+kickverify.analytic.improved): the turn by hand and in MuJoCo, the feet kept apart (MuJoCo's own
+geom distances, not the design's boxes), the mirror image, the limits over random directions, the
+replayed launch direction and the command line."""
+
+import json
+import math
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
+
+from kickverify.analytic.improved import EDGE_MARGIN, generate
+from kickverify.errors import SpecError
+from kickverify.spec import KickSpec
+from kickverify.task.scenario import Scenario, kicks_outward
+
+
+@pytest.fixture(scope="module")
+def robot():
+    from kickverify.robot import load_robot
+
+    return load_robot("op2x")
+
+
+def kicker(robot, spec):
+    return robot.mirrored_kick() if kicks_outward(robot, spec) else robot
+
+
+@pytest.fixture(scope="module")
+def left20(robot):
+    spec = KickSpec(kick_direction_deg=20.0)
+    return spec, generate(robot, spec)
+
+
+def _mj_state(robot, kicking, q_leg):
+    """MuJoCo data of the whole robot in its stance with the kicking leg at ``q_leg``."""
+    q = np.array(robot.stance, float)
+    q[[robot.index(j) for j in kicking.kick.joints]] = q_leg
+    m = robot.mj_model
+    d = mujoco.MjData(m)
+    d.qpos[:] = robot.mj_qpos(q, base_pos=robot.stance_base_position())
+    mujoco.mj_kinematics(m, d)
+    return m, d
+
+
+def _site(m, d, name):
+    i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, name)
+    return np.array(d.site_xpos[i]), np.array(d.site_xmat[i]).reshape(3, 3)
+
+
+def _collision_geoms(m, body_of_site):
+    b = m.site_bodyid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, body_of_site)]
+    return [g for g in np.where(m.geom_bodyid == b)[0] if m.geom_contype[g] or m.geom_conaffinity[g]]
+
+
+def test_turn_points_the_foot_and_puts_the_ball_on_the_edge_in_mujoco(robot, left20):
+    """At the impact pose, read from MuJoCo (not Pinocchio): the toe's heading is the kick
+    direction, the sole is level about its forward axis, and the ball's centre lies on the
+    vertical plane along d through the edge's middle (the turn's aim, §5). By hand: a vertical
+    hip yaw axis turns the foot by exactly ψ, and parallel hip and ankle roll axes level it with
+    opposite angles."""
+    spec, kick = left20
+    turn = kick.turn
+    assert turn["right_hip_yaw"] == pytest.approx(math.radians(20.0), abs=1e-9)
+    assert turn["right_ankle_roll"] == pytest.approx(-turn["right_hip_roll"], abs=1e-9)
+    assert turn["right_hip_roll"] < -0.1  # the foot moves out, away from the support foot
+    tr = kick.trajectory
+    i = int(np.argmin(np.abs(tr.t - tr.impact_time)))
+    m, d = _mj_state(robot, robot, tr.q[i])
+    p, R = _site(m, d, robot.kick.contact)
+    sc = Scenario.of(robot, spec)
+    assert math.degrees(math.atan2(R[1, 0], R[0, 0])) == pytest.approx(20.0, abs=0.05)
+    assert abs(R[:, 2] @ sc.lateral_direction) < 1e-3
+    m0, d0 = _mj_state(robot, robot, robot.leg_model().q_stance)
+    assert np.allclose(_site(m0, d0, robot.kick.contact)[0], sc.contact_stance, atol=1e-6)  # the same frame
+    assert abs((sc.ball_centre - p) @ sc.lateral_direction) < 2e-3
+    # the impact model's launch direction is the aim
+    assert kick.launch_direction_deg == pytest.approx(20.0, abs=1e-6)
+    assert abs(tr.parameters["edge_offset"]) < sc.half_width - EDGE_MARGIN
+
+
+def test_feet_apart_and_above_the_floor_by_mujocos_geoms(robot, left20):
+    """Every 5 ms of the turned kick, MuJoCo's own distance between each collision geom of the
+    kicking foot and of the support foot is positive (MuJoCo does not collide the robot with
+    itself, so nothing in a replay would show it), and the kicking foot's geoms stay above the
+    floor once it has left the stance."""
+    _, kick = left20
+    tr = kick.trajectory
+    m = robot.mj_model
+    kick_geoms = _collision_geoms(m, robot.kick.sole)
+    support_geoms = _collision_geoms(m, robot.kick.support)
+    floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    fromto = np.zeros(6)
+    closest_feet, lowest = np.inf, np.inf
+    for i in range(0, len(tr.t), 5):
+        _, d = _mj_state(robot, robot, tr.q[i])
+        for g in kick_geoms:
+            for h in support_geoms:
+                closest_feet = min(closest_feet, mujoco.mj_geomDistance(m, d, g, h, 0.05, fromto))
+        if 0.05 < tr.t[i] < tr.t[-1] - 0.05:
+            lowest = min(lowest, min(mujoco.mj_geomDistance(m, d, g, floor, 0.05, fromto) for g in kick_geoms))
+    assert closest_feet > 0.0
+    assert lowest > 0.0
+
+
+def test_mirror_image(robot, left20):
+    """-20 deg with the left foot is +20 deg with the right one, mirrored: the same swing, the
+    turn's yaw and rolls negated, the same ball speed and distance."""
+    spec, kick = left20
+    other = generate(robot.mirrored_kick(), KickSpec(kick_direction_deg=-20.0))
+    assert other.exit_speed == pytest.approx(kick.exit_speed, rel=1e-9)
+    assert other.distance == pytest.approx(kick.distance, rel=1e-9)
+    for name, value in kick.turn.items():
+        assert other.turn[name.replace("right", "left")] == pytest.approx(-value, abs=1e-9)
+    a, b = kick.trajectory, other.trajectory
+    assert np.allclose(a.t, b.t)
+    sign = np.array([-1.0, -1.0, 1.0, 1.0, -1.0])  # yaw, roll, pitch, knee, ankle roll
+    assert np.allclose(b.q, a.q * sign, atol=1e-9)
+
+
+def test_outward_and_paper_refusals(robot):
+    with pytest.raises(SpecError, match="other leg"):
+        generate(robot, KickSpec(kick_direction_deg=-20.0))
+    from kickverify.analytic import generate as generate_paper
+
+    with pytest.raises(SpecError, match="--design improved"):
+        generate_paper(robot, KickSpec(kick_direction_deg=20.0))
+
+
+@settings(max_examples=6, deadline=None, phases=[Phase.explicit, Phase.generate],
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(psi=st.floats(-45.0, 45.0).filter(lambda x: abs(x) > 1.0), distance=st.floats(0.16, 0.26))
+def test_limits_and_aim_by_construction_over_random_directions(robot, psi, distance):
+    """Any direction from -45 to 45 deg and a range of balls: the design either builds or says
+    why in one line; a built kick keeps every actuator in its envelope and every joint in range
+    (audited independently of the design's own check), aims the impact model's ball at ψ, and
+    meets the ball away from the edge's ends."""
+    from kickverify.evaluate.audit import audit
+
+    spec = KickSpec(kick_direction_deg=psi, ball_distance=distance)
+    leg = kicker(robot, spec)
+    try:
+        kick = generate(leg, spec)
+    except SpecError as exc:
+        assert "\n" not in str(exc)
+        return
+    assert audit(leg, kick.trajectory).feasible
+    assert kick.launch_direction_deg == pytest.approx(psi, abs=1e-6)
+    sc = Scenario.of(leg, spec)
+    assert abs(kick.trajectory.parameters["edge_offset"]) <= sc.half_width - EDGE_MARGIN + 1e-9
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("psi", [20.0, -45.0])
+def test_replayed_launch_direction(robot, psi):
+    """Replayed with the trunk fixed, the ball leaves within 5 deg of the aim (measured: -0.61 deg
+    at +20, +1.29 deg at -45) and the foot meets it at the planned speed (1 %). Golden figures of
+    the README's "Kick directions" table."""
+    from kickverify.sim.replay import replay
+
+    spec = KickSpec(kick_direction_deg=psi)
+    kick = generate(kicker(robot, spec), spec)
+    res = replay(robot, kick.trajectory, "fixed-trunk", spec=spec)
+    assert res.valid_kick
+    assert abs(res.launch_direction_error_deg) < 5.0
+    assert res.impact_foot_speed == pytest.approx(kick.trajectory.impact_foot_speed, rel=0.01)
+    golden = {20.0: 2.663, -45.0: 2.469}[psi]
+    assert res.kick_distance_m == pytest.approx(golden, rel=0.01)
+
+
+def test_cli_direction(tmp_path):
+    out = tmp_path / "k.npz"
+    run = subprocess.run([sys.executable, "-m", "kickverify.cli", "analytic", "--design", "improved", "--direction", "-20",
+                          "--json", "--out", str(out)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    f = json.loads(run.stdout)
+    assert f["kicking_foot"] == "left_foot" and f["kick_direction_deg"] == -20.0
+    assert f["launch_direction_deg"] == pytest.approx(-20.0, abs=1e-6)
+    assert out.exists()
+    for args, words in ((("--direction", "20"), "--design improved"),
+                        (("--design", "improved", "--direction", "-20", "--leg", "robot"), "other leg"),
+                        (("--design", "improved", "--direction", "60"), "kick_direction_deg")):
+        run = subprocess.run([sys.executable, "-m", "kickverify.cli", "analytic", *args], capture_output=True, text=True)
+        assert run.returncode == 2 and words in run.stderr and len(run.stderr.strip().splitlines()) == 1, run.stderr
