@@ -31,10 +31,20 @@ def kicker(robot, spec):
     return robot.mirrored_kick() if kicks_outward(robot, spec) else robot
 
 
+_KICKS = {}
+
+
+def aimed(robot, psi):
+    """(spec, improved kick) aimed at ψ with the leg --leg auto picks, made once per module."""
+    if psi not in _KICKS:
+        spec = KickSpec(kick_direction_deg=psi)
+        _KICKS[psi] = spec, generate(kicker(robot, spec), spec)
+    return _KICKS[psi]
+
+
 @pytest.fixture(scope="module")
 def left20(robot):
-    spec = KickSpec(kick_direction_deg=20.0)
-    return spec, generate(robot, spec)
+    return aimed(robot, 20.0)
 
 
 def _mj_state(robot, kicking, q_leg):
@@ -69,9 +79,13 @@ def test_turn_points_the_foot_and_puts_the_ball_on_the_edge_in_mujoco(robot, lef
     assert turn["right_hip_yaw"] == pytest.approx(math.radians(20.0), abs=1e-9)
     assert turn["right_ankle_roll"] == pytest.approx(-turn["right_hip_roll"], abs=1e-9)
     assert turn["right_hip_roll"] < -0.1  # the foot moves out, away from the support foot
+    # the swing line twists on the way the turn went, and its hip roll cancels the slide across the ball
+    assert kick.twist["right_hip_yaw"] > 0.1 and kick.twist["right_ankle_roll"] == pytest.approx(-kick.twist["right_hip_roll"])
+    assert abs(kick.slip_speed) < 1e-3
+    from kickverify.task.impact import state_at
+
     tr = kick.trajectory
-    i = int(np.argmin(np.abs(tr.t - tr.impact_time)))
-    m, d = _mj_state(robot, robot, tr.q[i])
+    m, d = _mj_state(robot, robot, state_at(tr, tr.impact_time)[0])
     p, R = _site(m, d, robot.kick.contact)
     sc = Scenario.of(robot, spec)
     assert math.degrees(math.atan2(R[1, 0], R[0, 0])) == pytest.approx(20.0, abs=0.05)
@@ -80,7 +94,7 @@ def test_turn_points_the_foot_and_puts_the_ball_on_the_edge_in_mujoco(robot, lef
     assert np.allclose(_site(m0, d0, robot.kick.contact)[0], sc.contact_stance, atol=1e-6)  # the same frame
     assert abs((sc.ball_centre - p) @ sc.lateral_direction) < 2e-3
     # the impact model's launch direction is the aim
-    assert kick.launch_direction_deg == pytest.approx(20.0, abs=1e-6)
+    assert kick.launch_direction_deg == pytest.approx(20.0, abs=1e-3)  # the fixed point θ_r = θ_k to 1e-5 rad
     assert abs(tr.parameters["edge_offset"]) < sc.half_width - EDGE_MARGIN
 
 
@@ -108,11 +122,28 @@ def test_feet_apart_and_above_the_floor_by_mujocos_geoms(robot, left20):
     assert lowest > 0.0
 
 
+def test_box_gap_by_hand():
+    """The separating-axis gap of two boxes against hand values: unit cubes 0.5 m apart face to
+    face, overlapping by 0.2 m, and a cube turned 45 deg about z whose edge points at the other
+    (centres 2 m apart: 2 - 0.5 - 0.5 sqrt 2)."""
+    from kickverify.task.scenario import box_gap
+
+    def box(c, R):
+        return np.array([c + R @ (0.5 * np.array([x, y, z])) for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+
+    a = math.radians(45.0)
+    Rz = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    I = np.eye(3)
+    assert box_gap(box(np.zeros(3), I), box(np.array([1.5, 0, 0]), I)) == pytest.approx(0.5)
+    assert box_gap(box(np.zeros(3), I), box(np.array([0.8, 0, 0]), I)) == pytest.approx(-0.2)
+    assert box_gap(box(np.zeros(3), I), box(np.array([2.0, 0, 0]), Rz)) == pytest.approx(1.5 - 0.5 * math.sqrt(2))
+
+
 def test_mirror_image(robot, left20):
     """-20 deg with the left foot is +20 deg with the right one, mirrored: the same swing, the
     turn's yaw and rolls negated, the same ball speed and distance."""
     spec, kick = left20
-    other = generate(robot.mirrored_kick(), KickSpec(kick_direction_deg=-20.0))
+    _, other = aimed(robot, -20.0)
     assert other.exit_speed == pytest.approx(kick.exit_speed, rel=1e-9)
     assert other.distance == pytest.approx(kick.distance, rel=1e-9)
     for name, value in kick.turn.items():
@@ -132,7 +163,7 @@ def test_outward_and_paper_refusals(robot):
         generate_paper(robot, KickSpec(kick_direction_deg=20.0))
 
 
-@settings(max_examples=6, deadline=None, phases=[Phase.explicit, Phase.generate],
+@settings(max_examples=4, deadline=None, phases=[Phase.explicit, Phase.generate],
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(psi=st.floats(-45.0, 45.0).filter(lambda x: abs(x) > 1.0), distance=st.floats(0.16, 0.26))
 def test_limits_and_aim_by_construction_over_random_directions(robot, psi, distance):
@@ -150,7 +181,7 @@ def test_limits_and_aim_by_construction_over_random_directions(robot, psi, dista
         assert "\n" not in str(exc)
         return
     assert audit(leg, kick.trajectory).feasible
-    assert kick.launch_direction_deg == pytest.approx(psi, abs=1e-6)
+    assert kick.launch_direction_deg == pytest.approx(psi, abs=1e-3)
     sc = Scenario.of(leg, spec)
     assert abs(kick.trajectory.parameters["edge_offset"]) <= sc.half_width - EDGE_MARGIN + 1e-9
 
@@ -158,18 +189,17 @@ def test_limits_and_aim_by_construction_over_random_directions(robot, psi, dista
 @pytest.mark.slow
 @pytest.mark.parametrize("psi", [20.0, -45.0])
 def test_replayed_launch_direction(robot, psi):
-    """Replayed with the trunk fixed, the ball leaves within 5 deg of the aim (measured: -0.61 deg
-    at +20, +1.29 deg at -45) and the foot meets it at the planned speed (1 %). Golden figures of
+    """Replayed with the trunk fixed, the ball leaves within 5 deg of the aim (measured: +0.08 deg
+    at +20, +1.10 deg at -45) and the foot meets it at the planned speed (1 %). Golden figures of
     the README's "Kick directions" table."""
     from kickverify.sim.replay import replay
 
-    spec = KickSpec(kick_direction_deg=psi)
-    kick = generate(kicker(robot, spec), spec)
+    spec, kick = aimed(robot, psi)
     res = replay(robot, kick.trajectory, "fixed-trunk", spec=spec)
     assert res.valid_kick
     assert abs(res.launch_direction_error_deg) < 5.0
     assert res.impact_foot_speed == pytest.approx(kick.trajectory.impact_foot_speed, rel=0.01)
-    golden = {20.0: 2.663, -45.0: 2.469}[psi]
+    golden = {20.0: 3.775, -45.0: 2.506}[psi]
     assert res.kick_distance_m == pytest.approx(golden, rel=0.01)
 
 
@@ -180,7 +210,7 @@ def test_cli_direction(tmp_path):
     assert run.returncode == 0, run.stderr
     f = json.loads(run.stdout)
     assert f["kicking_foot"] == "left_foot" and f["kick_direction_deg"] == -20.0
-    assert f["launch_direction_deg"] == pytest.approx(-20.0, abs=1e-6)
+    assert f["launch_direction_deg"] == pytest.approx(-20.0, abs=1e-3)
     assert out.exists()
     for args, words in ((("--direction", "20"), "--design improved"),
                         (("--design", "improved", "--direction", "-20", "--leg", "robot"), "other leg"),

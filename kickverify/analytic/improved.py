@@ -122,6 +122,46 @@ the parallel leg's two 0.26 m bars do not reach further with the foot parallel t
   where that line would take the sole below the floor, back along the swing line to (0, k_c) and
   the knee alone down to the stance.
 
+5. Kicks in other directions (``kick_direction_deg`` ψ, −45° to 45°)
+---------------------------------------------------------------------
+The ball stays where the spec puts it; the kick sends it along d = (cos ψ, sin ψ, 0). With the
+toe's edge as the striking edge the launch is along the contact normal, which is perpendicular to
+the edge (Scenario), so the foot must point along d at the impact, with its sole level about its
+forward axis, the ball on the edge, and no slide across d. Turning the foot in the stance by the
+hip yaw alone would put its toe (an inward turn) or heel (outward) through the support foot (the
+OP2X's soles are 1.5 mm apart), and the ball would lie beside the turned swing plane (OP2X, +20°:
+13.5 cm right of the edge's middle). So a directed kick is kicked by the foot on the inside of
+the direction (a right foot kicks to the left; ``kicks_outward`` names the other case, kicked by
+the mirror image, ``RobotModel.mirrored_kick``), and every line of §2 gains two terms:
+
+    q(θ, k) = q_stance + e_h θ/s_h + e_k k + q_turn + (θ − θ_r) q_twist                        (T1)
+
+- the turn q_turn (hip yaw ψ_y, hip roll φ, ankle roll ρ): at the pose of the impact it points the
+  foot along d (heading ψ), keeps the sole level about its forward axis (R_sole e_z · d⊥ = 0) and
+  puts the ball's centre on the vertical plane along d through the edge's middle,
+  (c − p_edge)·d⊥ = 0 (Newton's method, three equations in three unknowns; a vertical yaw axis
+  gives ψ_y = ψ exactly and parallel roll axes ρ = −φ: the foot moves out by the hip roll, away
+  from the support foot, OP2X +20°: φ = −0.218 rad);
+- the twist q_twist = κ_y e_yaw + κ_r (e_hip roll − e_ankle roll): κ_y ≥ 0 rad of hip yaw per rad
+  of swing, further the way the turn went, and the hip roll rate κ_r that cancels the striking
+  point's velocity across the kick at the impact, (J_p (e_line))·d⊥ = 0, which is linear in κ_r.
+  The striking point lies beside the hip's yaw axis (the foot was moved out), so turning the hip
+  moves it along d: the yaw actuator adds its power to the swing (OP2X +20°: κ_y = 0.875, impact
+  foot speed 2.09 m/s against 1.81 m/s turned without a twist);
+- θ_r = θ_k: each line passes the turned pose at its own impact (a fixed point, iterated to
+  ``TWIST_TOL``), so the heading at the impact is ψ whatever κ_y; the turn itself is solved at the
+  impact pose of the best line and the lines searched again (locally) until that pose settles.
+
+The search of §3 runs over (k_c, κ, κ_y) (grid ``YAW_RATES``, the pattern one step either way in
+κ_y). A directed line must also keep every joint in range, every corner of the foot's box above the
+floor, the box off the support foot's (separating-axis gap ≥ ``FEET_MARGIN``; the foot may pass
+in front of the support foot) and off the ball until just before the impact, over the swing and
+``BRAKE_ALLOWANCE`` past the continue. The prepare turns the leg on its way to the swing's start
+(s: 0 → 1 on its first move), the return turns it back: straight, by (0, k_c), or back along the
+swing line to its start and the prepare retraced (the first of the three that keeps the feet
+apart). Everything else (swing law, continue, braking, the envelope by construction) is §1–§4
+with the line direction e of (T1).
+
 Every bound is taken over samples of the line every ``RANGE_STEP`` rad of θ (or 1/``LINE_SAMPLES`` of
 u) plus ε τ_a; the trajectory (inverse dynamics at ``spec.rate_hz``) is checked against the envelope
 before it is returned, so a violation is a bug and raises :class:`~kickverify.errors.KickverifyError`.
@@ -166,6 +206,7 @@ KNEE_RANGE_MARGIN = 0.02      #: rad kept from the knee limits
 KNEE_OFFSETS = tuple(np.round(np.arange(-0.2, 0.61, 0.1), 3))   #: k_c grid, rad
 KNEE_RATES = tuple(np.round(np.arange(-0.1, 0.51, 0.1), 3))     #: κ grid, rad/rad
 REFINE_STEPS = 4              #: halvings of the local pattern search around the best grid line
+LOCAL_REFINE_STEPS = 1        #: the last of them, from the best line of the turn before (§5)
 IMPACT_CRITERIA = ("balanced", "ball-speed", "distance")  #: what the impact placement maximises (§3)
 DEFAULT_IMPACT = "balanced"
 NO_CONTACT = "the striking edge does not reach the ball on this line"
@@ -175,8 +216,12 @@ TURN_TOL = 1e-10              #: Newton tolerance of the turn (rad, and m of the
 TURN_MAX_ITER = 30
 TURN_RANGE_MARGIN = 0.01      #: rad kept from the limits of the turning joints
 TURN_ITERATIONS = 4           #: the turn is solved at the impact pose, which the turn moves: repeat
-TURN_POSE_TOL = 1e-4          #: rad: ... until the impact pose moves less than this
-FEET_MARGIN = 0.0005          #: m: a turned foot's box stays this far from the plane between the feet
+TWIST_ITERATIONS = 4          #: of the fixed point θ_r = θ_k of a twisted line (§5)
+TWIST_TOL = 1e-5              #: rad: its tolerance (the heading at impact is off by κ_y times what is left)
+TURN_POSE_TOL = 1e-3          #: rad: ... until the impact pose moves less than this (heading error < κ_y × it)
+FEET_MARGIN = 0.0005          #: m: a turned foot's box stays this far from the support foot's
+YAW_RATES = (0.0, 0.25, 0.5, 0.75)  #: κ_y grid of a directed kick's swing line (§5), rad of hip yaw per rad of swing
+BRAKE_ALLOWANCE = 0.15       #: rad past θ_k + θ_ext a directed line is checked over in the search (the braking)
 BALL_FREE_SWING = 0.02        #: rad before θ_k from which the box may touch the ball (where the edge meets it)
 TURN_GUESS = (0.25, 0.1)      #: (θ, k) of the first turn, before any impact pose is known
 TURN_EDGE_OFFSET = 0.0        #: m: where on the striking edge (from its middle) the turned kick meets the ball
@@ -240,8 +285,9 @@ def envelope_swing_time(angle: float, omega_inf: float, time_constant: float) ->
 class Segment:
     """One piece of the plan over [t0, t1): a scalar ξ with a constant acceleration (``law``
     "constant", ``alpha``) or the envelope law (S1) (``law`` "envelope", ``omega_inf``,
-    ``time_constant``; from rest), and (θ, k, s) = (theta0, knee0, turn0) + (dtheta, dknee, dturn) (ξ − xi0)
-    (s: the fraction of the turn of a directed kick, §5; 0 for a kick straight ahead)."""
+    ``time_constant``; from rest), and (θ, k, s, w) = (theta0, knee0, turn0, twist0) + (dtheta, dknee,
+    dturn, dtwist) (ξ − xi0) (s, w: the turn fraction and the twist coefficient of a directed kick, §5;
+    0 for a kick straight ahead)."""
 
     phase: int
     t0: float
@@ -258,6 +304,8 @@ class Segment:
     dknee: float
     turn0: float = 0.0         #: turn fraction s (§5) at ξ = xi0; s = turn0 + dturn (ξ − xi0)
     dturn: float = 0.0
+    twist0: float = 0.0        #: twist coefficient w (§5) at ξ = xi0; w = twist0 + dtwist (ξ − xi0)
+    dtwist: float = 0.0
 
     def xi(self, tau):
         """(ξ − ξ_0, ξ̇, ξ̈) at time ``tau`` after the segment's start (float or array)."""
@@ -293,11 +341,12 @@ class ImprovedPlan:
     prepare_alphas: tuple      #: α_p of (R1) of each prepare move, 1/s² on the progress u
     return_alphas: tuple       #: the same for the way back
     prepare_via_line: bool     #: prepare by (0, k_c) (see :func:`waypoints`)
-    return_via_line: bool      #: return by (0, k_c)
+    return_via_line: object    #: return by (0, k_c) (True), or by the swing's start and the prepare ("start")
     segments: tuple            #: Segment, in time order
     phase_boundaries: tuple    #: 0, end of prepare, swing (impact), continue, return (= t_k)
     phase_labels: tuple = PHASE_LABELS
     turned: bool = False       #: a directed kick: the prepare turns the leg, the return turns it back (§5)
+    theta_ref: float = 0.0     #: θ_r of a directed kick: where the swing line passes the turned pose (§5)
     _starts: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -348,18 +397,21 @@ class ImprovedPlan:
         return tuple(out)
 
     def sample_turn_array(self, t):
-        """(s, ṡ, s̈): the turn fraction of a directed kick (§5) at each time of ``t`` (0 outside
-        [0, t_k), and everywhere for a kick straight ahead)."""
+        """(s, ṡ, s̈, w, ẇ, ẅ): the turn fraction and the twist coefficient of a directed kick (§5)
+        at each time of ``t`` (0 outside [0, t_k), and everywhere for a kick straight ahead)."""
         t = np.asarray(t, dtype=float)
-        out = [np.zeros_like(t) for _ in range(3)]
+        out = [np.zeros_like(t) for _ in range(6)]
         for seg in self.segments:
             sel = (t >= seg.t0) & (t < seg.t1)
-            if not sel.any() or (seg.turn0 == 0.0 and seg.dturn == 0.0):
+            if not sel.any() or not (seg.turn0 or seg.dturn or seg.twist0 or seg.dtwist):
                 continue
             d, v, a = seg.xi(t[sel] - seg.t0)
             out[0][sel] = seg.turn0 + seg.dturn * d
             out[1][sel] = seg.dturn * v
             out[2][sel] = seg.dturn * a
+            out[3][sel] = seg.twist0 + seg.dtwist * d
+            out[4][sel] = seg.dtwist * v
+            out[5][sel] = seg.dtwist * a
         return tuple(out)
 
     def phase_index(self, t):
@@ -368,17 +420,18 @@ class ImprovedPlan:
         return np.clip(np.searchsorted(b, np.asarray(t, float), side="right") - 1, 0, len(self.phase_labels) - 1)
 
 
-def _rest_to_rest(phase, t0, alpha, theta0, theta1, knee0, knee1, turn0=0.0, turn1=0.0):
-    """Two constant-acceleration halves (±α on u ∈ [0, 1]) from (θ0, k0, s0) to (θ1, k1, s1) (§4, R1)."""
+def _rest_to_rest(phase, t0, alpha, theta0, theta1, knee0, knee1, turn0=0.0, turn1=0.0, twist0=0.0, twist1=0.0):
+    """Two constant-acceleration halves (±α on u ∈ [0, 1]) from (θ0, k0, s0, w0) to (θ1, k1, s1, w1)
+    (§4, R1)."""
     half = 1.0 / math.sqrt(alpha)
     peak = math.sqrt(alpha)
     common = dict(phase=phase, law="constant", omega_inf=0.0, time_constant=0.0,
-                  dtheta=theta1 - theta0, dknee=knee1 - knee0, dturn=turn1 - turn0)
+                  dtheta=theta1 - theta0, dknee=knee1 - knee0, dturn=turn1 - turn0, dtwist=twist1 - twist0)
     segs = [Segment(t0=t0, t1=t0 + half, xi0=0.0, xi_dot0=0.0, alpha=alpha, theta0=theta0, knee0=knee0,
-                    turn0=turn0, **common),
+                    turn0=turn0, twist0=twist0, **common),
             Segment(t0=t0 + half, t1=t0 + 2 * half, xi0=0.5, xi_dot0=peak, alpha=-alpha,
                     theta0=theta0 + 0.5 * (theta1 - theta0), knee0=knee0 + 0.5 * (knee1 - knee0),
-                    turn0=turn0 + 0.5 * (turn1 - turn0), **common)]
+                    turn0=turn0 + 0.5 * (turn1 - turn0), twist0=twist0 + 0.5 * (twist1 - twist0), **common)]
     return segs, t0 + 2 * half
 
 
@@ -398,46 +451,54 @@ def swing_states(theta_kick, omega_inf, time_constant, theta_pre, theta_ext, alp
                 theta_post=theta_ret + omega_ret * omega_ret / (2.0 * alpha_brake), t_brake=omega_ret / alpha_brake)
 
 
-def waypoints(theta_pre, theta_post, knee_offset, knee_rate, prepare_via_line, return_via_line, turned=False):
-    """The rest-to-rest moves of prepare and return as lists of ((θ0, k0, s0), (θ1, k1, s1)):
+def waypoints(theta_pre, theta_post, knee_offset, knee_rate, prepare_via_line, return_via_line, turned=False,
+              theta_ref=0.0):
+    """The rest-to-rest moves of prepare and return as lists of ((θ0, k0, s0, w0), (θ1, k1, s1, w1)):
     straight from the stance to the swing's start and back, or (``*_via_line``) by the swing line's
     own point at θ = 0, (0, k_c), with the knee alone between it and the stance (used where the
-    straight line would take the sole below the floor). s is the turn fraction (§5): a directed
-    kick (``turned``) turns on the first move of the prepare and back on the last of the return;
-    0 throughout otherwise. Zero-length moves are dropped."""
+    straight line would take the sole below the floor), or (``return_via_line == "start"``) back along
+    the swing line to its start and the prepare's way back from there (a directed kick whose turned
+    foot would meet the support foot on the other ways). s is the turn fraction and w the twist
+    coefficient (§5): a directed kick (``turned``) turns on the first move of the prepare and back
+    on the last of the return, and on the swing line w = θ − θ_r; both 0 throughout otherwise.
+    Zero-length moves are dropped."""
     knee = lambda th: knee_offset - knee_rate * th  # noqa: E731  (P1)
     s = 1.0 if turned else 0.0
-    stance, cross = (0.0, 0.0, 0.0), (0.0, knee_offset, s)
-    start, end = (theta_pre, knee(theta_pre), s), (theta_post, knee(theta_post), s)
+    w = lambda th: s * (th - theta_ref)  # noqa: E731
+    stance, cross = (0.0, 0.0, 0.0, 0.0), (0.0, knee_offset, s, w(0.0))
+    start, end = (theta_pre, knee(theta_pre), s, w(theta_pre)), (theta_post, knee(theta_post), s, w(theta_post))
     pre = [stance, cross, start] if prepare_via_line else [stance, start]
-    ret = [end, cross, stance] if return_via_line else [end, stance]
+    if return_via_line == "start":  # back along the swing line to its start, then the prepare retraced
+        ret = [end, *reversed(pre)]
+    else:
+        ret = [end, cross, stance] if return_via_line else [end, stance]
     pairs = lambda pts: [(a, b) for a, b in zip(pts[:-1], pts[1:]) if a != b]  # noqa: E731
     return pairs(pre), pairs(ret)
 
 
 def build_plan(theta_kick, knee_offset, knee_rate, omega_inf, time_constant, theta_pre, theta_ext,
                alpha_continue, alpha_brake, prepare_alphas=(), return_alphas=(), prepare_via_line=False,
-               return_via_line=False, turned=False) -> ImprovedPlan:
+               return_via_line=False, turned=False, theta_ref=0.0) -> ImprovedPlan:
     """The plan from the design's constants: closed form, no robot, no iteration. ``*_alphas``: α of
     (R1) for each move of :func:`waypoints` (prepare, return), in order; ``turned``: a directed
-    kick (§5), turned on the swing line (s = 1)."""
+    kick (§5), turned on the swing line (s = 1, w = θ − ``theta_ref``)."""
     knee = lambda th: knee_offset - knee_rate * th  # noqa: E731  (P1)
     st = swing_states(theta_kick, omega_inf, time_constant, theta_pre, theta_ext, alpha_continue, alpha_brake)
     pre_moves, ret_moves = waypoints(theta_pre, st["theta_post"], knee_offset, knee_rate, prepare_via_line,
-                                     return_via_line, turned)
+                                     return_via_line, turned, theta_ref)
     s_line = 1.0 if turned else 0.0
     if len(pre_moves) != len(prepare_alphas) or len(ret_moves) != len(return_alphas):
         raise ValueError(f"build_plan: {len(pre_moves)} prepare and {len(ret_moves)} return moves need as many alphas")
     segs, t = [], 0.0
-    for ((th0, k0, s0), (th1, k1, s1)), alpha in zip(pre_moves, prepare_alphas):
-        more, t = _rest_to_rest(0, t, alpha, th0, th1, k0, k1, s0, s1)
+    for ((th0, k0, s0, w0), (th1, k1, s1, w1)), alpha in zip(pre_moves, prepare_alphas):
+        more, t = _rest_to_rest(0, t, alpha, th0, th1, k0, k1, s0, s1, w0, w1)
         segs += more
     b_prepare = t
 
     def on_line(phase, t0, t1, xi0, xi_dot0, law, alpha=0.0, w=0.0, T=0.0):
         return Segment(phase=phase, t0=t0, t1=t1, law=law, xi0=xi0, xi_dot0=xi_dot0, alpha=alpha,
                        omega_inf=w, time_constant=T, theta0=xi0, dtheta=1.0, knee0=knee(xi0), dknee=-knee_rate,
-                       turn0=s_line)
+                       turn0=s_line, twist0=s_line * (xi0 - theta_ref), dtwist=s_line)
 
     segs.append(on_line(1, t, t + st["t_swing"], theta_pre, 0.0, "envelope", w=omega_inf, T=time_constant))
     t += st["t_swing"]
@@ -448,8 +509,8 @@ def build_plan(theta_kick, knee_offset, knee_rate, omega_inf, time_constant, the
     b_continue = t
     segs.append(on_line(3, t, t + st["t_brake"], st["theta_ret"], st["omega_ret"], "constant", alpha=-alpha_brake))
     t += st["t_brake"]
-    for ((th0, k0, s0), (th1, k1, s1)), alpha in zip(ret_moves, return_alphas):
-        more, t = _rest_to_rest(3, t, alpha, th0, th1, k0, k1, s0, s1)
+    for ((th0, k0, s0, w0), (th1, k1, s1, w1)), alpha in zip(ret_moves, return_alphas):
+        more, t = _rest_to_rest(3, t, alpha, th0, th1, k0, k1, s0, s1, w0, w1)
         segs += more
     return ImprovedPlan(theta_kick=theta_kick, knee_kick=knee(theta_kick), knee_offset=knee_offset,
                         knee_rate=knee_rate, omega_inf=omega_inf, time_constant=time_constant,
@@ -461,7 +522,7 @@ def build_plan(theta_kick, knee_offset, knee_rate, omega_inf, time_constant, the
                         return_alphas=tuple(float(a) for a in return_alphas),
                         prepare_via_line=prepare_via_line, return_via_line=return_via_line,
                         segments=tuple(segs), phase_boundaries=(0.0, b_prepare, b_swing, b_continue, t),
-                        turned=bool(turned))
+                        turned=bool(turned), theta_ref=float(theta_ref))
 
 
 # --------------------------------------------------------------------------------------------
@@ -505,32 +566,76 @@ class _Leg:
             self.knee_hi = leg.upper[k] - leg.q_stance[k] - KNEE_RANGE_MARGIN
         else:
             self.knee_lo = self.knee_hi = 0.0
-        self.turn = np.zeros(leg.nq)     #: the turn of a directed kick (§5): leg-coordinate offsets
+        self.turn = np.zeros(leg.nq)     #: sets ``turned`` too
+        self.twist = np.zeros(leg.nq)    #: its swing line's turn per rad of swing (§5)
+        self.theta_ref = 0.0             #: θ_r: where the swing line passes the turned pose
+        self.turn_pose_angle = 0.0       #: θ of the pose the turn was solved at
+        self.cancel_slip = True          #: the hip roll rate cancels the slide across the ball (§5)
 
-    def pose(self, theta, knee, turn=1.0):
-        """Leg coordinates at swing angle θ, knee offset k and turn fraction s (§5; the turn is
-        zero for a kick straight ahead)."""
+    def pose(self, theta, knee, turn=1.0, twist=None):
+        """Leg coordinates at swing angle θ, knee offset k, turn fraction s and twist coefficient w
+        (§5; default w = s (θ − θ_r), the swing line's; turn and twist are zero for a kick straight
+        ahead)."""
         q = self.leg.q_stance.copy()
         q[self.i_hip] += theta / self.hip_sign
         if self.i_knee is not None:
             q[self.i_knee] += knee
         if self.turned:
-            q += turn * self.turn
+            q += turn * self.turn + (turn * (theta - self.theta_ref) if twist is None else twist) * self.twist
         return q
 
-    def direction(self, dtheta, dknee, dturn=0.0):
+    def direction(self, dtheta, dknee, dturn=0.0, dtwist=None):
+        """d pose / dξ of a line (default dw = dθ, the swing line's)."""
         e = np.zeros(self.leg.nq)
         e[self.i_hip] = dtheta / self.hip_sign
         if self.i_knee is not None:
             e[self.i_knee] = dknee
         if self.turned:
-            e += dturn * self.turn
+            e += dturn * self.turn + (dtheta if dtwist is None else dtwist) * self.twist
         return e
+
+    def set_twist(self, scenario, yaw_rate, knee_offset, knee_rate):
+        """The twist of the swing line (§5): ``yaw_rate`` rad of hip yaw per rad of swing (further
+        the way the turn went: κ_y ≥ 0, the same for a kick and its mirror image), and the
+        hip roll rate (the ankle roll opposite, the sole kept level) that cancels the striking
+        point's velocity across the kick at the turned pose θ_r: (J_p e)·d⊥ = 0, linear in it."""
+        iy, ir, ia = self.turn_coordinates()
+        self.twist = np.zeros(self.leg.nq)
+        if yaw_rate == 0.0 and not self.cancel_slip:
+            return
+        e_yaw, e_roll = np.zeros(self.leg.nq), np.zeros(self.leg.nq)
+        e_yaw[iy] = 1.0 if self.turn[iy] >= 0.0 else -1.0  # κ_y ≥ 0 turns on the way the turn went
+        e_roll[ir], e_roll[ia] = 1.0, -1.0
+        self.twist = yaw_rate * e_yaw
+        q = self.pose(self.theta_ref, knee_offset - knee_rate * self.theta_ref)
+        Jp = self.point_jacobian(q, scenario)
+        dl = scenario.lateral_direction
+        base = float(dl @ Jp @ self.direction(1.0, -knee_rate))
+        per_roll = float(dl @ Jp @ e_roll)
+        self.twist = yaw_rate * e_yaw - base / per_roll * e_roll
+
+    def point_jacobian(self, q, scenario):
+        """(3, nq) linear Jacobian of the striking edge's point that meets the ball."""
+        pin = self.pin
+        qt = self.C @ q
+        pin.framesForwardKinematics(self.model, self.data, qt)
+        toe = self.data.oMf[self.leg.contact_id]
+        p = scenario.contact_point(toe.translation, toe.rotation[:, 1])
+        J6 = pin.computeFrameJacobian(self.model, self.data, qt, self.leg.contact_id, pin.LOCAL_WORLD_ALIGNED) @ self.C
+        r = p - np.array(toe.translation)
+        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+        return J6[:3] - skew @ J6[3:]
 
     # ---- directed kicks (§5)
     @property
-    def turned(self) -> bool:
-        return bool(np.any(self.turn != 0.0))
+    def turn(self) -> np.ndarray:
+        """The turn of a directed kick (§5): leg-coordinate offsets (zero straight ahead)."""
+        return self._turn
+
+    @turn.setter
+    def turn(self, value):
+        self._turn = np.asarray(value, float)
+        self.turned = bool(np.any(self._turn != 0.0))
 
     def turn_coordinates(self):
         """(yaw, hip roll, ankle roll) leg coordinates: the ones that turn the sole about the
@@ -556,13 +661,19 @@ class _Leg:
         sole = self.data.oMf[self.leg.sole_id]
         return np.array(sole.translation), np.array(sole.rotation)
 
-    def clearances(self, q, scenario, plane):
-        """(lowest corner of the kicking foot's box above the floor, its least distance past the
-        plane between the feet, the ball's distance outside the box less its radius), m."""
+    def clearances(self, q, scenario):
+        """(lowest corner of the kicking foot's box above the floor, a lower bound of the gap
+        between the feet's boxes (:func:`~kickverify.task.scenario.box_gap`), the ball's distance
+        outside the box less its radius), m."""
+        from kickverify.task.scenario import box_gap
+
         p, R = self.sole_pose(q)
         corners = (R @ scenario.kick_foot.T).T + p
         floor = float(corners[:, 2].min() - self.floor)
+        plane = scenario.feet_plane  # the boxes lie on its two sides: they are at least this far apart
         feet = float((corners @ plane[:3]).min() - plane[3])
+        if feet < FEET_MARGIN:  # not on its own side: the boxes' own gap (e.g. in front of the support foot)
+            feet = box_gap(corners, scenario.support_foot)
         lo, hi = scenario.kick_foot.min(axis=0), scenario.kick_foot.max(axis=0)
         local = R.T @ (scenario.ball_centre - p)
         ball = float(np.linalg.norm(local - np.clip(local, lo, hi))) - scenario.ball.radius
@@ -779,6 +890,9 @@ class _Candidate:
     exit_speed: float        #: ball's exit speed along the kick, m/s (impact model)
     distance: float          #: its closed-form travel, m
     reason: str = ""         #: why the line is not usable ("" if it is)
+    yaw_rate: float = 0.0    #: κ_y of a directed kick's line (§5)
+    twist: np.ndarray = None  #: the line's twist (§5), leg coordinates per rad of swing
+    theta_ref: float = 0.0   #: θ_r: where the line passes the turned pose (its impact, §5)
 
 
 def _first_contact(legx: _Leg, scenario, knee_offset, knee_rate):
@@ -822,6 +936,8 @@ def _swing_law(legx: _Leg, knee_offset, knee_rate, theta_kick):
             t_sw = envelope_swing_time(theta_kick - theta_pre, w, T)
             return w, T, theta_pre, w * (1.0 - math.exp(-t_sw / T))
         theta_pre_guess = theta_pre
+    if legx.turned:  # a twisted line whose terms change too fast along it: not a usable line
+        raise SpecError("the swing's range did not settle on this line")
     raise KickverifyError("the improved swing's range did not settle: a bug in kickverify")
 
 
@@ -839,7 +955,10 @@ def _check_line(legx: _Leg, knee_offset, knee_rate, theta_a, theta_b, scenario=N
         if legx.sole_height(q) < SOLE_CLEARANCE:
             return f"sole below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {th:.3f} rad"
         if legx.turned:
-            floor, feet, ball = legx.clearances(q, scenario, scenario.feet_plane)
+            out = (q < legx.leg.lower + TURN_RANGE_MARGIN) | (q > legx.leg.upper - TURN_RANGE_MARGIN)
+            if out.any():
+                return f"{legx.leg.joint_names[int(np.argmax(out))]} out of range at theta = {th:.3f} rad"
+            floor, feet, ball = legx.clearances(q, scenario)
             if floor < SOLE_CLEARANCE:
                 return f"a corner of the turned foot below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {th:.3f} rad"
             if feet < FEET_MARGIN:
@@ -849,27 +968,37 @@ def _check_line(legx: _Leg, knee_offset, knee_rate, theta_a, theta_b, scenario=N
     return ""
 
 
-def _evaluate(legx: _Leg, scenario, spec, knee_offset, knee_rate) -> _Candidate:
+def _evaluate(legx: _Leg, scenario, spec, knee_offset, knee_rate, yaw_rate=0.0) -> _Candidate:
     from kickverify.task.impact import impact_figures
 
+    turn_pose = legx.turn_pose_angle
     bad = lambda why: _Candidate(knee_offset, knee_rate, math.nan, math.nan, math.nan, math.nan,  # noqa: E731
-                                 math.nan, -math.inf, -math.inf, why)
-    theta_k = _first_contact(legx, scenario, knee_offset, knee_rate)
+                                 math.nan, -math.inf, -math.inf, why, yaw_rate, legx.twist.copy(), legx.theta_ref)
+    if legx.turned:  # the line passes the turned pose at its own impact: θ_r = θ_k, a fixed point (§5)
+        legx.theta_ref = turn_pose
+        for _ in range(TWIST_ITERATIONS):
+            legx.set_twist(scenario, yaw_rate, knee_offset, knee_rate)
+            theta_k = _first_contact(legx, scenario, knee_offset, knee_rate)
+            if theta_k is None or abs(theta_k - legx.theta_ref) < TWIST_TOL:
+                break
+            legx.theta_ref = theta_k
+    else:
+        theta_k = _first_contact(legx, scenario, knee_offset, knee_rate)
     if theta_k is None:
         return bad(NO_CONTACT)
     try:
         w, T, theta_pre, omega_k = _swing_law(legx, knee_offset, knee_rate, theta_k)
     except SpecError as exc:
         return bad(str(exc))
-    why = _check_line(legx, knee_offset, knee_rate, theta_pre, min(theta_k + _theta_ext(spec, omega_k), legx.theta_hi),
-                      scenario, theta_k)
+    end = theta_k + _theta_ext(spec, omega_k) + (BRAKE_ALLOWANCE if legx.turned else 0.0)
+    why = _check_line(legx, knee_offset, knee_rate, theta_pre, min(end, legx.theta_hi), scenario, theta_k)
     if why:
         return bad(why)
     q = legx.pose(theta_k, knee_offset - knee_rate * theta_k)
     v = legx.direction(1.0, -knee_rate) * omega_k
     imp = impact_figures(legx.robot, _ImpactAt(0.0), spec, q=q, v=v, scenario=scenario)
     return _Candidate(knee_offset, knee_rate, theta_k, theta_pre, w, T, omega_k,
-                      float(imp.ball_exit_speed), float(imp.distance))
+                      float(imp.ball_exit_speed), float(imp.distance), "", yaw_rate, legx.twist.copy(), legx.theta_ref)
 
 
 @dataclass
@@ -883,22 +1012,28 @@ def _theta_ext(spec, omega_k):
     return DEFAULT_THETA_EXT if spec.theta_ext is None else spec.theta_ext
 
 
-def _search(legx: _Leg, scenario, spec, impact: str) -> tuple[list, int]:
-    """The usable lines (k_c, κ), best ``impact`` figure first (§3: grid, then pattern refinement
-    around the best), and the number of lines evaluated."""
+def _search(legx: _Leg, scenario, spec, impact: str, around=None) -> tuple[list, int]:
+    """The usable lines (k_c, κ) (and κ_y for a directed kick, §5), best ``impact`` figure first
+    (§3: grid, then pattern refinement around the best; ``around`` = (k_c, κ, κ_y): no grid, the
+    last ``LOCAL_REFINE_STEPS`` refinements from that line), and the number of lines evaluated."""
     cache = {}
     score = {"ball-speed": lambda c: c.exit_speed, "distance": lambda c: c.distance,
              "balanced": lambda c: c.exit_speed * c.distance if c.exit_speed > 0 else -math.inf}[impact]
 
-    def ev(k, r):
-        key = (round(k, 9), round(r, 9))
+    def ev(k, r, y=0.0):
+        key = (round(k, 9), round(r, 9), round(y, 9))
         if key not in cache:
-            cache[key] = _evaluate(legx, scenario, spec, k, r)
+            cache[key] = _evaluate(legx, scenario, spec, k, r, y)
         return cache[key]
 
     knee_rates = KNEE_RATES if legx.i_knee is not None else (0.0,)
     knee_offsets = KNEE_OFFSETS if legx.i_knee is not None else (0.0,)
-    best = max((ev(k, r) for k in knee_offsets for r in knee_rates), key=score)
+    yaw_rates = YAW_RATES if legx.turned else (0.0,)
+    if around is not None:
+        best = ev(*around)
+    if around is None or not math.isfinite(score(best)):
+        around = None
+        best = max((ev(k, r, y) for k in knee_offsets for r in knee_rates for y in yaw_rates), key=score)
     if not math.isfinite(best.exit_speed):
         reasons = sorted({c.reason for c in cache.values()})
         if all(r == NO_CONTACT or r.startswith("sole below") for r in reasons):
@@ -912,13 +1047,20 @@ def _search(legx: _Leg, scenario, spec, impact: str) -> tuple[list, int]:
     if legx.i_knee is not None:
         dk = KNEE_OFFSETS[1] - KNEE_OFFSETS[0]
         dr = KNEE_RATES[1] - KNEE_RATES[0]
-        for _ in range(REFINE_STEPS):
-            dk, dr = dk / 2, dr / 2
+        dy = YAW_RATES[1] - YAW_RATES[0] if legx.turned else 0.0
+        # the 3 x 3 pattern in (k_c, κ), and (a directed kick) one step either way in κ_y
+        pattern = [(i, j, 0) for i in (-1, 0, 1) for j in (-1, 0, 1) if (i, j) != (0, 0)]
+        if legx.turned:
+            pattern += [(0, 0, -1), (0, 0, 1)]
+        skip = REFINE_STEPS - LOCAL_REFINE_STEPS if around is not None else 0
+        dk, dr, dy = dk / 2 ** skip, dr / 2 ** skip, dy / 2 ** skip
+        for _ in range(REFINE_STEPS - skip):
+            dk, dr, dy = dk / 2, dr / 2, dy / 2
             improved = True
             while improved:
                 improved = False
-                around = [ev(best.knee_offset + i * dk, best.knee_rate + j * dr)
-                          for i in (-1, 0, 1) for j in (-1, 0, 1) if (i, j) != (0, 0)]
+                around = [ev(best.knee_offset + i * dk, best.knee_rate + j * dr, max(best.yaw_rate + m * dy, 0.0))
+                          for i, j, m in pattern]
                 top = max(around, key=score)
                 if score(top) > score(best) + 1e-9:
                     best, improved = top, True
@@ -940,6 +1082,8 @@ class ImprovedKick:
     impact: str = DEFAULT_IMPACT  #: the criterion the impact placement maximised (§3)
     ignored: tuple = ()          #: spec fields of the paper's design this design does not use
     turn: dict = field(default_factory=dict)  #: a directed kick's turn (§5): joint name -> rad
+    twist: dict = field(default_factory=dict)  #: its swing line's twist (§5): joint name -> rad per rad of swing
+    slip_speed: float = 0.0            #: m/s: the striking point's velocity across the kick at impact
     kick_direction_deg: float = 0.0    #: ψ, where the ball is to go
     launch_direction_deg: float = 0.0  #: where the impact model sends it (the contact normal)
 
@@ -959,7 +1103,7 @@ class ImprovedKick:
             ball_exit_speed=self.exit_speed, distance=self.distance, effective_mass=self.effective_mass,
             lines_evaluated=self.lines_evaluated, impact=self.impact, ignored=list(self.ignored),
             kick_direction_deg=self.kick_direction_deg, launch_direction_deg=self.launch_direction_deg,
-            turn=dict(self.turn), kicking_foot=self.trajectory.parameters.get("kicking_foot"),
+            turn=dict(self.turn), twist=dict(self.twist), slip_speed=self.slip_speed, kicking_foot=self.trajectory.parameters.get("kicking_foot"),
         )
 
 
@@ -1010,20 +1154,26 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) 
                          v=legx.direction(1.0, -plan.knee_rate) * plan.omega_kick, scenario=scenario)
     traj.impact_foot_speed = float(imp.foot_speed_kick)
     traj.parameters["impact_foot_velocity"] = [float(x) for x in imp.foot_velocity]
-    turn = {}
+    turn, twist, slip = {}, {}, 0.0
     if legx.turned:
         iy, ir, ia = legx.turn_coordinates()
         names = legx.leg.joint_names
         turn = {names[i]: float(legx.turn[i]) for i in (iy, ir, ia)}
+        twist = {names[i]: float(legx.twist[i]) for i in (iy, ir, ia)}
+        slip = float(scenario.lateral_direction @ legx.point_jacobian(legx.pose(plan.theta_kick, plan.knee_kick), scenario)
+                     @ legx.direction(1.0, -plan.knee_rate)) * plan.omega_kick
         lateral = scenario.edge_offset(*_toe(legx, legx.pose(plan.theta_kick, plan.knee_kick)))
         if abs(lateral) > scenario.half_width - EDGE_MARGIN + 1e-9:
             raise SpecError(f"the turned kick meets the ball {lateral * 1e3:+.1f} mm from the middle of the striking "
                             f"edge, within {EDGE_MARGIN * 1e3:g} mm of its end: aim closer to straight ahead")
         traj.parameters["turn"] = turn
+        traj.parameters["twist"] = twist
+        traj.parameters["theta_ref"] = float(legx.theta_ref)
         traj.parameters["edge_offset"] = float(lateral)
     return ImprovedKick(plan=plan, trajectory=traj, spec=spec, exit_speed=float(imp.ball_exit_speed),
                         distance=float(imp.distance), effective_mass=float(imp.effective_mass),
                         lines_evaluated=n_lines, impact=impact, ignored=ignored, turn=turn,
+                        twist=twist if legx.turned else {}, slip_speed=slip if legx.turned else 0.0,
                         kick_direction_deg=float(spec.kick_direction_deg),
                         launch_direction_deg=float(np.degrees(np.arctan2(imp.normal[1], imp.normal[0]))))
 
@@ -1040,13 +1190,16 @@ def _turned_search(legx: _Leg, scenario, spec, impact: str) -> tuple[list, int]:
     until the impact pose settles (the turn moves where the edge meets the ball, which moves the
     impact pose a little)."""
     theta_g, knee_g = TURN_GUESS
-    total = 0
+    total, around = 0, None
     for _ in range(TURN_ITERATIONS):
         legx.turn = np.zeros(legx.leg.nq)
+        legx.twist = np.zeros(legx.leg.nq)
+        legx.theta_ref = legx.turn_pose_angle = theta_g
         legx.turn = legx.solve_turn(scenario, theta_g, knee_g, TURN_EDGE_OFFSET)
-        candidates, n = _search(legx, scenario, spec, impact)
+        candidates, n = _search(legx, scenario, spec, impact, around)
         total += n
         best = candidates[0]
+        around = (best.knee_offset, best.knee_rate, best.yaw_rate)
         knee_k = best.knee_offset - best.knee_rate * best.theta_kick
         moved = abs(best.theta_kick - theta_g) + abs(knee_k - knee_g)
         theta_g, knee_g = best.theta_kick, knee_k
@@ -1057,6 +1210,8 @@ def _turned_search(legx: _Leg, scenario, spec, impact: str) -> tuple[list, int]:
 
 def _plan(legx: _Leg, spec, best: _Candidate, scenario=None) -> ImprovedPlan:
     k_c, kappa, theta_k = best.knee_offset, best.knee_rate, best.theta_kick
+    if legx.turned:
+        legx.twist, legx.theta_ref = best.twist.copy(), best.theta_ref
     e = legx.direction(1.0, -kappa)
     stall, no_load = legx.stall, legx.no_load
     omega_k = best.omega_kick
@@ -1091,8 +1246,9 @@ def _plan(legx: _Leg, spec, best: _Candidate, scenario=None) -> ImprovedPlan:
     # prepare and return: straight where the sole stays above the floor, else by the swing line
     alphas, via = {}, {}
     for part in ("prepare", "return"):
-        for via_line in (False, True):
-            pre, ret = waypoints(best.theta_pre, theta_post, k_c, kappa, via_line, via_line, legx.turned)
+        for via_line in ((False, True) if part == "prepare" else (False, True, "start")):
+            pre, ret = waypoints(best.theta_pre, theta_post, k_c, kappa, via.get("prepare", via_line), via_line,
+                                 legx.turned, legx.theta_ref)
             moves = pre if part == "prepare" else ret
             try:
                 alphas[part] = [_move_acceleration(legx, a, b, scenario, ball=part == "prepare") for a, b in moves]
@@ -1106,7 +1262,7 @@ def _plan(legx: _Leg, spec, best: _Candidate, scenario=None) -> ImprovedPlan:
                             "ball or lower theta_ext")
     return build_plan(theta_k, k_c, kappa, best.omega_inf, best.time_constant, best.theta_pre, theta_ext,
                       alpha_c, alpha_b, alphas["prepare"], alphas["return"], via["prepare"], via["return"],
-                      turned=legx.turned)
+                      turned=legx.turned, theta_ref=legx.theta_ref)
 
 
 class _BelowFloor(Exception):
@@ -1118,19 +1274,21 @@ def _move_acceleration(legx: _Leg, start, end, scenario=None, ball=True) -> floa
     straight line takes the sole below the floor or the knee out of its range, or (a turned kick,
     §5) any corner of the foot's box below the floor or past the plane between the feet, or
     (``ball``: before the impact) the box into the ball."""
-    (th0, k0, s0), (th1, k1, s1) = start, end
+    (th0, k0, s0, w0), (th1, k1, s1, w1) = start, end
     us = np.linspace(0.0, 1.0, LINE_SAMPLES + 1)
-    poses = [legx.pose(th0 + u * (th1 - th0), k0 + u * (k1 - k0), s0 + u * (s1 - s0)) for u in us]
+    poses = [legx.pose(th0 + u * (th1 - th0), k0 + u * (k1 - k0), s0 + u * (s1 - s0), w0 + u * (w1 - w0)) for u in us]
     for u, q in zip(us[1:-1], poses[1:-1]):
         k = k0 + u * (k1 - k0)
         if legx.sole_height(q) < -1e-6 or not legx.knee_lo - KNEE_RANGE_MARGIN <= k <= legx.knee_hi + KNEE_RANGE_MARGIN:
             raise _BelowFloor
         if legx.turned:
-            floor, feet, gap = legx.clearances(q, scenario, scenario.feet_plane)
+            floor, feet, gap = legx.clearances(q, scenario)
             if floor < -1e-6 or feet < FEET_MARGIN or (ball and gap < 0.0):
                 raise _BelowFloor
-    return rest_to_rest_acceleration(legx.terms(poses, legx.direction(th1 - th0, k1 - k0, s1 - s0)), legx.stall,
-                                     legx.no_load)
+    if legx.turned and any(((q < legx.leg.lower) | (q > legx.leg.upper)).any() for q in poses):
+        raise _BelowFloor
+    return rest_to_rest_acceleration(legx.terms(poses, legx.direction(th1 - th0, k1 - k0, s1 - s0, w1 - w0)),
+                                     legx.stall, legx.no_load)
 
 
 def _trajectory(legx: _Leg, plan: ImprovedPlan, spec) -> KickTrajectory:
@@ -1152,10 +1310,10 @@ def _trajectory(legx: _Leg, plan: ImprovedPlan, spec) -> KickTrajectory:
         V[:, legx.i_knee] = kd
         A[:, legx.i_knee] = kdd
     if legx.turned:  # §5: the turn fraction s(t) times the turn
-        s, sd, sdd = plan.sample_turn_array(t)
-        Q += np.outer(s, legx.turn)
-        V += np.outer(sd, legx.turn)
-        A += np.outer(sdd, legx.turn)
+        s, sd, sdd, w, wd, wdd = plan.sample_turn_array(t)
+        Q += np.outer(s, legx.turn) + np.outer(w, legx.twist)
+        V += np.outer(sd, legx.turn) + np.outer(wd, legx.twist)
+        A += np.outer(sdd, legx.turn) + np.outer(wdd, legx.twist)
     for i in range(len(t)):
         T[i] = kin.torques(Q[i], V[i], A[i])
     # the envelope and the ranges, checked (a failure here is a bug: the bounds are by construction)

@@ -93,6 +93,33 @@ def feet_plane(kick_corners, support_corners) -> np.ndarray:
     return np.array([n[0], n[1], n[2], c])
 
 
+def box_gap(corners_a, corners_b) -> float:
+    """A lower bound of the distance between two boxes given by their 8 corners each (in the
+    order of :func:`foot_box`: x, then y, then z from low to high), by the separating-axis test:
+    the largest gap between the boxes' projections on their 6 face normals and the 9 cross
+    products of their edges. Positive: the boxes are apart by at least that much (the projection
+    onto a unit axis does not lengthen any distance); ≤ 0: they touch or overlap."""
+    (ca, A, ha), (cb, B, hb) = _box_frame(corners_a), _box_frame(corners_b)
+    # the 9 edge cross products a_i × b_j, written out (numpy's cross is slow on tiny arrays)
+    cross = np.stack([A[:, None, 1] * B[None, :, 2] - A[:, None, 2] * B[None, :, 1],
+                      A[:, None, 2] * B[None, :, 0] - A[:, None, 0] * B[None, :, 2],
+                      A[:, None, 0] * B[None, :, 1] - A[:, None, 1] * B[None, :, 0]], axis=-1).reshape(9, 3)
+    axes = np.concatenate([A, B, cross])
+    norms = np.sqrt(np.einsum("ij,ij->i", axes, axes))
+    keep = norms > 1e-9
+    axes = axes[keep] / norms[keep, None]
+    reach = np.abs(axes @ A.T) @ ha + np.abs(axes @ B.T) @ hb
+    return float((np.abs(axes @ (cb - ca)) - reach).max())
+
+
+def _box_frame(corners):
+    """(centre, unit edge directions as rows, half lengths) of a box given by its 8 corners."""
+    c = np.asarray(corners, float)
+    edges = np.array([c[4] - c[0], c[2] - c[0], c[1] - c[0]])  # x, y, z edges
+    lengths = np.sqrt(np.einsum("ij,ij->i", edges, edges))
+    return c.mean(axis=0), edges / np.where(lengths > 0, lengths, 1.0)[:, None], 0.5 * lengths
+
+
 @dataclass(frozen=True)
 class Scenario:
     robot_name: str
