@@ -108,7 +108,7 @@ def print_improved(f: dict) -> None:
     print("improved analytic kick (envelope swing law, the leg's own geometry; README 'The improved design')")
     print(f"  {'phase':10s} {'angle (rad)':>22s} {'duration (s)':>13s}")
     print(f"  {'prepare':10s} {'theta_pre = ' + format(f['theta_pre'], '+.4f'):>22s} {f['t_pre']:13.4f}   "
-          f"(knee {f['knee_pre']:+.4f} rad{', by the swing line' if f['prepare_via_line'] else ''})")
+          f"(knee {f['knee_pre']:+.4f} rad{', by the swing line' if f['prepare_via_line'] is True else ', lifted first' if f['prepare_via_line'] == 'lift' else ''})")
     print(f"  {'swing':10s} {'theta_k = ' + format(f['theta_kick'], '+.4f'):>22s} {f['t_swing']:13.4f}   "
           f"(theta_sw = {f['theta_swing']:.4f}, knee {f['knee_kick']:+.4f} rad)")
     print(f"  {'continue':10s} {'theta_ret = ' + format(f['theta_ret'], '+.4f'):>22s} {f['t_ext']:13.4f}   "

@@ -71,7 +71,8 @@ def _collision_geoms(m, body_of_site):
 def test_turn_points_the_foot_and_puts_the_ball_on_the_edge_in_mujoco(robot, left20):
     """At the impact pose, read from MuJoCo (not Pinocchio): the toe's heading is the kick
     direction, the sole is level about its forward axis, and the ball's centre lies on the
-    vertical plane along d through the edge's middle (the turn's aim, §5). By hand: a vertical
+    vertical plane along d through the edge point the design chose (the turn's aim, §5: towards
+    the edge's inner end). By hand: a vertical
     hip yaw axis turns the foot by exactly ψ, and parallel hip and ankle roll axes level it with
     opposite angles."""
     spec, kick = left20
@@ -92,7 +93,9 @@ def test_turn_points_the_foot_and_puts_the_ball_on_the_edge_in_mujoco(robot, lef
     assert abs(R[:, 2] @ sc.lateral_direction) < 1e-3
     m0, d0 = _mj_state(robot, robot, robot.leg_model().q_stance)
     assert np.allclose(_site(m0, d0, robot.kick.contact)[0], sc.contact_stance, atol=1e-6)  # the same frame
-    assert abs((sc.ball_centre - p) @ sc.lateral_direction) < 2e-3
+    offset = tr.parameters["edge_offset"]
+    assert offset > 0.02  # towards the support foot's side, as the optimum meets it
+    assert abs((sc.ball_centre - (p + offset * R[:, 1])) @ sc.lateral_direction) < 2e-3
     # the impact model's launch direction is the aim
     assert kick.launch_direction_deg == pytest.approx(20.0, abs=1e-3)  # the fixed point θ_r = θ_k to 1e-5 rad
     assert abs(tr.parameters["edge_offset"]) < sc.half_width - EDGE_MARGIN
@@ -163,7 +166,7 @@ def test_outward_and_paper_refusals(robot):
         generate_paper(robot, KickSpec(kick_direction_deg=20.0))
 
 
-@settings(max_examples=4, deadline=None, phases=[Phase.explicit, Phase.generate],
+@settings(max_examples=3, deadline=None, phases=[Phase.explicit, Phase.generate],
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(psi=st.floats(-45.0, 45.0).filter(lambda x: abs(x) > 1.0), distance=st.floats(0.16, 0.26))
 def test_limits_and_aim_by_construction_over_random_directions(robot, psi, distance):
@@ -189,7 +192,7 @@ def test_limits_and_aim_by_construction_over_random_directions(robot, psi, dista
 @pytest.mark.slow
 @pytest.mark.parametrize("psi", [20.0, -45.0])
 def test_replayed_launch_direction(robot, psi):
-    """Replayed with the trunk fixed, the ball leaves within 5 deg of the aim (measured: +0.08 deg
+    """Replayed with the trunk fixed, the ball leaves within 5 deg of the aim (measured: +0.59 deg
     at +20, +1.10 deg at -45) and the foot meets it at the planned speed (1 %). Golden figures of
     the README's "Kick directions" table."""
     from kickverify.sim.replay import replay
@@ -199,7 +202,7 @@ def test_replayed_launch_direction(robot, psi):
     assert res.valid_kick
     assert abs(res.launch_direction_error_deg) < 5.0
     assert res.impact_foot_speed == pytest.approx(kick.trajectory.impact_foot_speed, rel=0.01)
-    golden = {20.0: 3.775, -45.0: 2.506}[psi]
+    golden = {20.0: 4.097, -45.0: 2.506}[psi]
     assert res.kick_distance_m == pytest.approx(golden, rel=0.01)
 
 

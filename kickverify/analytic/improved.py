@@ -221,10 +221,13 @@ TWIST_TOL = 1e-5              #: rad: its tolerance (the heading at impact is of
 TURN_POSE_TOL = 1e-3          #: rad: ... until the impact pose moves less than this (heading error < κ_y × it)
 FEET_MARGIN = 0.0005          #: m: a turned foot's box stays this far from the support foot's
 YAW_RATES = (0.0, 0.25, 0.5, 0.75)  #: κ_y grid of a directed kick's swing line (§5), rad of hip yaw per rad of swing
+LIFT_CLEARANCE = 0.01         #: m: the "lift" way holds the sole this far above the support foot's box
 BRAKE_ALLOWANCE = 0.15       #: rad past θ_k + θ_ext a directed line is checked over in the search (the braking)
 BALL_FREE_SWING = 0.02        #: rad before θ_k from which the box may touch the ball (where the edge meets it)
 TURN_GUESS = (0.25, 0.1)      #: (θ, k) of the first turn, before any impact pose is known
-TURN_EDGE_OFFSET = 0.0        #: m: where on the striking edge (from its middle) the turned kick meets the ball
+EDGE_FRACTIONS = (0.9, 0.45, 0.0)  #: where the turned kick meets the ball on the edge: fractions of the way from its
+#: middle to EDGE_MARGIN from its inner end, the first the leg allows (§5; the optimum meets it at the inner end)
+PLAN_TRIES = 12               #: a directed kick's best lines tried for a plan before the next edge point
 EDGE_MARGIN = 0.02            #: m: the ball meets the striking edge at least this far from its ends
 
 
@@ -340,13 +343,14 @@ class ImprovedPlan:
     knee_post: float           #: k there
     prepare_alphas: tuple      #: α_p of (R1) of each prepare move, 1/s² on the progress u
     return_alphas: tuple       #: the same for the way back
-    prepare_via_line: bool     #: prepare by (0, k_c) (see :func:`waypoints`)
+    prepare_via_line: object   #: prepare by (0, k_c) (True) or lifted by the knee ("lift") (see :func:`waypoints`)
     return_via_line: object    #: return by (0, k_c) (True), or by the swing's start and the prepare ("start")
     segments: tuple            #: Segment, in time order
     phase_boundaries: tuple    #: 0, end of prepare, swing (impact), continue, return (= t_k)
     phase_labels: tuple = PHASE_LABELS
     turned: bool = False       #: a directed kick: the prepare turns the leg, the return turns it back (§5)
     theta_ref: float = 0.0     #: θ_r of a directed kick: where the swing line passes the turned pose (§5)
+    knee_lift: float = 0.0     #: knee offset of the "lift" way of prepare or return (§5)
     _starts: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -452,13 +456,14 @@ def swing_states(theta_kick, omega_inf, time_constant, theta_pre, theta_ext, alp
 
 
 def waypoints(theta_pre, theta_post, knee_offset, knee_rate, prepare_via_line, return_via_line, turned=False,
-              theta_ref=0.0):
+              theta_ref=0.0, knee_lift=0.0):
     """The rest-to-rest moves of prepare and return as lists of ((θ0, k0, s0, w0), (θ1, k1, s1, w1)):
     straight from the stance to the swing's start and back, or (``*_via_line``) by the swing line's
     own point at θ = 0, (0, k_c), with the knee alone between it and the stance (used where the
     straight line would take the sole below the floor), or (``return_via_line == "start"``) back along
-    the swing line to its start and the prepare's way back from there (a directed kick whose turned
-    foot would meet the support foot on the other ways). s is the turn fraction and w the twist
+    the swing line to its start and the prepare's way back from there, or (``"lift"``, either way) by
+    the stance lifted by the knee alone to ``knee_lift`` (the sole above the support foot) (a directed
+    kick whose turned foot would meet the support foot on the other ways). s is the turn fraction and w the twist
     coefficient (§5): a directed kick (``turned``) turns on the first move of the prepare and back
     on the last of the return, and on the swing line w = θ − θ_r; both 0 throughout otherwise.
     Zero-length moves are dropped."""
@@ -467,9 +472,15 @@ def waypoints(theta_pre, theta_post, knee_offset, knee_rate, prepare_via_line, r
     w = lambda th: s * (th - theta_ref)  # noqa: E731
     stance, cross = (0.0, 0.0, 0.0, 0.0), (0.0, knee_offset, s, w(0.0))
     start, end = (theta_pre, knee(theta_pre), s, w(theta_pre)), (theta_post, knee(theta_post), s, w(theta_post))
-    pre = [stance, cross, start] if prepare_via_line else [stance, start]
+    lift = (0.0, knee_lift, 0.0, 0.0)
+    if prepare_via_line == "lift":  # the foot lifted above the support foot by the knee first, then turned
+        pre = [stance, lift, start]
+    else:
+        pre = [stance, cross, start] if prepare_via_line else [stance, start]
     if return_via_line == "start":  # back along the swing line to its start, then the prepare retraced
         ret = [end, *reversed(pre)]
+    elif return_via_line == "lift":
+        ret = [end, lift, stance]
     else:
         ret = [end, cross, stance] if return_via_line else [end, stance]
     pairs = lambda pts: [(a, b) for a, b in zip(pts[:-1], pts[1:]) if a != b]  # noqa: E731
@@ -478,14 +489,14 @@ def waypoints(theta_pre, theta_post, knee_offset, knee_rate, prepare_via_line, r
 
 def build_plan(theta_kick, knee_offset, knee_rate, omega_inf, time_constant, theta_pre, theta_ext,
                alpha_continue, alpha_brake, prepare_alphas=(), return_alphas=(), prepare_via_line=False,
-               return_via_line=False, turned=False, theta_ref=0.0) -> ImprovedPlan:
+               return_via_line=False, turned=False, theta_ref=0.0, knee_lift=0.0) -> ImprovedPlan:
     """The plan from the design's constants: closed form, no robot, no iteration. ``*_alphas``: α of
     (R1) for each move of :func:`waypoints` (prepare, return), in order; ``turned``: a directed
     kick (§5), turned on the swing line (s = 1, w = θ − ``theta_ref``)."""
     knee = lambda th: knee_offset - knee_rate * th  # noqa: E731  (P1)
     st = swing_states(theta_kick, omega_inf, time_constant, theta_pre, theta_ext, alpha_continue, alpha_brake)
     pre_moves, ret_moves = waypoints(theta_pre, st["theta_post"], knee_offset, knee_rate, prepare_via_line,
-                                     return_via_line, turned, theta_ref)
+                                     return_via_line, turned, theta_ref, knee_lift)
     s_line = 1.0 if turned else 0.0
     if len(pre_moves) != len(prepare_alphas) or len(ret_moves) != len(return_alphas):
         raise ValueError(f"build_plan: {len(pre_moves)} prepare and {len(ret_moves)} return moves need as many alphas")
@@ -522,7 +533,7 @@ def build_plan(theta_kick, knee_offset, knee_rate, omega_inf, time_constant, the
                         return_alphas=tuple(float(a) for a in return_alphas),
                         prepare_via_line=prepare_via_line, return_via_line=return_via_line,
                         segments=tuple(segs), phase_boundaries=(0.0, b_prepare, b_swing, b_continue, t),
-                        turned=bool(turned), theta_ref=float(theta_ref))
+                        turned=bool(turned), theta_ref=float(theta_ref), knee_lift=float(knee_lift))
 
 
 # --------------------------------------------------------------------------------------------
@@ -613,6 +624,25 @@ class _Leg:
         base = float(dl @ Jp @ self.direction(1.0, -knee_rate))
         per_roll = float(dl @ Jp @ e_roll)
         self.twist = yaw_rate * e_yaw - base / per_roll * e_roll
+
+    def lift_knee(self, scenario):
+        """The knee offset (the other joints at the stance) that lifts the sole ``LIFT_CLEARANCE``
+        above the support foot's box, by bisection; None if the knee's range does not reach it."""
+        if self.i_knee is None:
+            return None
+        height = float(scenario.support_foot[:, 2].max()) - self.floor + LIFT_CLEARANCE
+        for top in (self.knee_hi, self.knee_lo):  # the way the knee flexes lifts the foot
+            if top == 0.0 or self.sole_height(self.pose(0.0, top, 0.0, 0.0)) < height:
+                continue
+            lo, hi = 0.0, top
+            for _ in range(50):
+                mid = 0.5 * (lo + hi)
+                if self.sole_height(self.pose(0.0, mid, 0.0, 0.0)) < height:
+                    lo = mid
+                else:
+                    hi = mid
+            return hi
+        return None
 
     def point_jacobian(self, q, scenario):
         """(3, nq) linear Jacobian of the striking edge's point that meets the ball."""
@@ -1137,18 +1167,24 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) 
             raise SpecError(f"kick_direction_deg = {spec.kick_direction_deg:g} is to the outside of {robot.kick.foot}: "
                             "its turned foot would pass through the support foot; kick with the other leg "
                             "(robot.mirrored_kick(); on the command line --leg auto)")
-        candidates, n_lines = _turned_search(legx, scenario, spec, impact)
+        # §5: the ball met as far towards the edge's inner end (the support foot's side) as the leg allows
+        inner = 1.0 if float((scenario.support_foot.mean(axis=0) - scenario.contact_stance)
+                             @ scenario.lateral_axis_stance) > 0 else -1.0
+        reach = max(scenario.half_width - EDGE_MARGIN, 0.0)
+        n_lines, errors = 0, []
+        for fraction in EDGE_FRACTIONS:
+            try:
+                candidates, n = _turned_search(legx, scenario, spec, impact, inner * fraction * reach)
+                n_lines += n
+                plan = _first_plan(legx, spec, candidates[:PLAN_TRIES], scenario)
+                break
+            except SpecError as exc:
+                errors.append(exc)
+        else:
+            raise errors[-1]
     else:
         candidates, n_lines = _search(legx, scenario, spec, impact)
-    first_error = None
-    for best in candidates:  # the best line whose continue, braking and return fit the leg's limits
-        try:
-            plan = _plan(legx, spec, best, scenario)
-            break
-        except SpecError as exc:
-            first_error = first_error or exc
-    else:
-        raise first_error
+        plan = _first_plan(legx, spec, candidates, scenario)
     traj = _trajectory(legx, plan, spec)
     imp = impact_figures(robot, traj, spec, q=legx.pose(plan.theta_kick, plan.knee_kick),
                          v=legx.direction(1.0, -plan.knee_rate) * plan.omega_kick, scenario=scenario)
@@ -1178,6 +1214,17 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) 
                         launch_direction_deg=float(np.degrees(np.arctan2(imp.normal[1], imp.normal[0]))))
 
 
+def _first_plan(legx: _Leg, spec, candidates, scenario) -> ImprovedPlan:
+    """The plan of the best line whose continue, braking and return fit the leg's limits."""
+    first_error = None
+    for best in candidates:
+        try:
+            return _plan(legx, spec, best, scenario)
+        except SpecError as exc:
+            first_error = first_error or exc
+    raise first_error
+
+
 def _toe(legx: _Leg, q):
     """(contact frame position, its lateral axis e_y) at ``q``."""
     legx.pin.framesForwardKinematics(legx.model, legx.data, legx.C @ q)
@@ -1185,7 +1232,7 @@ def _toe(legx: _Leg, q):
     return np.array(toe.translation), np.array(toe.rotation[:, 1])
 
 
-def _turned_search(legx: _Leg, scenario, spec, impact: str) -> tuple[list, int]:
+def _turned_search(legx: _Leg, scenario, spec, impact: str, edge_offset: float = 0.0) -> tuple[list, int]:
     """§5: the turn solved at the impact pose of the best line, the lines searched again with it,
     until the impact pose settles (the turn moves where the edge meets the ball, which moves the
     impact pose a little)."""
@@ -1195,7 +1242,7 @@ def _turned_search(legx: _Leg, scenario, spec, impact: str) -> tuple[list, int]:
         legx.turn = np.zeros(legx.leg.nq)
         legx.twist = np.zeros(legx.leg.nq)
         legx.theta_ref = legx.turn_pose_angle = theta_g
-        legx.turn = legx.solve_turn(scenario, theta_g, knee_g, TURN_EDGE_OFFSET)
+        legx.turn = legx.solve_turn(scenario, theta_g, knee_g, edge_offset)
         candidates, n = _search(legx, scenario, spec, impact, around)
         total += n
         best = candidates[0]
@@ -1245,10 +1292,12 @@ def _plan(legx: _Leg, spec, best: _Candidate, scenario=None) -> ImprovedPlan:
         raise SpecError(f"the improved kick's swing line fails past the impact ({why}): lower theta_ext")
     # prepare and return: straight where the sole stays above the floor, else by the swing line
     alphas, via = {}, {}
+    knee_lift = legx.lift_knee(scenario) if legx.turned else None
+    lifted = ("lift",) if knee_lift is not None else ()
     for part in ("prepare", "return"):
-        for via_line in ((False, True) if part == "prepare" else (False, True, "start")):
+        for via_line in ((False, True, *lifted) if part == "prepare" else (False, True, "start", *lifted)):
             pre, ret = waypoints(best.theta_pre, theta_post, k_c, kappa, via.get("prepare", via_line), via_line,
-                                 legx.turned, legx.theta_ref)
+                                 legx.turned, legx.theta_ref, knee_lift or 0.0)
             moves = pre if part == "prepare" else ret
             try:
                 alphas[part] = [_move_acceleration(legx, a, b, scenario, ball=part == "prepare") for a, b in moves]
@@ -1262,7 +1311,7 @@ def _plan(legx: _Leg, spec, best: _Candidate, scenario=None) -> ImprovedPlan:
                             "ball or lower theta_ext")
     return build_plan(theta_k, k_c, kappa, best.omega_inf, best.time_constant, best.theta_pre, theta_ext,
                       alpha_c, alpha_b, alphas["prepare"], alphas["return"], via["prepare"], via["return"],
-                      turned=legx.turned, theta_ref=legx.theta_ref)
+                      turned=legx.turned, theta_ref=legx.theta_ref, knee_lift=knee_lift or 0.0)
 
 
 class _BelowFloor(Exception):
