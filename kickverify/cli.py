@@ -100,6 +100,10 @@ def print_analytic(f: dict) -> None:
           f"links only {f['inertia_leg_links']:.4f}, five-mass {f['inertia_leg_five_mass']:.4f}")
     print(f"  theta_k by eq (1) as read: {f['theta_kick_paper']:.4f} rad (exact contact angle used)")
     print(f"  foot speed at impact {f['impact_foot_speed']:.4f} m/s along the kick")
+    if f.get("turn_time"):
+        print(f"  aimed at {f['kick_direction_deg']:+.1f} deg with {f['kicking_foot']}: the eq-(10) circle's plane turned "
+              f"about the vertical; a turn of {f['turn_time']:.2f} s to its start before the phases (times above "
+              f"count from there) and back after them")
     for k, why in f["defaults_used"].items():
         print(f"  default {k}: {why}")
 
@@ -153,8 +157,8 @@ def cmd_analytic(args) -> int:
                         "of its eq-(10) circle)")
     robot = load_robot(args.robot)
     spec = _spec_from_args(args).with_overrides(kick_direction_deg=args.direction)
+    robot = _kicking_leg(robot, spec, args.leg, quiet=args.json)
     if args.design == "improved":
-        robot = _kicking_leg(robot, spec, args.leg, quiet=args.json)
         from kickverify.analytic.improved import DEFAULT_IMPACT
         from kickverify.analytic.improved import generate as generate_improved
 
@@ -551,7 +555,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "along the kick times its closed-form distance)")
     ana.add_argument("--direction", type=float, default=None, metavar="DEG",
                      help="kick direction, deg from straight ahead, positive to the left, -45 to 45 (spec "
-                          "kick_direction_deg; --design improved only: the leg turned by its hip yaw and roll)")
+                          "kick_direction_deg): the paper's circle turned about the vertical, or the improved "
+                          "design's leg turned by its hip yaw and roll")
     ana.add_argument("--leg", default="auto", choices=["auto", "robot", "other"],
                      help="kicking leg of a directed kick: the robot file's (robot), its mirror (other), or auto: "
                           "the other leg for a kick aimed to the outside of the robot file's kicking foot")

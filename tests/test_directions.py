@@ -79,10 +79,9 @@ def test_refusals(robot):
     from kickverify.ocp.standing import StandingKickOCP
 
     aimed = KickSpec(kick_direction_deg=-20.0)
-    with pytest.raises(SpecError, match="straight ahead only"):
-        generate(robot, aimed)
-    with pytest.raises(SpecError, match="other leg"):  # aimed to the right foot's outside
-        generate_improved(robot, aimed)
+    for make in (generate, generate_improved):
+        with pytest.raises(SpecError, match="other leg"):  # aimed to the right foot's outside
+            make(robot, aimed)
     with pytest.raises(SpecError, match="3-D OCP"):
         KickOCP(robot, aimed, knots=20, sagittal=True)
     with pytest.raises(SpecError, match="Fatrop"):

@@ -157,13 +157,77 @@ def test_mirror_image(robot, left20):
     assert np.allclose(b.q, a.q * sign, atol=1e-9)
 
 
-def test_outward_and_paper_refusals(robot):
+def test_outward_refusal(robot):
     with pytest.raises(SpecError, match="other leg"):
         generate(robot, KickSpec(kick_direction_deg=-20.0))
+
+
+# ----------------------------------------------------------------------------- the paper's design, turned
+@pytest.fixture(scope="module")
+def paper20(robot):
     from kickverify.analytic import generate as generate_paper
 
-    with pytest.raises(SpecError, match="--design improved"):
-        generate_paper(robot, KickSpec(kick_direction_deg=20.0))
+    spec = KickSpec(kick_direction_deg=20.0)
+    return spec, generate_paper(robot, spec), generate_paper(robot, KickSpec())
+
+
+def test_paper_circle_turned_by_hand(robot, paper20):
+    """The paper's kick aimed at +20 deg is its straight kick with the eq-(10) circle's plane turned
+    by ψ about the vertical: the same θ_k and ω_k (I_l, and with it the times, from the turned
+    impact pose), a turn before it and after it,
+    and in the swing the sole on the vertical plane along d through the turned start (by hand:
+    (p − p_0)·d⊥ = 0), its orientation turned by ψ; the toe's contact point at θ_l = 0 stands
+    ball_distance behind the ball along d."""
+    import pinocchio as pin
+
+    from kickverify.analytic.joint import TURN_TIME
+
+    spec, aimed_kick, straight = paper20
+    assert aimed_kick.plan.theta_kick == pytest.approx(straight.plan.theta_kick, abs=1e-12)
+    assert aimed_kick.plan.omega_kick == pytest.approx(straight.plan.omega_kick, abs=1e-12)
+    tr = aimed_kick.trajectory
+    assert tr.phase_labels == ["turn", "prepare", "swing", "continue", "return", "turn back"]
+    assert tr.impact_time == pytest.approx(aimed_kick.plan.t_impact + TURN_TIME, abs=1e-12)
+    # I_l is the full model's at the (turned) impact pose: close to the straight kick's, not equal
+    assert aimed_kick.plan.inertia_leg == pytest.approx(straight.plan.inertia_leg, rel=0.05)
+    leg = robot.leg_model()
+    data = leg.pin_model.createData()
+    sc = Scenario.of(robot, spec)
+    swing = np.flatnonzero(np.asarray(tr.phase) == tr.phase_labels.index("swing"))
+    start = np.flatnonzero(np.asarray(tr.phase) == tr.phase_labels.index("prepare"))[0]
+    pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(tr.q[start]))
+    p0 = np.array(data.oMf[leg.sole_id].translation)
+    toe0 = np.array(data.oMf[leg.contact_id].translation)
+    along = (sc.ball_centre - toe0) @ sc.direction
+    assert along == pytest.approx(spec.ball_distance, abs=1e-6)
+    assert abs((sc.ball_centre - toe0) @ sc.lateral_direction) < 1e-6
+    for k in swing:
+        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(tr.q[k]))
+        M = data.oMf[leg.sole_id]
+        assert abs((np.array(M.translation) - p0) @ sc.lateral_direction) < 1e-7
+        assert math.degrees(math.atan2(M.rotation[1, 0], M.rotation[0, 0])) == pytest.approx(20.0, abs=1e-5)
+
+
+def test_paper_aimed_feet_apart_in_mujoco_and_replayed(robot, paper20):
+    """MuJoCo's own geom distances keep the turned foot off the support foot all along, and the
+    replayed ball leaves within 5 deg of the aim (measured -0.91 deg, 2.38 m); at ±45 deg the
+    turned circle's start lies beyond the leg's reach: a one-line reach error."""
+    from kickverify.analytic import generate as generate_paper
+    from kickverify.sim.replay import replay
+
+    spec, kick, _ = paper20
+    tr = kick.trajectory
+    m = robot.mj_model
+    fromto = np.zeros(6)
+    closest = min(mujoco.mj_geomDistance(m, _mj_state(robot, robot, tr.q[i])[1], g, h, 0.05, fromto)
+                  for i in range(0, len(tr.t), 10)
+                  for g in _collision_geoms(m, robot.kick.sole) for h in _collision_geoms(m, robot.kick.support))
+    assert closest > 0.0
+    res = replay(robot, tr, "fixed-trunk", spec=spec)
+    assert res.valid_kick and abs(res.launch_direction_error_deg) < 5.0
+    assert res.kick_distance_m == pytest.approx(2.377, rel=0.01)  # golden: README "Kick directions"
+    with pytest.raises(SpecError, match="reach"):
+        generate_paper(robot, KickSpec(kick_direction_deg=45.0))
 
 
 @settings(max_examples=3, deadline=None, phases=[Phase.explicit, Phase.generate],
@@ -215,7 +279,7 @@ def test_cli_direction(tmp_path):
     assert f["kicking_foot"] == "left_foot" and f["kick_direction_deg"] == -20.0
     assert f["launch_direction_deg"] == pytest.approx(-20.0, abs=1e-3)
     assert out.exists()
-    for args, words in ((("--direction", "20"), "--design improved"),
+    for args, words in ((("--direction", "45"), "reach"),
                         (("--design", "improved", "--direction", "-20", "--leg", "robot"), "other leg"),
                         (("--design", "improved", "--direction", "60"), "kick_direction_deg")):
         run = subprocess.run([sys.executable, "-m", "kickverify.cli", "analytic", *args], capture_output=True, text=True)

@@ -105,6 +105,9 @@ class AnalyticKick:
             hip_height=self.hip_height, contact_height=self.contact_height, omega_max=self.omega_max,
             torque_envelope_at_kick=self.torque_envelope_at_kick, t_impact=p.t_impact,
             impact_foot_speed=self.trajectory.impact_foot_speed, defaults_used=self.defaults_used,
+            kick_direction_deg=float(self.spec.kick_direction_deg),
+            kicking_foot=self.trajectory.parameters.get("kicking_foot"),
+            turn_time=float(self.trajectory.parameters.get("turn_time", 0.0)),
         )
 
 
@@ -123,6 +126,8 @@ class LegKinematics:
         pin.framesForwardKinematics(self.model, self.data, q0)
         self.sole0 = self.data.oMf[leg.sole_id].copy()
         self.contact0 = self.data.oMf[leg.contact_id].translation.copy()
+        self.target_rotation = np.array(self.sole0.rotation)  #: the sole's orientation the IK holds
+        self.q_start = np.array(leg.q_stance, float)           #: the pose at θ_l = 0 (a directed kick's: turned)
 
     def _jac(self, frame_id, q_tree):
         pin = self.pin
@@ -166,7 +171,7 @@ class LegKinematics:
         qt = self.leg.tree_q(q)
         pin.framesForwardKinematics(self.model, self.data, qt)
         oMf = self.data.oMf[self.leg.sole_id]
-        err = np.concatenate([position - oMf.translation, pin.log3(self.sole0.rotation @ oMf.rotation.T)])
+        err = np.concatenate([position - oMf.translation, pin.log3(self.target_rotation @ oMf.rotation.T)])
         return qt, err
 
     def _solve_gauss_newton(self, position, q_guess):
@@ -243,17 +248,20 @@ class LegKinematics:
                 parts.append(f"{name} at its upper limit {self.leg.upper[i]:.4g} rad")
         return ", ".join(parts) if parts else "no joint at a limit: the leg's reach with the sole's orientation"
 
-    def rates(self, q, xdot, xddot):
-        """(v, a) of the leg coordinates for sole linear velocity/acceleration, orientation fixed."""
+    def rates(self, q, xdot, xddot, omega=None, omega_dot=None):
+        """(v, a) of the leg coordinates for sole linear velocity/acceleration and angular velocity/
+        acceleration (world frame; default zero: the orientation held)."""
         pin = self.pin
+        omega = np.zeros(3) if omega is None else np.asarray(omega, float)
+        omega_dot = np.zeros(3) if omega_dot is None else np.asarray(omega_dot, float)
         qt = self.leg.tree_q(q)
         J = self._jac(self.leg.sole_id, qt)
         pinv = np.linalg.pinv(J)
-        v = pinv @ np.concatenate([xdot, np.zeros(3)])
+        v = pinv @ np.concatenate([xdot, omega])
         vt = self.leg.coupling @ v
         pin.forwardKinematics(self.model, self.data, qt, vt, np.zeros_like(vt))
         drift = pin.getFrameClassicalAcceleration(self.model, self.data, self.leg.sole_id, pin.LOCAL_WORLD_ALIGNED)
-        a = pinv @ (np.concatenate([xddot, np.zeros(3)]) - np.concatenate([drift.linear, drift.angular]))
+        a = pinv @ (np.concatenate([xddot, omega_dot]) - np.concatenate([drift.linear, drift.angular]))
         return v, a
 
     def contact_velocity(self, q, v):
@@ -344,6 +352,8 @@ class _Setup:
     inertia_links: float
     inertia_five: float
     plan: PhasePlan
+    anchor: np.ndarray = None    #: the sole at θ_l = 0 of the eq-(10) circle (a directed kick's is turned)
+    turn: np.ndarray = None      #: (3, 3) rotation about z of the circle's plane (the kick direction)
 
 
 @dataclass
@@ -397,12 +407,12 @@ def _setup(robot, spec: KickSpec, omega_default: float | None = None) -> _Setup:
 
     theta_k = theta_kick_contact(spec.ball_radius, spec.ball_distance, hip_height, contact_height)
     length = hip_height - spec.ball_radius
-    sole0 = kin.sole0.translation
+    anchor, turn = _directed_frame(robot, spec, kin)  # the circle's θ_l = 0 and its rotation about z
 
     def sole_target(theta):
-        return sole0 + np.array([length * math.sin(theta), 0.0, length * (1.0 - math.cos(theta))])
+        return anchor + turn @ np.array([length * math.sin(theta), 0.0, length * (1.0 - math.cos(theta))])
 
-    status, q_impact, _ = kin.solve_status(sole_target(theta_k), leg.q_stance)
+    status, q_impact, _ = kin.solve_status(sole_target(theta_k), kin.q_start)
     if status != "ok":
         # the stance is a poor start there: follow the circle from θ_l = 0 to θ_k instead
         failure, q_impact = _sweep_circle(kin, sole_target, theta_k)
@@ -431,7 +441,88 @@ def _setup(robot, spec: KickSpec, omega_default: float | None = None) -> _Setup:
     return _Setup(leg=leg, kin=kin, used=used, hip_height=hip_height, contact_height=contact_height,
                   omega_max=omega_max, torque_env=torque_env, length=length, sole_target=sole_target,
                   q_impact=q_impact, inertia_full=inertia_full, inertia_links=inertia_links,
-                  inertia_five=inertia_five, plan=plan)
+                  inertia_five=inertia_five, plan=plan, anchor=anchor, turn=turn)
+
+
+def _directed_frame(robot, spec: KickSpec, kin: LegKinematics):
+    """(anchor, R_ψ): where the eq-(10) circle starts (the sole at θ_l = 0) and the rotation of its
+    plane about the vertical. Straight ahead: the stance sole and the identity. Aimed at ψ (the
+    direction as a rotation of the foot path): the plane turned by ψ, and the circle placed so that
+    the toe's contact point at θ_l = 0 stands ``ball_distance`` behind the ball along d, the ball on
+    the middle of the striking edge (the sagittal geometry of eqs 1 and 10, turned); the sole
+    there is turned by ψ, and the pose reaching it is ``kin.q_start``. SpecError when the kick is
+    aimed to the kicking foot's outside (the other leg kicks it) or the leg cannot reach the turned
+    start."""
+    from kickverify.task.scenario import Scenario, kicks_outward
+
+    sc = Scenario.of(robot, spec)
+    if not sc.directed:
+        return np.array(kin.sole0.translation), np.eye(3)
+    if kicks_outward(robot, spec):
+        raise SpecError(f"kick_direction_deg = {spec.kick_direction_deg:g} is to the outside of {robot.kick.foot}: "
+                        "its turned foot would pass through the support foot; kick with the other leg "
+                        "(robot.mirrored_kick(); on the command line --leg auto)")
+    psi = math.radians(sc.direction_deg)
+    turn = np.array([[math.cos(psi), -math.sin(psi), 0.0], [math.sin(psi), math.cos(psi), 0.0], [0.0, 0.0, 1.0]])
+    R0 = np.array(kin.sole0.rotation)
+    contact_in_sole = R0.T @ (kin.contact0 - kin.sole0.translation)
+    contact_height = float(kin.contact0[2] - sc.floor)
+    contact_start = sc.ball_centre - turn @ np.array([spec.ball_distance, 0.0, spec.ball_radius - contact_height])
+    anchor = contact_start - turn @ R0 @ contact_in_sole
+    kin.target_rotation = turn @ R0
+    status, q, residual = kin.solve_status(anchor, kin.leg.q_stance)
+    if status != "ok":
+        kin.target_rotation = R0
+        raise SpecError(f"reach: the paper's circle turned to {sc.direction_deg:+g} deg starts with the sole at "
+                        f"{np.round(anchor, 3).tolist()} m, which the leg cannot reach turned "
+                        f"({kin.describe_limits(q)}): aim closer to straight ahead or use --design improved")
+    kin.q_start = q
+    return anchor, turn
+
+
+FEET_GAP = 0.0005  #: m: a directed paper kick keeps the feet's boxes this far apart
+TURN_TIME = 0.4    #: s: a directed paper kick's turn from the stance to the circle's start, and back
+TURN_LIFT = 0.02   #: m: the sole's lift half way through the turn (it does not slide on the floor)
+
+
+def _turn_path(start, end, psi, u):
+    """Sole position, velocity, acceleration and yaw rate, yaw acceleration (per unit u, u̇ = 1)
+    of the turn from ``start`` to ``end`` with the yaw from 0 to ψ: minimum-jerk σ(u) = 10u³ − 15u⁴
+    + 6u⁵ along the straight line and the yaw, and a lift H β(u), β = 64 (u(1 − u))³, all at rest
+    at both ends."""
+    sigma = u ** 3 * (10 - 15 * u + 6 * u * u)
+    d_sigma = 30 * u * u * (1 - u) ** 2
+    dd_sigma = 60 * u * (1 - u) * (1 - 2 * u)
+    g = u * (1 - u)
+    beta, d_beta, dd_beta = 64 * g ** 3, 64 * 3 * g * g * (1 - 2 * u), 64 * (6 * g * (1 - 2 * u) ** 2 - 6 * g * g)
+    delta, up = np.asarray(end) - np.asarray(start), np.array([0.0, 0.0, TURN_LIFT])
+    return (start + delta * sigma + up * beta, delta * d_sigma + up * d_beta, delta * dd_sigma + up * dd_beta,
+            psi * sigma, psi * d_sigma, psi * dd_sigma)
+
+
+def _turn_samples(kin: LegKinematics, anchor, turn, t, forward=True):
+    """(Q, V, A) of the turn over the times ``t`` in [0, TURN_TIME] (``forward``: stance to the
+    circle's start; else back), by IK with the orientation turning with the yaw."""
+    R0 = np.array(kin.sole0.rotation)
+    psi = math.atan2(turn[1, 0], turn[0, 0])
+    start, end = np.array(kin.sole0.translation), np.asarray(anchor)
+    Q, V, A = (np.zeros((len(t), kin.leg.nq)) for _ in range(3))
+    q = kin.leg.q_stance.copy() if forward else kin.q_start.copy()
+    held = kin.target_rotation
+    try:
+        for k, tk in enumerate(t):
+            u = tk / TURN_TIME if forward else 1.0 - tk / TURN_TIME
+            du = (1.0 if forward else -1.0) / TURN_TIME
+            p, dp, ddp, yaw, dyaw, ddyaw = _turn_path(start, end, psi, min(max(u, 0.0), 1.0))
+            c, s_ = math.cos(yaw), math.sin(yaw)
+            kin.target_rotation = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]]) @ R0
+            q = kin.solve(p, q)
+            v, a = kin.rates(q, dp * du, ddp * du * du, np.array([0.0, 0.0, dyaw * du]),
+                             np.array([0.0, 0.0, ddyaw * du * du]))
+            Q[k], V[k], A[k] = q, v, a
+    finally:
+        kin.target_rotation = held
+    return Q, V, A
 
 
 def _hip_range_message(leg, plan: PhasePlan, detail: str) -> str:
@@ -511,7 +602,7 @@ def _sweep_circle(kin: LegKinematics, sole_target, theta_end: float):
     largest shortfall over the rest of the arc, and q the last pose that was reached."""
     n = max(1, math.ceil(abs(theta_end) / REACH_STEP))
     thetas = np.linspace(0.0, theta_end, n + 1)
-    q_ok, theta_ok = kin.leg.q_stance.copy(), 0.0
+    q_ok, theta_ok = kin.q_start.copy(), 0.0
     for k in range(1, len(thetas)):
         status, q, _ = kin.solve_status(sole_target(thetas[k]), q_ok)
         if status == "ok":
@@ -651,19 +742,14 @@ def circle_within_reach(robot, spec: KickSpec | None = None) -> tuple[bool, str]
                   f"and joint limits for theta_l in [{lo:.4f}, {hi:.4f}] rad")
 
 
-def refuse_directed(spec: KickSpec, design: str) -> None:
-    """SpecError for a kick aimed away from straight ahead: the paper's design kicks along +x.
-
-    Turning its eq-(10) circle by the hip yaw alone is not enough on a robot like the OP2X: its
-    soles stand 1.5 mm apart, so a kicking foot turned in the stance goes through the support foot
-    (an inward turn with its toe, an outward one with its heel). The improved design turns the leg
-    with the hip yaw, roll and ankle roll on its prepare, the foot clear of the support foot
-    (:mod:`kickverify.analytic.improved`, §5)."""
+def refuse_directed(spec: KickSpec, what: str) -> None:
+    """SpecError for a kick aimed away from straight ahead where ``what`` (a command) handles the
+    straight kick only."""
     psi = float(getattr(spec, "kick_direction_deg", 0.0))
     if abs(psi) > 1e-9:
-        raise SpecError(f"kick_direction_deg = {psi:g}: the {design} design kicks straight ahead only; for a directed "
-                        "closed-form kick use the improved design (--design improved), for the optimum kickverify "
-                        "solve --direction DEG")
+        raise SpecError(f"kick_direction_deg = {psi:g}: {what} judges kicks straight ahead only; for a directed kick "
+                        "use kickverify analytic --direction DEG --out K.npz, kickverify solve --direction DEG and "
+                        "kickverify replay K.npz")
 
 
 def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:
@@ -672,10 +758,9 @@ def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:
     SpecError (one line) if the spec is invalid or the paper's design cannot be built on the robot:
     :func:`circle_within_reach` names the reach or joint limit, the swing angle and the fix."""
     spec = spec or KickSpec()
-    refuse_directed(spec, "paper")
     setup = _fitted_setup(robot, spec)
     plan = setup.plan
-    traj = _joint_trajectory(robot, setup.leg, setup.kin, plan, spec, setup.sole_target, setup.length)
+    traj = _joint_trajectory(robot, setup.leg, setup.kin, plan, spec, setup.sole_target, setup.length, setup)
     return AnalyticKick(plan=plan, trajectory=traj, spec=spec, inertia_full=setup.inertia_full,
                         inertia_links=setup.inertia_links, inertia_five_mass=setup.inertia_five,
                         omega_max=setup.omega_max, torque_envelope_at_kick=setup.torque_env(plan.omega_kick),
@@ -696,7 +781,7 @@ def _knee_terms(plan, spec, theta, omega, alpha):
     return d0, d1 * omega, d2 * omega * omega + d1 * alpha
 
 
-def _joint_trajectory(robot, leg, kin, plan, spec, sole_target, length) -> KickTrajectory:
+def _joint_trajectory(robot, leg, kin, plan, spec, sole_target, length, setup=None) -> KickTrajectory:
     rate = spec.rate_hz
     n = int(math.floor(plan.t_kick * rate + 1e-9)) + 1
     t = np.arange(n) / rate
@@ -708,13 +793,15 @@ def _joint_trajectory(robot, leg, kin, plan, spec, sole_target, length) -> KickT
     phase = np.array([PHASE_LABELS.index(plan.phase_at(ti)) if ti < plan.t_kick else len(PHASE_LABELS) - 1 for ti in t])
     i_hip = leg.index(leg.hip_pitch)
     i_knee = leg.index(leg.knee) if leg.knee else None
-    q = leg.q_stance.copy()
+    turn = np.eye(3) if setup is None or setup.turn is None else setup.turn
+    directed = not np.allclose(turn, np.eye(3))
+    q = kin.q_start.copy()
     for k in range(len(t)):
         th, om, al = theta[k], omega[k], alpha[k]
         s, c = math.sin(th), math.cos(th)
         pos = sole_target(th)
-        xdot = np.array([length * c * om, 0.0, length * s * om])
-        xddot = np.array([length * (c * al - s * om * om), 0.0, length * (s * al + c * om * om)])
+        xdot = turn @ np.array([length * c * om, 0.0, length * s * om])
+        xddot = turn @ np.array([length * (c * al - s * om * om), 0.0, length * (s * al + c * om * om)])
         try:
             q = kin.solve(pos, q)
         except SpecError as exc:
@@ -730,6 +817,21 @@ def _joint_trajectory(robot, leg, kin, plan, spec, sole_target, length) -> KickT
         else:
             Q[k], V[k], A[k] = q, v, a
         T[k] = kin.torques(Q[k], V[k], A[k])
+    labels, boundaries, t_impact = list(PHASE_LABELS), [float(b) for b in plan.phase_boundaries], float(plan.t_impact)
+    if directed:  # the turn from the stance to the circle's start before the phases, and back after them
+        n_turn = int(round(TURN_TIME * rate))
+        t_there = np.arange(n_turn) / rate
+        t_back = np.arange(1, n_turn + 1) / rate
+        parts = [_turn_samples(kin, setup.anchor, turn, t_there, True), (Q, V, A),
+                 _turn_samples(kin, setup.anchor, turn, t_back, False)]
+        Q, V, A = (np.concatenate([part[i] for part in parts]) for i in range(3))
+        T = np.array([kin.torques(Q[k], V[k], A[k]) for k in range(len(Q))])
+        t = np.concatenate([t_there, t + TURN_TIME, t_back + TURN_TIME + t[-1]])
+        phase = np.concatenate([np.zeros(n_turn, int), phase + 1, np.full(n_turn, len(PHASE_LABELS) + 1)])
+        labels = ["turn", *labels, "turn back"]
+        boundaries = [0.0, *(TURN_TIME + b for b in boundaries), float(t[-1])]
+        t_impact += TURN_TIME
+        _check_feet(robot, leg, kin, Q, t)
     # limits
     for i, name in enumerate(leg.joint_names):
         lo, hi = leg.lower[i], leg.upper[i]
@@ -740,15 +842,41 @@ def _joint_trajectory(robot, leg, kin, plan, spec, sole_target, length) -> KickT
                             f"[{lo:.3f}, {hi:.3f}]: lower theta_ext, omega or the knee flex, or move the ball")
     # impact: exact, at t_impact
     th_i = plan.theta_kick
-    q_i = kin.solve(sole_target(th_i), Q[int(np.argmin(np.abs(t - plan.t_impact)))])
-    v_i, _ = kin.rates(q_i, np.array([length * math.cos(th_i) * plan.omega_kick, 0.0,
-                                      length * math.sin(th_i) * plan.omega_kick]), np.zeros(3))
+    q_i = kin.solve(sole_target(th_i), Q[int(np.argmin(np.abs(t - t_impact)))])
+    v_i, _ = kin.rates(q_i, turn @ np.array([length * math.cos(th_i) * plan.omega_kick, 0.0,
+                                             length * math.sin(th_i) * plan.omega_kick]), np.zeros(3))
     foot_v = kin.contact_velocity(q_i, v_i)
     params = dict(spec.to_dict())
     params.update(theta_kick=plan.theta_kick, omega_kick=plan.omega_kick, torque_hip=plan.torque_hip,
                   inertia_leg=plan.inertia_leg, hip_height=plan.hip_height, contact_height=plan.contact_height,
                   prepare_case=plan.prepare_case, impact_foot_velocity=foot_v.tolist())
+    if directed:
+        params.update(kicking_foot=robot.kick.foot, turn_time=TURN_TIME)
     return KickTrajectory(t=t, joint_names=list(leg.joint_names), q=Q, v=V, a=A, tau=T, phase=phase,
-                          phase_labels=list(PHASE_LABELS), phase_boundaries=[float(b) for b in plan.phase_boundaries],
-                          impact_time=float(plan.t_impact), impact_foot_speed=float(foot_v[0]),
+                          phase_labels=labels, phase_boundaries=boundaries,
+                          impact_time=t_impact, impact_foot_speed=float(foot_v @ turn[:, 0]),
                           source="analytic", robot=robot.name, parameters=params)
+
+
+def _check_feet(robot, leg, kin, Q, t) -> None:
+    """A directed kick's foot box kept off the support foot's (separating-axis gap) and above the
+    floor at every sample; SpecError naming the time otherwise."""
+    from kickverify.task.scenario import box_gap, foot_box
+
+    pin = kin.pin
+    box = foot_box(robot, robot.kick.sole)
+    data = robot.pin_model.createData()
+    pin.framesForwardKinematics(robot.pin_model, data, robot.stance_configuration())
+    support = data.oMf[robot.pin_model.getFrameId(robot.kick.support)]
+    support_box = (np.asarray(support.rotation) @ foot_box(robot, robot.kick.support).T).T + np.asarray(support.translation)
+    floor = float(kin.sole0.translation[2])
+    for k in range(0, len(t), 2):
+        pin.framesForwardKinematics(kin.model, kin.data, leg.tree_q(Q[k]))
+        M = kin.data.oMf[leg.sole_id]
+        corners = (np.asarray(M.rotation) @ box.T).T + np.asarray(M.translation)
+        if box_gap(corners, support_box) < FEET_GAP:
+            raise SpecError(f"the turned paper kick would put {robot.kick.foot} into the support foot at t = {t[k]:.3f} s: "
+                            "aim closer to straight ahead or use --design improved")
+        if corners[:, 2].min() < floor - 1e-4:
+            raise SpecError(f"the turned paper kick would put {robot.kick.foot} {1e3 * (floor - corners[:, 2].min()):.1f} mm "
+                            f"into the floor at t = {t[k]:.3f} s: aim closer to straight ahead or use --design improved")

@@ -41,7 +41,7 @@ def _kicks(robot, spec, kicks, knots):
 def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100, design: str = "paper") -> tuple[list[GateCheck], dict]:
     from kickverify.analytic.joint import refuse_directed
 
-    refuse_directed(spec, design)  # before any solve: the gate compares a design with the optimum
+    refuse_directed(spec, "check")  # before any solve: the gate compares a design with the sagittal optimum
     if design == "improved":
         return _run_check_improved(robot, spec, min_ratio, knots)
     if design != "paper":
