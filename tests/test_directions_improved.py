@@ -256,7 +256,7 @@ def test_limits_and_aim_by_construction_over_random_directions(robot, psi, dista
 @pytest.mark.slow
 @pytest.mark.parametrize("psi", [20.0, -45.0])
 def test_replayed_launch_direction(robot, psi):
-    """Replayed with the trunk fixed, the ball leaves within 5 deg of the aim (measured: +0.59 deg
+    """Replayed with the trunk fixed, the ball leaves within 5 deg of the aim (measured: +0.37 deg
     at +20, +1.10 deg at -45) and the foot meets it at the planned speed (1 %). Golden figures of
     the README's "Kick directions" table."""
     from kickverify.sim.replay import replay
@@ -266,7 +266,7 @@ def test_replayed_launch_direction(robot, psi):
     assert res.valid_kick
     assert abs(res.launch_direction_error_deg) < 5.0
     assert res.impact_foot_speed == pytest.approx(kick.trajectory.impact_foot_speed, rel=0.01)
-    golden = {20.0: 4.097, -45.0: 2.506}[psi]
+    golden = {20.0: 3.975, -45.0: 2.506}[psi]
     assert res.kick_distance_m == pytest.approx(golden, rel=0.01)
 
 

@@ -225,8 +225,10 @@ LIFT_CLEARANCE = 0.01         #: m: the "lift" way holds the sole this far above
 BRAKE_ALLOWANCE = 0.15       #: rad past θ_k + θ_ext a directed line is checked over in the search (the braking)
 BALL_FREE_SWING = 0.02        #: rad before θ_k from which the box may touch the ball (where the edge meets it)
 TURN_GUESS = (0.25, 0.1)      #: (θ, k) of the first turn, before any impact pose is known
-EDGE_FRACTIONS = (0.9, 0.45, 0.0)  #: where the turned kick meets the ball on the edge: fractions of the way from its
-#: middle to EDGE_MARGIN from its inner end, the first the leg allows (§5; the optimum meets it at the inner end)
+EDGE_FRACTIONS = (0.5, 0.0)   #: where the turned kick meets the ball on the edge: fractions of the way from its
+#: middle to EDGE_MARGIN from its inner end, the first the leg allows (§5; the 3-D optimum meets it at the inner
+#: end; 0.9 went 3 % further with the trunk fixed but sent the ball 15.6 deg off at +10 deg standing, where the
+#: balance controller's lean moves the foot along the edge)
 PLAN_TRIES = 12               #: a directed kick's best lines tried for a plan before the next edge point
 EDGE_MARGIN = 0.02            #: m: the ball meets the striking edge at least this far from its ends
 
