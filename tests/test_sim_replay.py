@@ -222,3 +222,40 @@ def test_replay_of_the_optimum_matches_its_plan(op2x):
     assert abs(r.impact_time - sol.t_impact) < 0.003
     assert r.impact_foot_speed == pytest.approx(sol.impact_foot_speed, rel=0.01)
     assert r.to_dict()["tracking_max_rad"] < 0.05
+
+
+# ------------------------------------------------------------------------------- speed levers
+def test_batch_replays_on_threads_are_the_serial_replays(op2x, kick, fixed):
+    from kickverify.sim.batch import replay_many
+
+    other = generate(op2x, KickSpec(envelope_fraction=0.7)).trajectory
+    got = replay_many(op2x, [kick, other, kick], "fixed-trunk", workers=2)
+    assert got[0] == fixed and got[2] == fixed
+    assert got[1] == replay(op2x, other, "fixed-trunk")
+    assert replay_many(op2x, [], "fixed-trunk", workers=2) == []
+    with pytest.raises(ValueError):
+        replay_many(op2x, [kick], "fixed-trunk", workers=0)
+
+
+def test_the_ball_scene_takes_the_ball_once_it_is_clear(fixed, standing, kick):
+    """The ball rolls on alone from its release; the series and the stored frames show it (not the
+    robot scene's parked ball), without a gap."""
+    from kickverify.sim.replay import PARK_HEIGHT_M
+
+    for r in (fixed, standing):
+        assert np.all(np.isfinite(r.ball_xy)) and np.all(np.isfinite(r.ball_z))
+        assert r.ball_z.max() < 1.0 and r.frames[:, -5].max() < 1.0 < PARK_HEIGHT_M  # ball qpos z: never parked
+        step = np.linalg.norm(np.diff(r.ball_xy, axis=0), axis=1)
+        assert step.max() < 0.01  # < 10 m/s at 1 kHz: no jump at the hand-over
+        assert r.ball_xy[-1] == pytest.approx(r.ball_rest_position[:2], abs=1e-12)
+        assert r.simulated_time >= r.robot_time
+    from kickverify.sim.replay import HOLD_AFTER_KICK_S
+
+    duration = float(kick.t[-1] - kick.t[0])
+    assert fixed.robot_time >= fixed.lead_time + duration - 1e-9  # the robot runs the whole trajectory
+    assert standing.robot_time >= standing.lead_time + duration + HOLD_AFTER_KICK_S - 1e-9  # and the hold
+
+
+def test_coarse_timestep_must_be_whole_control_periods(op2x, kick):
+    with pytest.raises(SpecError):
+        replay(op2x, kick, "fixed-trunk", coarse_timestep=0.0015)

@@ -24,6 +24,17 @@ import numpy as np
 
 from kickverify.task.actuator import envelope_bounds, envelope_usage
 
+add, subtract, multiply, negative, minimum, maximum = np.add, np.subtract, np.multiply, np.negative, np.minimum, np.maximum
+
+
+def _times_transpose(x, M):
+    """x @ M.T; a time series (2-D x) by einsum: the BLAS product of a (N, n) series with a small
+    matrix spends milliseconds starting its threads (measured 6-8 ms for 3250 x 18 on 2 cores,
+    einsum 0.5 ms)."""
+    if x.ndim == 2:
+        return np.einsum("ij,kj->ik", x, M)
+    return x @ M.T
+
 
 class ActuatorController:
     """PD + feedforward per actuator group, saturated by the torque-speed envelope.
@@ -71,8 +82,8 @@ class ActuatorController:
         Works on one sample (shape (nq,)) or on a time series (shape (N, nq)).
         """
         q, dq = np.asarray(q, float), np.asarray(dq, float)
-        tau_act = None if tau is None else np.asarray(tau, float) @ self._At_pinv.T
-        return q @ self.A.T, dq @ self.A.T, tau_act
+        tau_act = None if tau is None else _times_transpose(np.asarray(tau, float), self._At_pinv)
+        return _times_transpose(q, self.A), _times_transpose(dq, self.A), tau_act
 
     def bounds(self, speed):
         return envelope_bounds(self.stall, self.no_load, speed)
@@ -98,23 +109,26 @@ class ActuatorController:
         """Same law as :meth:`command`, without allocating: reads ``qpos``/``qvel`` (MuJoCo
         arrays), leaves the measured ``q``, ``dq``, the unsaturated ``requested`` torque and the
         saturated ``torque`` in this object's arrays and returns ``torque``."""
-        q, dq, req, tmp = self.q, self.dq, self.requested, self._tmp
-        np.take(qpos, self.qpos, out=q)
-        np.take(qvel, self.dof, out=dq)
-        np.subtract(q_ref_act, q, out=req)
-        req *= self.kp
-        np.subtract(dq_ref_act, dq, out=tmp)
-        tmp *= self.kd
-        req += tmp
-        req += tau_ff_act
+        q, dq, req, tmp, upper, lower = self.q, self.dq, self.requested, self._tmp, self._upper, self._lower
+        qpos.take(self.qpos, out=q)
+        qvel.take(self.dof, out=dq)
+        subtract(q_ref_act, q, out=req)
+        multiply(req, self.kp, out=req)
+        subtract(dq_ref_act, dq, out=tmp)
+        multiply(tmp, self.kd, out=tmp)
+        add(req, tmp, out=req)
+        add(req, tau_ff_act, out=req)
         # envelope: upper = min(stall, stall - stall/w0 * w), lower = max(-stall, -stall - stall/w0 * w)
-        np.multiply(dq, self._stall_over_no_load, out=tmp)
-        np.subtract(self.stall, tmp, out=self._upper)
-        np.minimum(self._upper, self.stall, out=self._upper)
-        np.add(self.stall, tmp, out=self._lower)
-        np.minimum(self._lower, self.stall, out=self._lower)
-        np.negative(self._lower, out=self._lower)
-        np.clip(req, self._lower, self._upper, out=self.torque)
+        stall = self.stall
+        multiply(dq, self._stall_over_no_load, out=tmp)
+        subtract(stall, tmp, out=upper)
+        minimum(upper, stall, out=upper)
+        add(stall, tmp, out=lower)
+        minimum(lower, stall, out=lower)
+        negative(lower, out=lower)
+        # np.clip(req, lower, upper) is minimum(maximum(req, lower), upper), without its wrappers
+        maximum(req, lower, out=self.torque)
+        minimum(self.torque, upper, out=self.torque)
         return self.torque
 
     def write(self, data, torque=None):

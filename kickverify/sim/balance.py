@@ -96,6 +96,7 @@ and survive a kick at half the analytic default ω_k.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -323,6 +324,37 @@ def balance_gains(robot) -> BalanceGains:
                         **{k: float(v) for k, v in gains.items()})
 
 
+STATIC_TORQUE_MEMO = 20000
+"""Quasi-static torques remembered per robot (BalancePlan.static_torque)."""
+_MEMO_LOCK = threading.Lock()
+_MEMOS = []  # [(robot, fingerprint, memo dict)], newest first
+
+
+def _fingerprint(robot) -> tuple:
+    """What the standing controller's figures depend on and a test might change in place."""
+    acts = tuple((a.name, a.joint, float(a.kp), float(a.kd), float(a.stall_torque), float(a.no_load_speed))
+                 for a in robot.actuators)
+    bal = tuple(sorted((k, repr(v)) for k, v in (getattr(robot, "balance", None) or {}).items()))
+    return (np.asarray(robot.stance, float).tobytes(), acts, bal, repr(robot.kick))
+
+
+def _robot_memo(robot) -> dict:
+    """A dict of figures remembered for ``robot`` (the object, while its fingerprint holds): its
+    lean, lift and gains, and quasi-static torques, so that a batch of replays computes them once."""
+    fp = _fingerprint(robot)
+    with _MEMO_LOCK:
+        for i, (r, f, memo) in enumerate(_MEMOS):
+            if r is robot:
+                if f == fp:
+                    return memo
+                del _MEMOS[i]
+                break
+        memo = {}
+        _MEMOS.insert(0, (robot, fp, memo))
+        del _MEMOS[4:]
+        return memo
+
+
 def min_jerk(s):
     """Minimum-jerk 0 → 1 profile and its derivative for s in [0, 1] (clipped outside)."""
     s = np.clip(s, 0.0, 1.0)
@@ -350,11 +382,14 @@ class BalancePlan:
     @classmethod
     def make(cls, robot, trajectory, cols, hold_s: float = 0.0):
         """``hold_s``: simulated seconds the lifted pose is held before the trajectory starts."""
-        try:
-            pose = single_support_pose(robot)  # the lean and lift (task.stance)
-        except SpecError as exc:
-            raise SpecError(f"standing mode: {exc}") from None
-        gains = balance_gains(robot)
+        memo = _robot_memo(robot)
+        if "pose" not in memo:
+            try:
+                pose = single_support_pose(robot)  # the lean and lift (task.stance)
+            except SpecError as exc:
+                raise SpecError(f"standing mode: {exc}") from None
+            memo["pose"], memo["gains"] = pose, balance_gains(robot)
+        pose, gains = memo["pose"], memo["gains"]
         lead = gains.settle_s + gains.shift_s + gains.lift_s + hold_s
         t_end = lead + float(trajectory.t[-1] - trajectory.t[0])
         return cls(robot=robot, cols=list(cols), lead_time=lead, t_end=t_end, phi=gains.phi, lift=pose.lift,
@@ -400,7 +435,18 @@ class BalancePlan:
         T[:] = np.where(keep, T, ffi)
 
     def static_torque(self, q, share):
-        """τ = g − Jᵀ F: gravity held by the feet, the support foot taking ``share``."""
+        """τ = g − Jᵀ F: gravity held by the feet, the support foot taking ``share`` (remembered per
+        robot for the next replay: the settle, shift and lift poses are the same for every kick)."""
+        key = (np.asarray(q, float).tobytes(), float(share))
+        torques = _robot_memo(self.robot).setdefault("static_torque", {})
+        tau = torques.get(key)
+        if tau is None:
+            if len(torques) >= STATIC_TORQUE_MEMO:
+                torques.clear()
+            tau = torques[key] = self._static_torque(q, share)
+        return tau.copy()
+
+    def _static_torque(self, q, share):
         robot = self.robot
         import pinocchio as pin
 
@@ -453,19 +499,24 @@ class BalancePlan:
         off_x, off_y = off_x - end_x, off_y - end_y
 
         cref = self.capture_ref
+        views = {}  # id(MjData) -> its arrays the feedback reads (views stay valid with the MjData)
 
         def fb(d, j, Qa, Va, Ta):
             if d.time < active_from:
                 return Qa[j], Va[j], Ta[j]
-            R = d.xmat[trunk]
-            roll = math.atan2(R[7], R[8])
-            pitch = math.asin(max(-1.0, min(1.0, -R[6])))
-            w = d.qvel
-            c = d.subtree_com[root]
-            s = d.site_xpos[ssite]
+            v = views.get(id(d))
+            if v is None or v[0] is not d:
+                v = views[id(d)] = (d, d.xmat[trunk], d.qvel[:6], d.subtree_com[root], d.site_xpos[ssite])
+            _, R, w, c, s = v
+            R6, R7, R8 = R[6:9].tolist()
+            roll = math.atan2(R7, R8)
+            pitch = math.asin(max(-1.0, min(1.0, -R6)))
+            w0, w1, _, w3, w4, _ = w.tolist()
+            c0, c1, _ = c.tolist()
+            s0, s1, _ = s.tolist()
             # capture point of the CoM relative to the support sole (trunk velocity as CoM rate)
-            ey = c[1] - s[1] + w[1] / omega
-            ex = c[0] - s[0] + w[0] / omega
+            ey = c1 - s1 + w1 / omega
+            ex = c0 - s0 + w0 / omega
             if cref is not None and j < len(cref):  # a whole-body kick moves its CoM on purpose
                 ex -= cref[j, 0]
                 ey -= cref[j, 1]
@@ -485,8 +536,8 @@ class BalancePlan:
                 ey = min(y_hi, max(y_lo, k_dcm * ey)) / k_dcm
             if not x_lo <= k_dcm * ex <= x_hi:
                 ex = min(x_hi, max(x_lo, k_dcm * ex)) / k_dcm
-            du = share * (-k_lat * ey) + k_roll * roll + d_roll * w[3]
-            dp = share * (k_sag * ex) + k_pitch * pitch + d_pitch * w[4]
+            du = share * (-k_lat * ey) + k_roll * roll + d_roll * w3
+            dp = share * (k_sag * ex) + k_pitch * pitch + d_pitch * w4
             single = u >= 1.0
             np.multiply(a_roll1 if single else a_roll2, du, out=q_out)
             np.multiply(a_pitch1 if single else a_pitch2, dp, out=tmp)

@@ -40,14 +40,32 @@ The trajectory's t = 0 is at ``lead_time`` of simulated time (fixed-trunk 0.1 s 
 stance so the ball and the support foot settle; standing: settle, shift and lift, see balance).
 After the trajectory ends the final pose is held. The whole model is stepped until the ball is
 clear of the robot: launched, out of contact, moving away, and farther than
-``BALL_CLEARANCE_M`` from every robot collision geom's bounding sphere, and (standing mode) at
-least ``HOLD_AFTER_KICK_S`` after the trajectory's end so a fall shows. From there on nothing can
+``BALL_CLEARANCE_M`` from every robot collision geom's bounding sphere. From there on nothing can
 touch the ball but the floor, and the ball alone (same floor, contact parameters, timestep,
-solver options, turf resistance) is stepped until its speed drops below ``stop_speed`` or it has
-travelled ``FIELD_LENGTH_M`` (reported as capped) or ``max_time`` has passed. This keeps the
-physics (the robot holds still and cannot reach the ball) and saves the ~30 µs per step that the
-robot's 26 joints and contacts cost while the ball rolls for seconds.
-``continue_ball_alone=False`` steps the whole model to the end instead.
+solver options, turf resistance; ``ball_timestep`` if given) is stepped until its speed drops
+below ``stop_speed`` or it has travelled ``FIELD_LENGTH_M`` (reported as capped) or ``max_time``
+has passed. This keeps the physics (the robot cannot reach the ball any more) and saves the
+~20-30 µs per step that the robot's 26 joints and contacts cost while the ball rolls for seconds.
+The robot goes on alone, the scene's ball parked out of reach (``PARK_HEIGHT_M``), until the
+trajectory's end (and, standing, ``HOLD_AFTER_KICK_S`` after it, so a fall shows); the series
+take the ball from the ball scene. ``continue_ball_alone=False`` steps the whole model to the end
+instead.
+
+Coarse steps (``coarse_timestep``, default ``COARSE_TIMESTEP_S`` = 2 ms; ``None``: off). Where
+nothing happens fast, one physics step and one control update of ``coarse_timestep`` replace that
+many control periods: with the trunk fixed, once the ball is clear of the robot (the rest of the
+trajectory). Standing, the same levers exist (``COARSE_BEFORE_KICK``: settle, shift and lift, up to
+``COARSE_GUARD_S`` before the trajectory's t = 0; ``COARSE_AFTER_STANDING``: the rest and the
+hold once the ball is clear; a whole-body kick's only from its trajectory's end, and before the
+kick only up to the tracker's hold, since its computed torque at 500 Hz let the support foot slip
+3.6 mm instead of 2.5 mm) but are off: the balance feedback at 500 Hz with 2 ms steps topples
+Romeo standing on one leg (125 deg of tilt against 1.8 deg at 1 ms). Never while the
+ball touches the robot, nor with the toe or a floor impact within two coarse steps of travel
+(``_closing_speed``). The series are filled for every control tick (the ball linear in between).
+Measured (bench/bench_replay_levers.py, against a 0.25 ms reference): the fixed-trunk figures
+(foot speed, launch, distance, tilt) do not move (only the actuator and tracking figures of the
+follow-through do, by < 1 %); with the standing levers on, the OP2X analytic kick's standing
+figures moved by < 0.3 % (distance) and 0.1 % (tilt), 4-5 ms by up to 1.5 %.
 
 Impacts with shorter steps. A penalty contact enters the solver on the first step that finds the
 bodies overlapping, so the spring starts compressed by up to v h (ball.py: "single drop
@@ -86,6 +104,7 @@ Time series (control rate): ``t`` (trajectory clock), ``ball_xy``, ``foot_speed`
 from __future__ import annotations
 
 import math
+import threading
 import time
 from dataclasses import dataclass, field, fields
 
@@ -131,6 +150,23 @@ REFINE_GAP = 0.02
 """m; gap below which an approaching ball counts as about to impact the foot."""
 REFINE_FLOOR_GAP = 0.003
 """m; the same for the floor (the ball's speed towards it is known, two control periods ahead)."""
+COARSE_TIMESTEP_S = 0.002
+"""s; the default ``coarse_timestep`` of :func:`replay` (module docstring, "Coarse steps")."""
+BALL_ALONE_AT_RELEASE = True
+"""The ball goes to the ball scene as soon as it is clear of the robot (module docstring)."""
+PARK_HEIGHT_M = 1000.0
+"""m; where the robot scene's ball waits once the ball scene has taken it over."""
+COARSE_BEFORE_KICK = False
+"""Standing mode: coarse steps (``coarse_timestep``) before the kick window (settle, shift, lift).
+Off: the balance controller at 500 Hz and 2 ms steps topples Romeo (125 deg while standing on one
+leg; 1.8 deg at 1 ms), though it keeps the OP2X's figures within 0.3 %."""
+COARSE_AFTER_STANDING = False
+"""Standing mode: coarse steps over the rest of the trajectory and the hold once the ball is clear
+(off, for the same reason: the balance feedback at 500 Hz is not stable on every robot)."""
+COARSE_FOLLOW_THROUGH = True
+"""Fixed-trunk mode: coarse steps over the rest of the trajectory once the ball is clear."""
+COARSE_GUARD_S = 0.05
+"""s; coarse steps (``coarse_timestep``) end this long before the trajectory's t = 0."""
 
 
 @dataclass
@@ -286,6 +322,38 @@ class Scene:
     joint_dof: np.ndarray
     support_geoms: np.ndarray = None  #: bool mask over geoms: geoms of the support foot
     floor_geom: int = -1
+    ball_models: dict = None  #: BallParams -> (model, ball qpos address): ball_scene's, built once
+
+
+SCENE_CACHE_SIZE = 4
+"""Scenes each thread keeps for the next replay (:func:`cached_scene`)."""
+_SCENES = threading.local()
+
+
+def clear_scene_cache() -> None:
+    """Forget this thread's cached scenes (after changing how :func:`build_scene` builds them)."""
+    _SCENES.entries = []
+
+
+def cached_scene(robot, mode: str, ball: BallParams, ball_pos, timestep: float | None = None) -> Scene:
+    """:func:`build_scene`'s scene, kept per thread for the next replay of the same robot object (same
+    stance), mode, ball, ball position and timestep: compiling the model costs ~11 ms of a replay's
+    ~60. A replay changes only the model's ``opt.timestep``; it is set back here. Threads get scenes
+    of their own (the replay changes the timestep while it runs)."""
+    entries = getattr(_SCENES, "entries", None)
+    if entries is None:
+        entries = _SCENES.entries = []
+    key = (mode, ball, tuple(float(x) for x in ball_pos), None if timestep is None else float(timestep),
+           np.asarray(robot.stance, float).tobytes(), robot.mj_model.dof_armature.tobytes())
+    for i, (r, kk, sc, dt0) in enumerate(entries):
+        if r is robot and kk == key:
+            entries.insert(0, entries.pop(i))
+            sc.model.opt.timestep = dt0
+            return sc
+    sc = build_scene(robot, mode, ball, ball_pos, timestep)
+    entries.insert(0, (robot, key, sc, float(sc.model.opt.timestep)))
+    del entries[SCENE_CACHE_SIZE:]
+    return sc
 
 
 def _robot_spec(robot) -> mujoco.MjSpec:
@@ -390,6 +458,7 @@ class FastTurfResistance(TurfResistance):
         self._tau = np.zeros(3)
         others = [g for g in range(model.ngeom) if g not in self._ball_geoms and g not in self._floor_geoms]
         self._scene_is_ball_only = not others
+        self._zero_on = None  # the MjData whose ball row apply_rows last set to zero
 
     def _rows(self, data):
         ncon = data.ncon
@@ -407,23 +476,30 @@ class FastTurfResistance(TurfResistance):
                    | (np.isin(b, self._ball_ids) & np.isin(a, self._floor_ids)))
         return np.flatnonzero(hit).tolist()
 
-    def torque(self, data):
-        """Same law and operation order as the base class, in scalar arithmetic."""
+    def rows(self, data):
+        """The rows of ``data.contact`` between the ball and the floor (a list)."""
+        return list(self._rows(data))
+
+    def torque(self, data, rows=None):
+        """Same law and operation order as the base class, in scalar arithmetic. ``rows``: the
+        ball-floor rows of ``data.contact`` if the caller knows them (:meth:`rows`)."""
         tx = ty = tz = 0.0
-        rows = self._rows(data)
+        if rows is None:
+            rows = self._rows(data)
         if rows:
             mujoco.mj_objectVelocity(self._model, data, mujoco.mjtObj.mjOBJ_BODY, self._body,
                                      self._velocity, 0)
-            wx, wy, wz = (float(x) for x in self._velocity[:3])
+            wx, wy, wz = self._velocity[:3].tolist()
+            contact = data.contact
+            efc_address, frame = contact.efc_address, contact.frame
             for i in rows:
-                contact = data.contact[i]
-                if contact.efc_address < 0:
+                if efc_address[i] < 0:
                     continue
                 mujoco.mj_contactForce(self._model, data, i, self._force)
                 normal_force = float(self._force[0])
                 if normal_force <= 0.0:
                     continue
-                nx, ny, nz = (float(x) for x in contact.frame[:3])
+                nx, ny, nz = frame[i, :3].tolist()
                 dot = wx * nx + wy * ny + wz * nz
                 ox, oy, oz = wx - dot * nx, wy - dot * ny, wz - dot * nz
                 speed = math.sqrt(ox * ox + oy * oy + oz * oz)
@@ -436,9 +512,24 @@ class FastTurfResistance(TurfResistance):
 
     def apply(self, data):
         tau = self.torque(data)
+        self._zero_on = None
         row = data.xfrc_applied[self._body]
         row[0] = row[1] = row[2] = 0.0
         row[3], row[4], row[5] = tau[0], tau[1], tau[2]
+
+    def apply_rows(self, data, rows):
+        """:meth:`apply` with the ball-floor rows of ``data.contact`` given (:meth:`rows`); with
+        none the torque is zero and the ball's row is only written if it was not zero already."""
+        if not rows:
+            if self._zero_on is data:
+                return
+            tau = (0.0, 0.0, 0.0)
+        else:
+            tau = self.torque(data, rows)
+        row = data.xfrc_applied[self._body]
+        row[0] = row[1] = row[2] = 0.0
+        row[3], row[4], row[5] = tau[0], tau[1], tau[2]
+        self._zero_on = data if not rows else None
 
 
 def ball_scene(scene: Scene, ball: BallParams) -> tuple[mujoco.MjModel, int]:
@@ -484,6 +575,15 @@ def _edge_point_speed(d, csite, vel6, bgeom, foot_geoms, half_width, dx, dy) -> 
         s = float(np.clip(np.dot(d.contact.pos[idx[0]] - d.site_xpos[csite], ey), -half_width, half_width))
         v = v + np.cross(np.array(vel6[:3]), s * ey)
     return float(v[0] * dx + v[1] * dy)
+
+
+def _closing_speed(m, d, csite, vel6, qvel, bd) -> float:
+    """An upper bound of the speed at which the ball and the kicking toe approach each other, twice
+    the sum of their speeds (m/s; the coarse steps' look-ahead)."""
+    mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, csite, vel6, 0)
+    a0, a1, a2 = vel6[3:6].tolist()
+    b0, b1, b2 = qvel[bd:bd + 3].tolist()
+    return 2.0 * (math.sqrt(a0 * a0 + a1 * a1 + a2 * a2) + math.sqrt(b0 * b0 + b1 * b1 + b2 * b2))
 
 
 def kicking_robot(robot, trajectory):
@@ -537,7 +637,8 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
            control_rate: float = 1000.0, kp_scale: float = 1.0, kd_scale: float = 1.0,
            stop_speed: float = STOP_SPEED, max_time: float = MAX_TIME_S,
            continue_ball_alone: bool = True, passive_contact: bool = False,
-           tracking: str = "computed-torque") -> ReplayResult:
+           tracking: str = "computed-torque", coarse_timestep: float | None = COARSE_TIMESTEP_S,
+           ball_timestep: float | None = None) -> ReplayResult:
     """Replay ``trajectory`` on ``robot`` in MuJoCo with a ball (module docstring).
 
     ``passive_contact``: the kicking leg's actuators give no torque on the control ticks that
@@ -567,7 +668,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
 
     dx, dy, _ = direction_vector(spec.kick_direction_deg)  # the kick direction d: foot speeds along it
     half_width = 0.5 * float(robot.kick.contact_width)
-    scene = build_scene(robot, mode, ball, ball_pos, timestep)
+    scene = cached_scene(robot, mode, ball, ball_pos, timestep)
     m = scene.model
     dt = float(m.opt.timestep)
     if not control_rate > 0:
@@ -658,7 +759,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     sup_geoms, floor_geom = scene.support_geoms, scene.floor_geom
     f6 = np.zeros(6)
     frame_every = max(1, int(round(FRAME_PERIOD_S / tick)))
-    frames, frame_t = [], []
+    frames, frame_t, frame_k = [], [], []
     vel6 = np.zeros(6)
     bq, bd = scene.ball_qpos, scene.ball_dof
     bgeom, robot_geoms, foot_geoms = scene.ball_geom, scene.robot_geoms, scene.foot_geoms
@@ -674,6 +775,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     launch = None
     launched = False
     geom_rbound = m.geom_rbound
+    robot_rbound = geom_rbound[robot_geoms]
     hold_until = lead + duration + (HOLD_AFTER_KICK_S if mode == "standing" else 0.0)
     end_time = lead + duration + max_time
     qpos, qvel = d.qpos, d.qvel
@@ -681,10 +783,42 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     dt_fine = dt / REFINE
     lookahead = 2.0 * tick
     near_foot = REFINE_GAP + lookahead * 10.0  # 10 m/s: faster than any toe and ball together
+    # coarse steps (module docstring): one physics step and one control update per ``span`` ticks,
+    # before the kick window and once the ball is clear of the robot
+    span_c = 1
+    if coarse_timestep is not None:
+        span_c = int(round(float(coarse_timestep) / tick))
+        if span_c < 1 or abs(span_c * tick - float(coarse_timestep)) > 1e-9 * tick:
+            raise SpecError(f"coarse_timestep = {coarse_timestep!r} s is not a whole number of control periods "
+                            f"({tick:g} s)")
+    h_coarse = span_c * tick
+    # coarse ticks end before this tick (a whole-body kick's: before the tracker's hold)
+    k_kick = int(math.floor((lead - COARSE_GUARD_S - (WHOLE_BODY_HOLD_S if whole_body else 0.0)) / tick + 1e-9))
+    lookahead_c = 2.0 * h_coarse
+    traj_end = lead + duration
+    ball_dt = dt if ball_timestep is None else float(ball_timestep)
+    coarse_before = COARSE_BEFORE_KICK and mode == "standing"
+    # after the release, over the rest of the trajectory too (not under the whole-body tracker: its
+    # computed torque at 500 Hz let the support foot slip 3.6 mm instead of 2.5 mm)
+    coarse_after = ((mode == "standing" and not whole_body and COARSE_AFTER_STANDING)
+                    or (mode == "fixed-trunk" and COARSE_FOLLOW_THROUGH))
+    t_now = float(d.time)
+    released = False   # the ball is clear of the robot and moving away: it rolls on alone from here
+    split = None       # (tick, roll_ball_alone's result) once the ball was handed to the ball scene
+    kb = 0             # next tick the ball scene records
+    robot_l = robot_geoms.tolist()
+    foot_l = foot_geoms.tolist()
+    floor_rows = turf.rows(d)
     h = dt
     k = 0
     stopped = capped = False
     robot_done = False
+    site_xpos, xpos, xmat = d.site_xpos, d.xpos, d.xmat
+    objvel, step = mujoco.mj_objectVelocity, mujoco.mj_step
+    OBJ_SITE = mujoco.mjtObj.mjOBJ_SITE
+    contact = d.contact
+    n_cop = len(ts_cop)
+    bx0, by0 = float(ball_pos[0]), float(ball_pos[1])
     while True:
         # ---- control tick k at time k * tick
         j = k if k < n_ref else n_ref - 1
@@ -695,40 +829,67 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         if passive_contact and in_contact:
             ctrl.torque[kick_actuators] = 0.0
         ctrl.write(d)
-        if k < n_ref:
-            rec_q[k] = ctrl.q
-            rec_dq[k] = ctrl.dq
-            rec_req[k] = ctrl.requested
-            np.not_equal(ctrl.torque, ctrl.requested, out=rec_sat[k])
         # shorter physics steps around impacts (ball near the toe or hitting the floor)
-        toe = d.site_xpos[csite]
-        ex, ey, ez = qpos[bq] - toe[0], qpos[bq + 1] - toe[1], qpos[bq + 2] - toe[2]
-        vz = qvel[bd + 2]
-        refine = (in_contact or math.sqrt(ex * ex + ey * ey + ez * ez) - radius < near_foot
-                  or (abs(vz) > REFINE_SPEED and qpos[bq + 2] - radius < abs(vz) * lookahead + REFINE_FLOOR_GAP))
-        if refine:
+        tx, ty, tz = site_xpos[csite].tolist()
+        bx, by, bz = qpos[bq:bq + 3].tolist()
+        ex, ey, ez = bx - tx, by - ty, bz - tz
+        vz = abs(float(qvel[bd + 2]))
+        gap = math.sqrt(ex * ex + ey * ey + ez * ez) - radius
+        span = 1
+        if span_c > 1 and not in_contact and ((coarse_before and k + span_c <= k_kick) or (released and (
+                coarse_after or (COARSE_AFTER_STANDING and t_now >= traj_end)))) and not (
+                gap < REFINE_GAP + lookahead_c * _closing_speed(m, d, csite, vel6, qvel, bd)
+                or (vz > REFINE_SPEED and bz - radius < vz * lookahead_c + REFINE_FLOOR_GAP)):
+            span = span_c
+            m.opt.timestep = h = h_coarse
+            n_sub = 1
+        elif (in_contact or gap < near_foot
+              or (vz > REFINE_SPEED and bz - radius < vz * lookahead + REFINE_FLOOR_GAP)):
             m.opt.timestep = h = dt_fine
             n_sub = substeps * REFINE
         else:
             m.opt.timestep = h = dt
             n_sub = substeps
+        if k < n_ref:
+            np.not_equal(ctrl.torque, ctrl.requested, out=rec_sat[k])
+            if span == 1:
+                rec_q[k] = ctrl.q
+                rec_dq[k] = ctrl.dq
+                rec_req[k] = ctrl.requested
+            else:
+                k_end = min(k + span, n_ref)
+                rec_q[k:k_end] = ctrl.q
+                rec_dq[k:k_end] = ctrl.dq
+                rec_req[k:k_end] = ctrl.requested
+                rec_sat[k + 1:k_end] = rec_sat[k]
         for _ in range(n_sub):
-            turf.apply(d)
-            mujoco.mj_step(m, d)
+            turf.apply_rows(d, floor_rows)
+            step(m, d)
             # derived quantities after mj_step belong to the state before the step
             ncon = d.ncon
+            touching = foot_hit = False
+            floor_rows = ()
             if ncon:
-                g = d.contact.geom
-                g1, g2 = g[:, 0], g[:, 1]
-                with_ball = np.concatenate((g2[g1 == bgeom], g1[g2 == bgeom]))
-                touching = bool(with_ball.size and robot_geoms[with_ball].any())
-            else:
-                touching = False
+                rows = []
+                for i, (g1, g2) in enumerate(contact.geom.tolist()):
+                    if g1 == bgeom:
+                        o = g2
+                    elif g2 == bgeom:
+                        o = g1
+                    else:
+                        continue
+                    if o == floor_geom:
+                        rows.append(i)
+                    elif robot_l[o]:
+                        touching = True
+                        if foot_l[o]:
+                            foot_hit = True
+                floor_rows = rows
             if touching:
                 if not in_contact:
                     episodes += 1
-                if math.isnan(impact_time) and foot_geoms[with_ball].any():
-                    mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, csite, vel6, 0)
+                if foot_hit and math.isnan(impact_time):
+                    objvel(m, d, OBJ_SITE, csite, vel6, 0)
                     impact_time = d.time - h - lead + t_traj0
                     impact_speed = _edge_point_speed(d, csite, vel6, bgeom, foot_geoms, half_width, dx, dy)
                 in_contact = True
@@ -738,38 +899,103 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
                 launch = np.array(qvel[bd:bd + 3])
         t_now = d.time
         # ---- per tick records (state after the tick)
+        k1 = k + span
+        qx, qy, qz = qpos[bq:bq + 3].tolist()
+        zt = float(xpos[trunk, 2])
         if k < cap_ticks:
-            ts_ball[k] = qpos[bq:bq + 2]
-            ts_ball_z[k] = qpos[bq + 2]
-            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, csite, vel6, 0)
-            ts_foot[k] = vel6[3] * dx + vel6[4] * dy
-            ts_trunk[k] = d.xpos[trunk][2]
-        if k < len(ts_cop):
-            ts_cop[k] = support_cop(m, d, sup_geoms, floor_geom, d.site_xpos[ssite], f6)
-        zt = float(d.xpos[trunk][2])
-        up = float(d.xmat[trunk][8])
-        min_height = min(min_height, zt)
-        max_tilt = max(max_tilt, math.degrees(math.acos(max(-1.0, min(1.0, up)))))
-        if support0 is None and t_now >= lead - 1e-12:
-            support0 = np.array(d.site_xpos[ssite][:2])
-            self_contact = _self_contacts(m, d, robot_geoms)
-        elif support0 is not None:
-            s = d.site_xpos[ssite]
-            slip = max(slip, math.hypot(s[0] - support0[0], s[1] - support0[1]))
-        if k % frame_every == 0:
+            objvel(m, d, OBJ_SITE, csite, vel6, 0)
+            if split is not None:  # the ball scene records the ball
+                ts_foot[k:k1] = vel6[3] * dx + vel6[4] * dy
+                ts_trunk[k:k1] = zt
+            elif span == 1:
+                ts_ball[k] = qx, qy
+                ts_ball_z[k] = qz
+                ts_foot[k] = vel6[3] * dx + vel6[4] * dy
+                ts_trunk[k] = zt
+            else:  # the ball between the steps: linear
+                kk = min(k1, cap_ticks)
+                w = np.arange(1, kk - k + 1) / span
+                ts_ball[k:kk, 0] = bx + w * (qx - bx)
+                ts_ball[k:kk, 1] = by + w * (qy - by)
+                ts_ball_z[k:kk] = bz + w * (qz - bz)
+                ts_foot[k:kk] = vel6[3] * dx + vel6[4] * dy
+                ts_trunk[k:kk] = zt
+        if k < n_cop:
+            ts_cop[k:k1] = support_cop(m, d, sup_geoms, floor_geom, site_xpos[ssite], f6)
+        up = float(xmat[trunk, 8])
+        if zt < min_height:
+            min_height = zt
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, up))))
+        if tilt > max_tilt:
+            max_tilt = tilt
+        if support0 is None:
+            if t_now >= lead - 1e-12:
+                support0 = np.array(site_xpos[ssite, :2])
+                self_contact = _self_contacts(m, d, robot_geoms)
+        else:
+            s = site_xpos[ssite]
+            sl = math.hypot(s[0] - support0[0], s[1] - support0[1])
+            if sl > slip:
+                slip = sl
+        if span == 1:
+            if k % frame_every == 0:
+                frames.append(np.array(qpos))
+                frame_t.append(t_now - lead + t_traj0)
+                frame_k.append(k)
+        elif (k + frame_every - 1) // frame_every * frame_every < k1:  # a frame tick in [k, k1)
             frames.append(np.array(qpos))
             frame_t.append(t_now - lead + t_traj0)
-        k += 1
+            frame_k.append(k1 - 1)
+        k = k1
         # ---- ending
+        if split is not None:
+            if qz < 0.5 * PARK_HEIGHT_M:  # the parked ball has fallen far: park it again
+                qpos[bq:bq + 3] = bx0, by0, PARK_HEIGHT_M
+                qvel[bd:bd + 6] = 0.0
+            if t_now >= hold_until or t_now >= end_time:
+                robot_done = True
+                break
+            if k >= n_max_robot:
+                break
+            continue
         bv = qvel[bd:bd + 3]
-        travelled = math.hypot(qpos[bq] - ball_pos[0], qpos[bq + 1] - ball_pos[1])
+        travelled = math.hypot(qx - bx0, qy - by0)
         if travelled >= FIELD_LENGTH_M:
             capped = True
             break
         if t_now >= end_time:
             break
+        if (launched and not in_contact and not released and continue_ball_alone and BALL_ALONE_AT_RELEASE
+                and t_now < hold_until):
+            rel = d.geom_xpos[robot_geoms] - qpos[bq:bq + 3]
+            dist = np.sqrt(np.einsum("ij,ij->i", rel, rel)) - robot_rbound - radius
+            released = dist.min() > BALL_CLEARANCE_M and float(np.dot(-rel.mean(axis=0), bv)) > 0.0
+            if released:  # hand the ball to the ball scene now; the robot goes on alone (module docstring)
+                kb = k
+
+                def record_ball(b):
+                    nonlocal kb
+                    if kb < cap_ticks:
+                        ts_ball[kb] = b[0], b[1]
+                        ts_ball_z[kb] = b[2]
+                    kb += 1
+
+                split = (k, roll_ball_alone(
+                    scene, ball, d, start=ball_pos, control_rate=control_rate, stop_speed=stop_speed,
+                    end_time=end_time, timestep=ball_dt, on_tick=record_ball))
+                ball_quat = np.array(qpos[bq + 3:bq + 7])
+                qpos[bq:bq + 3] = bx0, by0, PARK_HEIGHT_M  # out of everything's reach, falling freely
+                qvel[bd:bd + 6] = 0.0
+                d.xfrc_applied[scene.ball_body] = 0.0
+                floor_rows = ()
+                turf._zero_on = d
+                if t_now >= hold_until:
+                    robot_done = True
+                    break
+                continue
         if t_now >= hold_until and not in_contact:
-            speed = math.sqrt(bv[0] ** 2 + bv[1] ** 2 + bv[2] ** 2)
+            v0, v1, v2 = bv.tolist()
+            speed = math.sqrt(v0 ** 2 + v1 ** 2 + v2 ** 2)
             if speed < stop_speed:
                 stopped = True
                 break
@@ -787,7 +1013,16 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     warnings = {f"robot_scene.{kk}": v for kk, v in warning_counts(d).items()}
 
     # ---- the ball alone
-    if robot_done:
+    if split is not None:
+        k_split, (rest, sim_time, stopped, capped, wb) = split
+        warnings.update({f"ball_scene.{kk}": v for kk, v in wb.items()})
+        sim_time = max(sim_time, float(d.time))
+        k = max(k, kb)
+        for f, kf in enumerate(frame_k):  # the ball of the stored frames from the ball scene
+            if kf >= k_split:
+                frames[f][bq:bq + 3] = (ts_ball[kf, 0], ts_ball[kf, 1], ts_ball_z[kf]) if kf < min(kb, cap_ticks) else rest
+                frames[f][bq + 3:bq + 7] = ball_quat
+    elif robot_done:
         def record(b):
             nonlocal k
             if k < cap_ticks:
@@ -797,7 +1032,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
 
         rest, sim_time, stopped, capped, wb = roll_ball_alone(
             scene, ball, d, start=ball_pos, control_rate=control_rate, stop_speed=stop_speed, end_time=end_time,
-            timestep=dt, on_tick=record)
+            timestep=ball_dt, on_tick=record)
         warnings.update({f"ball_scene.{kk}": v for kk, v in wb.items()})
     else:
         rest = np.array(qpos[bq:bq + 3])
@@ -808,7 +1043,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     t_series = np.arange(n_ticks) * tick + tick - lead + t_traj0
     window = inside[:min(n_ref, k)]
     A_inv = np.linalg.inv(ctrl.A) if ctrl.A.shape[0] == ctrl.A.shape[1] else np.linalg.pinv(ctrl.A)
-    q_meas = rec_q[:min(n_ref, k)] @ A_inv.T
+    q_meas = np.einsum("ij,kj->ik", rec_q[:min(n_ref, k)], A_inv)  # rec_q @ A_inv.T without BLAS threads (actuation)
     err = (Q[:min(n_ref, k)] - q_meas)[window][:, cols]
     usage = ctrl.usage(rec_req[:min(n_ref, k)][window], rec_dq[:min(n_ref, k)][window])
     if launch is None:
@@ -859,22 +1094,33 @@ def support_cop(m, d, foot_geoms, floor_geom, origin, f6=None) -> tuple:
     (condim-3 contacts carry no moment of their own); (nan, nan) with no load."""
     f6 = np.zeros(6) if f6 is None else f6
     fz = mx = my = 0.0
-    for i in range(d.ncon):
-        c = d.contact[i]
-        g1, g2 = c.geom[0], c.geom[1]
+    ncon = d.ncon
+    if not ncon:
+        return (math.nan, math.nan)
+    contact = d.contact
+    ox, oy, oz = float(origin[0]), float(origin[1]), float(origin[2])
+    frames = pos = None
+    for i, (g1, g2) in enumerate(contact.geom.tolist()):
         if g1 == floor_geom and foot_geoms[g2]:
             sign = 1.0   # the normal points from geom1 (floor) to geom2 (foot): the force on the foot
         elif g2 == floor_geom and foot_geoms[g1]:
             sign = -1.0
         else:
             continue
+        if frames is None:
+            frames, pos = contact.frame, contact.pos
         mujoco.mj_contactForce(m, d, i, f6)
-        frame = c.frame
-        F = sign * (f6[0] * frame[0:3] + f6[1] * frame[3:6] + f6[2] * frame[6:9])
-        r = c.pos - origin
-        fz += F[2]
-        mx += r[1] * F[2] - r[2] * F[1]
-        my += r[2] * F[0] - r[0] * F[2]
+        f0, f1, f2 = float(f6[0]), float(f6[1]), float(f6[2])
+        a0, a1, a2, b0, b1, b2, c0, c1, c2 = frames[i].tolist()
+        # the same operations, in the same order, as sign * (f0 frame[0:3] + f1 frame[3:6] + f2 frame[6:9])
+        Fx = sign * (f0 * a0 + f1 * b0 + f2 * c0)
+        Fy = sign * (f0 * a1 + f1 * b1 + f2 * c1)
+        Fz = sign * (f0 * a2 + f1 * b2 + f2 * c2)
+        px, py, pz = pos[i].tolist()
+        rx, ry, rz = px - ox, py - oy, pz - oz
+        fz += Fz
+        mx += ry * Fz - rz * Fy
+        my += rz * Fx - rx * Fz
     if fz <= 1e-9:
         return (math.nan, math.nan)
     return (-my / fz, mx / fz)
@@ -923,7 +1169,11 @@ def roll_ball_alone(scene: Scene, ball: BallParams, d: mujoco.MjData, *, start, 
     dt = float(m.opt.timestep) if timestep is None else float(timestep)
     substeps = max(1, int(round(1.0 / (control_rate * dt))))
     lookahead = 2.0 * substeps * dt
-    mb, bq2 = ball_scene(scene, ball)
+    if scene.ball_models is None:
+        scene.ball_models = {}
+    if ball not in scene.ball_models:
+        scene.ball_models[ball] = ball_scene(scene, ball)
+    mb, bq2 = scene.ball_models[ball]
     db = mujoco.MjData(mb)
     db.qpos[bq2:bq2 + 7] = d.qpos[bq:bq + 7]
     db.qvel[0:6] = d.qvel[bd:bd + 6]
@@ -934,26 +1184,64 @@ def roll_ball_alone(scene: Scene, ball: BallParams, d: mujoco.MjData, *, start, 
     ball_q, ball_v = db.qpos, db.qvel
     end_time = d.time + max_time if end_time is None else end_time
     stopped = capped = False
+    step = mujoco.mj_step
+    radius, sx, sy = ball.radius, float(start[0]), float(start[1])
+    dt_fine, n_fine = dt / REFINE, substeps * REFINE
+    bz_at, b3 = bq2 + 2, slice(bq2, bq2 + 3)
+    # the turf (FastTurfResistance.apply, inlined: every contact of this scene is ball-floor)
+    objvel, force_of, OBJ_BODY = mujoco.mj_objectVelocity, mujoco.mj_contactForce, mujoco.mjtObj.mjOBJ_BODY
+    body, vel, f6 = turf_b._body, turf_b._velocity, turf_b._force
+    mu_r, omega_eps = turf_b._mu_r, turf_b._omega_eps
+    row = db.xfrc_applied[body]
+    row[:] = 0.0
+    zero = True
+    contact = db.contact
+    sqrt = math.sqrt
     while True:
-        vz = ball_v[2]
-        if abs(vz) > REFINE_SPEED and ball_q[bq2 + 2] - ball.radius < abs(vz) * lookahead + REFINE_FLOOR_GAP:
-            mb.opt.timestep = dt / REFINE
-            n_sub = substeps * REFINE
+        vz = abs(float(ball_v[2]))
+        if vz > REFINE_SPEED and ball_q[bz_at] - radius < vz * lookahead + REFINE_FLOOR_GAP:
+            mb.opt.timestep = dt_fine
+            n_sub = n_fine
         else:
             mb.opt.timestep = dt
             n_sub = substeps
         for _ in range(n_sub):
-            turf_b.apply(db)
-            mujoco.mj_step(mb, db)
+            ncon = db.ncon
+            if ncon:  # the same law and arithmetic as FastTurfResistance.torque
+                tx = ty = tz = 0.0
+                objvel(mb, db, OBJ_BODY, body, vel, 0)
+                wx, wy, wz = vel[:3].tolist()
+                efc_address, frame = contact.efc_address, contact.frame
+                for i in range(ncon):
+                    if efc_address[i] < 0:
+                        continue
+                    force_of(mb, db, i, f6)
+                    normal_force = float(f6[0])
+                    if normal_force <= 0.0:
+                        continue
+                    nx, ny, nz = frame[i, :3].tolist()
+                    dot = wx * nx + wy * ny + wz * nz
+                    ox, oy, oz = wx - dot * nx, wy - dot * ny, wz - dot * nz
+                    scale = mu_r * normal_force / max(sqrt(ox * ox + oy * oy + oz * oz), omega_eps)
+                    tx -= scale * ox
+                    ty -= scale * oy
+                    tz -= scale * oz
+                row[3], row[4], row[5] = tx, ty, tz
+                zero = False
+            elif not zero:
+                row[3] = row[4] = row[5] = 0.0
+                zero = True
+            step(mb, db)
         if on_tick is not None:
-            on_tick(ball_q[bq2:bq2 + 3])
-        v = ball_v
-        if math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < stop_speed:
+            on_tick(ball_q[b3])
+        v0, v1, v2 = ball_v[0:3].tolist()
+        if math.sqrt(v0 * v0 + v1 * v1 + v2 * v2) < stop_speed:
             stopped = True
             break
-        if math.hypot(ball_q[bq2] - start[0], ball_q[bq2 + 1] - start[1]) >= FIELD_LENGTH_M:
+        x, y, _ = ball_q[b3].tolist()
+        if math.hypot(x - sx, y - sy) >= FIELD_LENGTH_M:
             capped = True
             break
         if db.time >= end_time:
             break
-    return np.array(ball_q[bq2:bq2 + 3]), float(db.time), stopped, capped, warning_counts(db)
+    return np.array(ball_q[b3]), float(db.time), stopped, capped, warning_counts(db)
