@@ -340,7 +340,9 @@ def cmd_check(args) -> int:
 
         raise SpecError(f"--min-ratio {args.min_ratio}: give a number >= 0")
     robot = load_robot(args.robot)
-    checks, summary = run_check(robot, load_spec(args.spec), args.min_ratio, design=args.design)
+    spec = load_spec(args.spec).with_overrides(kick_direction_deg=args.direction)
+    robot = _kicking_leg(robot, spec, "auto", quiet=args.json)
+    checks, summary = run_check(robot, spec, args.min_ratio, design=args.design)
     if args.junit:
         write_atomic(args.junit, junit_xml(checks, robot.name))
     if args.json:
@@ -369,7 +371,7 @@ def cmd_report(args) -> int:
             raise KickverifyError(f"--starts {args.starts!r}: give a comma-separated list of {', '.join(STARTS)}")
     run_report(robot=args.robot, spec=args.spec, out=args.out, progress=not args.quiet and sys.stderr.isatty(),
                in_walk_trials=args.in_walk_trials, standing_optimum=not args.no_standing_optimum,
-               reuse=not args.no_reuse, starts=starts)
+               reuse=not args.no_reuse, starts=starts, direction=args.direction)
     return 0
 
 
@@ -605,6 +607,9 @@ def build_parser() -> argparse.ArgumentParser:
     chk.add_argument("--min-ratio", type=float, default=0.9,
                      help="least analytic/optimal figure (default 0.9): impact foot speed (paper), ball exit "
                           "speed and distance (improved)")
+    chk.add_argument("--direction", type=float, default=None, metavar="DEG",
+                     help="kick direction, deg, -45 to 45 (spec kick_direction_deg): the design aimed, against "
+                          "the 3-D optimum (minutes of solving per objective); the leg as solve --leg auto")
     chk.add_argument("--junit", default=None, help="write a JUnit XML file, one test case per check")
     chk.add_argument("--json", action="store_true", help="machine-readable output")
     chk.set_defaults(func=cmd_check)
@@ -621,6 +626,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help=f"comma-separated initial guesses of the fixed-trunk optima (default {','.join(STARTS)})")
     rep.add_argument("--no-reuse", action="store_true",
                      help="solve every optimum again instead of using one an identical earlier solve stored")
+    rep.add_argument("--direction", type=float, default=None, metavar="DEG",
+                     help="kick direction, deg, -45 to 45 (spec kick_direction_deg): both designs aimed and the 3-D "
+                          "foot-speed optimum (minutes to solve), no in-walk section; the leg as solve --leg auto")
     rep.set_defaults(func=cmd_report)
 
     rpl = sub.add_parser("replay", help="replay a trajectory in MuJoCo with a ball and print the metrics")

@@ -39,9 +39,9 @@ def _kicks(robot, spec, kicks, knots):
 
 
 def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100, design: str = "paper") -> tuple[list[GateCheck], dict]:
-    from kickverify.analytic.joint import refuse_directed
-
-    refuse_directed(spec, "check")  # before any solve: the gate compares a design with the sagittal optimum
+    """The gate: ``design``'s audit, and its figures over the optimum's (a directed spec: the design
+    aimed and the 3-D optimum, both kicked by ``robot``'s leg; choose the leg before, as
+    ``kickverify check`` does with the rule of ``solve --leg auto``)."""
     if design == "improved":
         return _run_check_improved(robot, spec, min_ratio, knots)
     if design != "paper":
@@ -56,6 +56,7 @@ def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100, design: str
                             f"analytic foot speed {kick.impact_foot_speed:.3f} m/s / optimal "
                             f"{sol.impact_foot_speed:.3f} m/s = {ratio:.3f} (required >= {min_ratio:g})"))
     summary = dict(passed=all(c.passed for c in checks), ratio=ratio, min_ratio=min_ratio,
+                   kick_direction_deg=float(spec.kick_direction_deg), kicking_foot=robot.kick.foot,
                    analytic_foot_speed=kick.impact_foot_speed, optimal_foot_speed=sol.impact_foot_speed,
                    checks=[c.__dict__ for c in checks], failed=[c.name for c in checks if not c.passed])
     return checks, summary
@@ -78,6 +79,7 @@ def _run_check_improved(robot, spec, min_ratio, knots):
                                 f"(required >= {min_ratio:g}; impact model, no replay)"))
     ratio = min(ratios.values())
     summary = dict(passed=all(c.passed for c in checks), design="improved", ratio=ratio, ratios=ratios,
+                   kick_direction_deg=float(spec.kick_direction_deg), kicking_foot=robot.kick.foot,
                    min_ratio=min_ratio, improved_ball_exit_speed=figures["ball-speed"][0],
                    optimal_ball_exit_speed=figures["ball-speed"][1], improved_distance=figures["distance"][0],
                    optimal_distance=figures["distance"][1],

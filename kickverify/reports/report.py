@@ -23,7 +23,7 @@ from pathlib import Path
 from kickverify.errors import SpecError
 from kickverify.io import check_writable_dir, staged_dir
 from kickverify.reports.tables import html_table, markdown_table  # noqa: F401 (part of this module's API)
-from kickverify.study.compare import (KICKS, MODES, OBJECTIVES, SCHEMA_VERSION, STANDING, Chain, findings,  # noqa: F401
+from kickverify.study.compare import (DIRECTED_KICKS, KICKS, MODES, OBJECTIVES, SCHEMA_VERSION, STANDING, Chain, findings,  # noqa: F401
                                       results_json, run_chain, summary_rows)
 
 SCHEMA_FILE = Path(__file__).resolve().parent / "results.schema.json"
@@ -385,13 +385,17 @@ def _in_walk_section(pending, chain: Chain, directory: Path, robot, render: bool
 
 def run_report(robot="op2x", spec=None, out="report", progress=True, render=True, in_walk_trials=10,
                workers: int | None = None, standing_optimum: bool = True, reuse: bool = True,
-               starts: tuple | None = None) -> dict:
+               starts: tuple | None = None, direction: float | None = None) -> dict:
     """``workers``: worker processes beside this one (:class:`Workers`; default
     :func:`default_workers`; 0: none, everything here, one thing after another).
     ``standing_optimum``: add the whole-body optimum standing on one foot (a floating-base robot
     only; ocp.standing: tens of seconds to minutes to solve). ``reuse``: optima an identical earlier
     solve stored are used (:mod:`kickverify.ocp.optima`; a warm report solves nothing again).
-    ``starts``: the fixed-trunk optima's initial guesses (ocp.STARTS; None: all of them)."""
+    ``starts``: the fixed-trunk optima's initial guesses (ocp.STARTS; None: all of them).
+    ``direction``: the spec's ``kick_direction_deg`` overridden. A directed spec (not 0) gets the
+    kicks of ``study.compare.DIRECTED_KICKS`` (both designs aimed and the 3-D foot-speed optimum),
+    kicked by the leg ``solve --leg auto`` picks, and neither the in-walk section (the gait kicks
+    straight ahead) nor the standing optimum (planned in the sagittal plane)."""
     from kickverify.robot import load_robot
     from kickverify.spec import load_spec
 
@@ -404,19 +408,21 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
         if render_mod.osmesa_available():
             render_mod.prepare_environment()  # before mujoco is imported
     model = load_robot(robot)  # bad input fails here, before any progress is printed
-    spec_obj = load_spec(spec)
-    if abs(spec_obj.kick_direction_deg) > 1e-9:
-        from kickverify.errors import SpecError
+    spec_obj = load_spec(spec).with_overrides(kick_direction_deg=direction)
+    directed = abs(spec_obj.kick_direction_deg) > 1e-9
+    if directed:  # the three kicks aimed (module docstring): no in-walk section, no standing optimum
+        from kickverify.task.scenario import kicks_outward
 
-        raise SpecError(f"kick_direction_deg = {spec_obj.kick_direction_deg:g}: the report compares the closed-form "
-                        "designs with the optimum, and the designs kick straight ahead only; for a directed kick use "
-                        "kickverify solve --direction DEG --out K.npz and kickverify replay K.npz")
-    say(f"robot {model.name} loaded")
+        if kicks_outward(model, spec_obj):
+            model = model.mirrored_kick()  # the leg `solve --leg auto` picks
+        in_walk_trials, standing_optimum = 0, False
+    say(f"robot {model.name} loaded" + (f", kicking with {model.kick.foot} at {spec_obj.kick_direction_deg:+g} deg"
+                                        if directed else ""))
     if n_workers and in_walk_trials:
         _preload()
     with Workers(model, n_workers if in_walk_trials else 0) as pool:
         pending = _start_in_walk(model, spec_obj, say, in_walk_trials, pool)
-        kicks = KICKS + ((STANDING,) if standing_optimum and model.floating else ())
+        kicks = DIRECTED_KICKS if directed else KICKS + ((STANDING,) if standing_optimum and model.floating else ())
         options = dict(reuse=bool(reuse), **({"starts": tuple(starts)} if starts else {}))
         chain = run_chain(model, spec_obj, kicks, MODES, progress=say, solve_options=options)
         summary = model.summary()

@@ -33,6 +33,10 @@ KICKS = (ANALYTIC, IMPROVED) + OBJECTIVES
 """The kicks of the report, in the order they are made (a later optimum may start from an earlier one):
 the paper's design, the improved design (analytic.improved) and the optima."""
 MODES = ("fixed-trunk", "standing")
+DIRECTED_KICKS = (ANALYTIC, IMPROVED, "foot-speed")
+"""The kicks of a report for a spec aimed away from straight ahead (``kick_direction_deg`` not 0):
+both closed-form designs aimed, and the 3-D optimum of that direction (ocp.solve plans a directed
+spec in 3-D; one objective: each 3-D solve takes minutes, bench/README.md "Kick directions")."""
 BOUND_OBJECTIVES = ("foot-speed", "ball-speed", "distance")
 """Objectives whose figure a replay also measures (evaluate.bound), so the analytic kick can be
 held against the optimum."""

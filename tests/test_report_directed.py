@@ -1,0 +1,42 @@
+"""The report for a kick aimed away from straight ahead (`kickverify report --direction DEG`).
+
+The directed report's optimum is a 3-D solve of minutes (bench/README.md, "Kick directions"), so
+the suite runs the directed chain with the two closed-form designs only (``DIRECTED_KICKS``
+without the optimum): the leg `solve --leg auto` picks, both designs aimed and replayed in both
+modes, no in-walk section and no standing optimum, results.json valid against its schema. The
+optimum's part of the chain is the straight report's (tests/test_reports.py).
+"""
+
+import json
+
+import jsonschema
+import pytest
+
+from kickverify.reports import report as report_mod
+from kickverify.reports.report import SCHEMA_FILE
+from kickverify.study import compare
+
+pytestmark = pytest.mark.slow
+
+
+def test_directed_chain_without_the_optimum(tmp_path, monkeypatch):
+    assert compare.DIRECTED_KICKS == (compare.ANALYTIC, compare.IMPROVED, "foot-speed")
+    monkeypatch.setattr(report_mod, "DIRECTED_KICKS", (compare.ANALYTIC, compare.IMPROVED))
+    out = tmp_path / "rep"
+    data = report_mod.run_report(out=out, progress=False, render=False, direction=-20.0)
+    jsonschema.validate(data, json.loads(SCHEMA_FILE.read_text()))
+    assert json.loads((out / "results.json").read_text())["spec"]["kick_direction_deg"] == -20.0
+    # -20 deg is to the right foot's outside: the left foot kicks (the mirrored robot)
+    assert data["robot"]["kick_leg"]["contact"] == "left_toe" and data["robot"]["kick_leg"]["support"] == "right_sole"
+    assert set(data["trajectories"]) == {"analytic", "improved"}
+    assert "in_walk" not in data and not data["ocp"]
+    for kick in ("analytic", "improved"):
+        assert data["audits"][kick]["feasible"] or kick == "analytic"
+        fixed = data["replays"][f"{kick}/fixed-trunk"]
+        assert fixed["foot_touched_ball"] and not fixed["problems"], (kick, fixed["problems"])
+        assert abs(fixed["launch_direction_error_deg"]) < 5.0 and fixed["kick_direction_deg"] == -20.0, kick
+        assert f"{kick}/standing" in data["replays"]
+    # the golden figures of tests/test_directions_improved.py, mirrored (+20 deg there: 3.975 / 2.377 m)
+    assert data["replays"]["improved/fixed-trunk"]["kick_distance_m"] == pytest.approx(3.975, rel=0.02)
+    assert data["replays"]["analytic/fixed-trunk"]["kick_distance_m"] == pytest.approx(2.377, rel=0.02)
+    assert "report.md" in {p.name for p in out.iterdir()}
