@@ -65,6 +65,24 @@ def test_replayed_figures_by_hand():
     assert f["ball-speed"] == pytest.approx(1.0) and f["distance"] == pytest.approx(2.5) and f["foot-speed"] == 1.5
 
 
+def test_replayed_figures_along_an_aimed_kick_by_hand():
+    """A kick aimed at psi = 30 deg: the figures along d = (cos 30, sin 30), not along +x."""
+    import numpy as np
+
+    class R:
+        impact_foot_speed = 2.0
+        kick_direction_deg = 30.0
+        ball_launch_speed = 4.0
+        ball_launch_elevation_deg = 0.0
+        ball_launch_direction_deg = 90.0  # 60 deg off the aim: cos 60 = 0.5 of it along d
+        ball_start = np.array([0.5, 0.1, 0.11])
+        ball_rest_position = np.array([0.5 + 3.0, 0.1 + 4.0, 0.11])  # 3 cos 30 + 4 sin 30 along d
+
+    f = replayed_figures(R())
+    assert f["ball-speed"] == pytest.approx(2.0)
+    assert f["distance"] == pytest.approx(3.0 * math.sqrt(3.0) / 2.0 + 2.0)
+
+
 def test_impact_model_matches_a_passive_contact_in_mujoco(op2x):
     """The plan's impact model treats the leg as a passive inertia while the ball is on the foot.
     Replayed with the kicking leg's actuators off during the contact, MuJoCo agrees with it: ball

@@ -39,4 +39,9 @@ def test_directed_chain_without_the_optimum(tmp_path, monkeypatch):
     # the golden figures of tests/test_directions_improved.py, mirrored (+20 deg there: 3.975 / 2.377 m)
     assert data["replays"]["improved/fixed-trunk"]["kick_distance_m"] == pytest.approx(3.975, rel=0.02)
     assert data["replays"]["analytic/fixed-trunk"]["kick_distance_m"] == pytest.approx(2.377, rel=0.02)
-    assert "report.md" in {p.name for p in out.iterdir()}
+    # the summary's figures are along the kick direction d, not along +x (cos 20 deg = 0.94 of it)
+    row = next(r for r in data["summary"] if r["key"] == "kick_distance_fixed-trunk")
+    for kick in ("analytic", "improved"):
+        assert row["values"][kick] == pytest.approx(data["replays"][f"{kick}/fixed-trunk"]["kick_distance_m"], rel=0.01)
+    md = (out / "report.md").read_text()
+    assert "kick aimed at -20 deg" in md and "left_toe" in md

@@ -30,14 +30,16 @@ OBJECTIVES = ("foot-speed", "ball-speed", "distance")
 
 def replayed_figures(result) -> dict:
     """The three figures of a :class:`~kickverify.sim.replay.ReplayResult` (nan where the foot
-    missed the ball)."""
+    missed the ball), each along the kick direction d = (cos ψ, sin ψ) of the replay
+    (``kick_direction_deg`` ψ; straight ahead d = +x)."""
+    psi = math.radians(float(getattr(result, "kick_direction_deg", 0.0)))
     if not math.isfinite(result.ball_launch_speed):
         ball = math.nan
     else:
         ball = (result.ball_launch_speed * math.cos(math.radians(result.ball_launch_elevation_deg))
-                * math.cos(math.radians(result.ball_launch_direction_deg)))
+                * math.cos(math.radians(result.ball_launch_direction_deg) - psi))
     rest = result.ball_rest_position - result.ball_start
-    distance = float(rest[0]) if math.isfinite(ball) else math.nan  # along d = +x
+    distance = float(rest[0] * math.cos(psi) + rest[1] * math.sin(psi)) if math.isfinite(ball) else math.nan
     return {"foot-speed": float(result.impact_foot_speed), "ball-speed": float(ball), "distance": distance}
 
 

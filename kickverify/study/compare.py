@@ -307,7 +307,8 @@ def findings(chain: Chain) -> list[str]:
                f"({f['omega_kick'] / f['omega_max']:.0%} of the no-load speed {f['omega_max']:.2f} rad/s), although at rest it "
                f"could give {hip_torque_at_rest:.1f} N m. "
                + (f"The optimum uses the whole envelope (peak {chain.audits['foot-speed'].max_usage:.0%} of what it allows) "
-                  f"and reaches the ball in {opt.t_impact:.3f} s against the analytic {f['t_impact']:.3f} s."
+                  f"and reaches the ball in {opt.t_impact:.3f} s against the analytic "
+                  f"{chain.trajectories['analytic'].impact_time:.3f} s."
                   if opt else ""))
     i5, ifull, ilinks = f["inertia_leg_five_mass"], f["inertia_leg_full"], f["inertia_leg_links"]
     out.append(f"**Inertia approximation.** The five-mass model gives I_l = {i5:.3f} kg m², the full rigid-body model "
