@@ -8,6 +8,9 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.kickverify-installed
 BRIDGE := CMakeLists.txt $(wildcard kickverify/ocp/bridge/*.cpp kickverify/ocp/bridge/*.hpp kickverify/ocp/bridge/*.h)
 PYTEST_ARGS ?=
+# The suite runs on TEST_WORKERS processes (pytest-xdist), each test file whole on one of them (its
+# module fixtures built once); TEST_WORKERS=0 runs it in this process.
+TEST_WORKERS ?= 2
 
 .PHONY: test report install clean bench bench-crocoddyl
 
@@ -38,7 +41,7 @@ $(STAMP): $(VENV)/.created $(VENV)/.sysdeps $(BRIDGE)
 	touch $@
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile --durations=15 $(PYTEST_ARGS)
 
 report: $(STAMP)
 	$(BIN)/kickverify report --out report
