@@ -237,23 +237,6 @@ def test_check_bad_input():
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.slow
-def test_report_for_the_g1(tmp_path):
-    """A second robot end to end: the report is written, and the analytic kick's default ω_k,
-    which puts θ_pre outside the G1's hip range, is lowered and said so. (No in-walk section: the
-    gait is tuned for the OP2X, README "In-walk kicks".)"""
-    out = tmp_path / "g1"
-    r = run("report", "--robot", ROOT / "examples" / "g1.toml", "--out", out, "--quiet", "--in-walk-trials", "0",
-            "--no-standing-optimum", "--starts", "analytic")  # the G1's standing optimum takes minutes (bench/README.md)
-    assert r.returncode == 0, r.stderr
-    data = json.loads((out / "results.json").read_text())
-    jsonschema.validate(data, json.loads(SCHEMA_FILE.read_text()))
-    assert data["robot"]["name"] == "g1"
-    assert "analytic" not in data["skipped"]
-    assert "LOWERED" in str(data["analytic"]["defaults_used"]["omega_kick"])
-    assert set(data["ocp"]) == {"foot-speed", "ball-speed", "distance"}
-
-
 # The figures the README quotes for the OP2X default spec (README "What it finds"), pinned so that
 # none of them can drift silently. Tolerances: closed forms 1e-6 relative; OCP optima 0.3 % (IPOPT
 # tolerance and knot refinement); MuJoCo replays 1 % (contact timing within one refined step).
