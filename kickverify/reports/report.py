@@ -414,7 +414,7 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
     model = load_robot(robot)  # bad input fails here, before any progress is printed
     spec_obj = load_spec(spec).with_overrides(kick_direction_deg=direction)
     directed = abs(spec_obj.kick_direction_deg) > 1e-9
-    if directed:  # the three kicks aimed (module docstring): no in-walk section, no standing optimum
+    if directed:  # the three kicks aimed (docstring above): no in-walk section, no standing optimum
         from kickverify.task.scenario import kicks_outward
 
         if kicks_outward(model, spec_obj):
