@@ -111,6 +111,35 @@ def test_fast_turf_resistance_matches_ball_py(op2x):
     assert nonzero > 20
 
 
+def test_ball_alone_turf_is_fast_turf_resistance(op2x):
+    """roll_ball_alone inlines FastTurfResistance's law for speed: the same ball rolled on the ball
+    scene with FastTurfResistance.apply follows it to 1e-12 m at every tick."""
+    from kickverify.sim.replay import ball_scene, roll_ball_alone
+
+    ball = BallParams()
+    scene = build_scene(op2x, "fixed-trunk", ball, [0.5, -0.085, 0.11])
+    d = mujoco.MjData(scene.model)
+    bq, bd = scene.ball_qpos, scene.ball_dof
+    d.qpos[bq:bq + 3] = [0.5, -0.085, ball.radius - 1e-4]  # rolling on the turf: no floor impact to refine
+    d.qvel[bd:bd + 6] = [2.0, 0.3, 0.0, -0.3 / ball.radius, 2.0 / ball.radius, 0.5]
+    ticks = []
+    roll_ball_alone(scene, ball, d, start=[0.5, -0.085], end_time=d.time + 0.4,
+                    on_tick=lambda b: ticks.append(np.array(b)))
+    mb, bq2 = ball_scene(scene, ball)
+    db = mujoco.MjData(mb)
+    db.qpos[bq2:bq2 + 7] = d.qpos[bq:bq + 7]
+    db.qvel[0:6] = d.qvel[bd:bd + 6]
+    db.time = d.time
+    mujoco.mj_forward(mb, db)
+    turf = FastTurfResistance(mb, ball)
+    assert len(ticks) >= 390
+    for want in ticks:
+        turf.apply(db)
+        mujoco.mj_step(mb, db)
+        assert np.allclose(db.qpos[bq2:bq2 + 3], want, rtol=0.0, atol=1e-12)
+    assert ticks[-1][0] - 0.5 > 0.5  # it rolled
+
+
 def test_bad_inputs(op2x, kick):
     with pytest.raises(SpecError):
         replay(op2x, kick, "flying")

@@ -423,8 +423,9 @@ class BalancePlan:
             samples.append(len(t_sim) - 1)
         ts = t_sim[samples]
         ff = np.zeros((len(samples), robot.nq))
+        memo = _robot_memo(robot).setdefault("static_torque", {})  # looked up once, not per sample
         for n, i in enumerate(samples):
-            ff[n] = self.static_torque(Q[i], share[i])
+            ff[n] = self.static_torque(Q[i], share[i], memo)
         ffi = np.empty((len(t_sim), robot.nq))
         for c in range(robot.nq):
             ffi[:, c] = np.interp(t_sim, ts, ff[:, c])
@@ -434,11 +435,12 @@ class BalancePlan:
         keep[np.ix_(in_traj, self.cols)] = True
         T[:] = np.where(keep, T, ffi)
 
-    def static_torque(self, q, share):
+    def static_torque(self, q, share, memo=None):
         """τ = g − Jᵀ F: gravity held by the feet, the support foot taking ``share`` (remembered per
-        robot for the next replay: the settle, shift and lift poses are the same for every kick)."""
+        robot for the next replay: the settle, shift and lift poses are the same for every kick;
+        ``memo``: the robot's dict of them if the caller has it)."""
         key = (np.asarray(q, float).tobytes(), float(share))
-        torques = _robot_memo(self.robot).setdefault("static_torque", {})
+        torques = _robot_memo(self.robot).setdefault("static_torque", {}) if memo is None else memo
         tau = torques.get(key)
         if tau is None:
             if len(torques) >= STATIC_TORQUE_MEMO:

@@ -54,18 +54,15 @@ instead.
 Coarse steps (``coarse_timestep``, default ``COARSE_TIMESTEP_S`` = 2 ms; ``None``: off). Where
 nothing happens fast, one physics step and one control update of ``coarse_timestep`` replace that
 many control periods: with the trunk fixed, once the ball is clear of the robot (the rest of the
-trajectory). Standing, the same levers exist (``COARSE_BEFORE_KICK``: settle, shift and lift, up to
-``COARSE_GUARD_S`` before the trajectory's t = 0; ``COARSE_AFTER_STANDING``: the rest and the
-hold once the ball is clear; a whole-body kick's only from its trajectory's end, and before the
-kick only up to the tracker's hold, since its computed torque at 500 Hz let the support foot slip
-3.6 mm instead of 2.5 mm) but are off: the balance feedback at 500 Hz with 2 ms steps topples
-Romeo standing on one leg (125 deg of tilt against 1.8 deg at 1 ms). Never while the
+trajectory). Not standing: the balance feedback at 500 Hz with 2 ms steps (tried before the kick
+and in the hold) topples Romeo standing on one leg (125 deg of tilt against 1.8 deg at 1 ms),
+though it kept the OP2X's standing figures within 0.3 %; under the whole-body tracker it let the
+support foot slip 3.6 mm instead of 2.5 mm. Never while the
 ball touches the robot, nor with the toe or a floor impact within two coarse steps of travel
 (``_closing_speed``). The series are filled for every control tick (the ball linear in between).
 Measured (bench/bench_replay_levers.py, against a 0.25 ms reference): the fixed-trunk figures
 (foot speed, launch, distance, tilt) do not move (only the actuator and tracking figures of the
-follow-through do, by < 1 %); with the standing levers on, the OP2X analytic kick's standing
-figures moved by < 0.3 % (distance) and 0.1 % (tilt), 4-5 ms by up to 1.5 %.
+follow-through do, by < 1 %).
 
 Impacts with shorter steps. A penalty contact enters the solver on the first step that finds the
 bodies overlapping, so the spring starts compressed by up to v h (ball.py: "single drop
@@ -152,21 +149,8 @@ REFINE_FLOOR_GAP = 0.003
 """m; the same for the floor (the ball's speed towards it is known, two control periods ahead)."""
 COARSE_TIMESTEP_S = 0.002
 """s; the default ``coarse_timestep`` of :func:`replay` (module docstring, "Coarse steps")."""
-BALL_ALONE_AT_RELEASE = True
-"""The ball goes to the ball scene as soon as it is clear of the robot (module docstring)."""
 PARK_HEIGHT_M = 1000.0
 """m; where the robot scene's ball waits once the ball scene has taken it over."""
-COARSE_BEFORE_KICK = False
-"""Standing mode: coarse steps (``coarse_timestep``) before the kick window (settle, shift, lift).
-Off: the balance controller at 500 Hz and 2 ms steps topples Romeo (125 deg while standing on one
-leg; 1.8 deg at 1 ms), though it keeps the OP2X's figures within 0.3 %."""
-COARSE_AFTER_STANDING = False
-"""Standing mode: coarse steps over the rest of the trajectory and the hold once the ball is clear
-(off, for the same reason: the balance feedback at 500 Hz is not stable on every robot)."""
-COARSE_FOLLOW_THROUGH = True
-"""Fixed-trunk mode: coarse steps over the rest of the trajectory once the ball is clear."""
-COARSE_GUARD_S = 0.05
-"""s; coarse steps (``coarse_timestep``) end this long before the trajectory's t = 0."""
 
 
 @dataclass
@@ -774,8 +758,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     episodes = 0
     launch = None
     launched = False
-    geom_rbound = m.geom_rbound
-    robot_rbound = geom_rbound[robot_geoms]
+    robot_rbound = m.geom_rbound[robot_geoms]
     hold_until = lead + duration + (HOLD_AFTER_KICK_S if mode == "standing" else 0.0)
     end_time = lead + duration + max_time
     qpos, qvel = d.qpos, d.qvel
@@ -783,8 +766,8 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     dt_fine = dt / REFINE
     lookahead = 2.0 * tick
     near_foot = REFINE_GAP + lookahead * 10.0  # 10 m/s: faster than any toe and ball together
-    # coarse steps (module docstring): one physics step and one control update per ``span`` ticks,
-    # before the kick window and once the ball is clear of the robot
+    # coarse steps (module docstring): one physics step and one control update per ``span`` ticks
+    # once the ball is clear of the robot, trunk fixed
     span_c = 1
     if coarse_timestep is not None:
         span_c = int(round(float(coarse_timestep) / tick))
@@ -792,16 +775,16 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
             raise SpecError(f"coarse_timestep = {coarse_timestep!r} s is not a whole number of control periods "
                             f"({tick:g} s)")
     h_coarse = span_c * tick
-    # coarse ticks end before this tick (a whole-body kick's: before the tracker's hold)
-    k_kick = int(math.floor((lead - COARSE_GUARD_S - (WHOLE_BODY_HOLD_S if whole_body else 0.0)) / tick + 1e-9))
     lookahead_c = 2.0 * h_coarse
-    traj_end = lead + duration
     ball_dt = dt if ball_timestep is None else float(ball_timestep)
-    coarse_before = COARSE_BEFORE_KICK and mode == "standing"
-    # after the release, over the rest of the trajectory too (not under the whole-body tracker: its
-    # computed torque at 500 Hz let the support foot slip 3.6 mm instead of 2.5 mm)
-    coarse_after = ((mode == "standing" and not whole_body and COARSE_AFTER_STANDING)
-                    or (mode == "fixed-trunk" and COARSE_FOLLOW_THROUGH))
+    coarse = span_c > 1 and mode == "fixed-trunk"
+
+    def clear_of_robot(bv) -> bool:
+        """The ball farther than BALL_CLEARANCE_M from every robot geom's bounding sphere, moving away."""
+        rel = d.geom_xpos[robot_geoms] - qpos[bq:bq + 3]
+        dist = np.sqrt(np.einsum("ij,ij->i", rel, rel)) - robot_rbound - radius
+        return dist.min() > BALL_CLEARANCE_M and float(np.dot(-rel.mean(axis=0), bv)) > 0.0
+
     t_now = float(d.time)
     released = False   # the ball is clear of the robot and moving away: it rolls on alone from here
     split = None       # (tick, roll_ball_alone's result) once the ball was handed to the ball scene
@@ -836,8 +819,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         vz = abs(float(qvel[bd + 2]))
         gap = math.sqrt(ex * ex + ey * ey + ez * ez) - radius
         span = 1
-        if span_c > 1 and not in_contact and ((coarse_before and k + span_c <= k_kick) or (released and (
-                coarse_after or (COARSE_AFTER_STANDING and t_now >= traj_end)))) and not (
+        if coarse and released and not in_contact and not (
                 gap < REFINE_GAP + lookahead_c * _closing_speed(m, d, csite, vel6, qvel, bd)
                 or (vz > REFINE_SPEED and bz - radius < vz * lookahead_c + REFINE_FLOOR_GAP)):
             span = span_c
@@ -965,11 +947,8 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
             break
         if t_now >= end_time:
             break
-        if (launched and not in_contact and not released and continue_ball_alone and BALL_ALONE_AT_RELEASE
-                and t_now < hold_until):
-            rel = d.geom_xpos[robot_geoms] - qpos[bq:bq + 3]
-            dist = np.sqrt(np.einsum("ij,ij->i", rel, rel)) - robot_rbound - radius
-            released = dist.min() > BALL_CLEARANCE_M and float(np.dot(-rel.mean(axis=0), bv)) > 0.0
+        if launched and not in_contact and not released and continue_ball_alone and t_now < hold_until:
+            released = clear_of_robot(bv)
             if released:  # hand the ball to the ball scene now; the robot goes on alone (module docstring)
                 kb = k
 
@@ -999,14 +978,9 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
             if speed < stop_speed:
                 stopped = True
                 break
-            if continue_ball_alone and launched:
-                bpos = qpos[bq:bq + 3]
-                rel = d.geom_xpos[robot_geoms] - bpos
-                dist = np.sqrt(np.einsum("ij,ij->i", rel, rel)) - geom_rbound[robot_geoms] - ball.radius
-                away = float(np.dot(-rel.mean(axis=0), bv)) > 0.0
-                if dist.min() > BALL_CLEARANCE_M and away:
-                    robot_done = True
-                    break
+            if continue_ball_alone and launched and clear_of_robot(bv):
+                robot_done = True
+                break
         if k >= n_max_robot:
             break
     robot_time = d.time
