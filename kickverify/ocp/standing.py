@@ -15,8 +15,9 @@ Contact (every knot and interval midpoint's envelope as in the fixed-trunk OCP):
 - normal force F_z ≥ ``FZ_MIN_FRACTION`` m g (the foot stays loaded);
 - friction pyramid inside the cone of μ = ``FRICTION_MARGIN`` × the scene's friction
   (the smaller of the sole's and the floor's): |F_x|, |F_y| ≤ μ F_z / √2;
-- centre of pressure (−M_y/F_z, M_x/F_z) inside the sole rectangle
-  (:func:`kickverify.task.stance.sole_rectangle`) less ``COP_MARGIN``;
+- centre of pressure (−M_y/F_z, M_x/F_z) inside the sole rectangle the floor can push on
+  (:func:`kickverify.task.stance.sole_rectangle` with ``support=True``) less ``COP_MARGIN``, at
+  most ``COP_MARGIN_FRACTION`` of each half-size (:func:`cop_margin`);
 - yaw moment |M_z| ≤ μ F_z r with r = ``TORSION_FRACTION`` of the sole's smaller half-size (a
   conservative torsional friction radius).
 
@@ -43,7 +44,10 @@ from kickverify.task.scenario import Scenario
 from kickverify.task.stance import leg_columns, single_support_pose, sole_rectangle
 
 FRICTION_MARGIN = 0.8
-COP_MARGIN = 0.03          #: m kept inside the sole rectangle (head-room for the replay's tracking errors)
+COP_MARGIN = 0.03          #: m kept inside the sole rectangle (head-room for the replay's tracking errors) ...
+COP_MARGIN_FRACTION = 0.5
+"""... but at most this fraction of the rectangle's half-size on each axis (the G1's sole, 25 mm
+half-wide between its contact spheres, would have no room left; the OP2X's 150 × 84 mm keeps 30 mm)."""
 FZ_MIN_FRACTION = 0.2      #: the normal force stays above this fraction of the weight
 GRAVITY = 9.81
 TORSION_FRACTION = 0.3
@@ -114,12 +118,18 @@ def standing_model(robot) -> tuple[LegModel, dict]:
                    velocity_limit=np.concatenate([inf, robot.velocity_limit[cols]]),
                    actuators=acts, actuation=A, contact=robot.kick.contact, sole=robot.kick.sole,
                    hip_pitch=robot.kick.hip_pitch, knee=robot.kick.knee, hip_forward_sign=robot.kick.hip_forward_sign)
-    half, centre = sole_rectangle(robot, robot.kick.support)
+    half, centre = sole_rectangle(robot, robot.kick.support, support=True)
     mu = _scene_friction(robot) * FRICTION_MARGIN
     info = dict(n_root=n_root, cols=cols, kick_cols=kick_cols, support_cols=sup_cols, pose=pose,
-                sole_half=half, sole_centre=centre, mu=mu, torsion_radius=TORSION_FRACTION * float(min(half)),
+                sole_half=half, sole_centre=centre, cop_margin=cop_margin(half), mu=mu, torsion_radius=TORSION_FRACTION * float(min(half)),
                 weight=robot.total_mass() * GRAVITY, sole_world=sole_world)
     return leg, info
+
+
+def cop_margin(half, margin: float = COP_MARGIN, fraction: float = COP_MARGIN_FRACTION) -> np.ndarray:
+    """(x, y) m the plan keeps its centre of pressure inside a sole rectangle of half-sizes
+    ``half``: ``margin``, but at most ``fraction`` of each half-size."""
+    return np.minimum(margin, fraction * np.asarray(half, float))
 
 
 def _scene_friction(robot) -> float:
@@ -182,8 +192,9 @@ class StandingKickOCP(KickOCP):
         fx, fy, fz, mx, my, mz = (w[i] for i in range(6))
         mu = info["mu"] / math.sqrt(2.0)
         (hx, hy), (cx, cy) = info["sole_half"], info["sole_centre"]
-        x_lo, x_hi = cx - hx + COP_MARGIN, cx + hx - COP_MARGIN
-        y_lo, y_hi = cy - hy + COP_MARGIN, cy + hy - COP_MARGIN
+        mx_, my_ = info["cop_margin"]
+        x_lo, x_hi = cx - hx + mx_, cx + hx - mx_
+        y_lo, y_hi = cy - hy + my_, cy + hy - my_
         r = info["mu"] * info["torsion_radius"]
         add(fz, FZ_MIN_FRACTION, ca.inf)
         add(ca.vertcat(fx - mu * fz, -fx - mu * fz, fy - mu * fz, -fy - mu * fz,

@@ -29,21 +29,86 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from kickverify.task.actuator import envelope_bounds
+
 TRACK_OMEGA = 10.0  #: rad/s, bandwidth of the joint-error response
 TRACK_ZETA = 2.0    #: damping ratio of the joint-error response (overdamped)
-CONTACT_COP_MARGIN_M = 0.01     #: m the feedback keeps the centre of pressure inside the sole
+CONTACT_COP_MARGIN_M = 0.01     #: m the feedback keeps the centre of pressure inside the sole ...
+CONTACT_COP_MARGIN_FRACTION = 0.25  #: ... at most this fraction of the sole's half-size (G1: 6 mm of 25)
 CONTACT_FZ_MIN_FRACTION = 0.05  #: the feedback keeps the normal force above this share of the weight
+LAWS = ("scale", "qp")
+"""How the feedback is fitted to the contact: ``"scale"`` shrinks the whole feedback by one factor
+α ∈ [0, 1] (along the way from a_ref to a_des); ``"qp"`` picks the accelerations nearest a_des in
+the legs' kinetic-energy metric whose floor wrench the foot can take and whose torques are inside
+the envelope (:func:`nearest_feasible`)."""
+TRACK_LAW = "scale"
+COM_WEIGHT = 30.0
+"""``"qp"`` law with the centre of mass measured: weight of the CoM task (m |c̈ − c̈_des|², against the
+joints' (a − a_des)ᵀ M (a − a_des))."""
+COM_K = 2.0
+"""The CoM task is capture-point (DCM) feedback: the divergent component ξ = c + ċ/ω₀ of the
+linear inverted pendulum (ω₀ = √(g/z_c)) made to converge to the plan's at rate k = COM_K ω₀, which
+is the PD c̈_des = c̈_ref − k ω₀ (c − c_ref) − (ω₀ + k)(ċ − ċ_ref) on the CoM (the plan's c̈_ref from
+its floor force: m c̈_ref = F_ref − m g)."""
 
 
-def contact_rows(info, cop_margin: float = CONTACT_COP_MARGIN_M, fz_min_fraction: float = CONTACT_FZ_MIN_FRACTION):
+def ldp(G, h):
+    """Least distance programming: the x of smallest norm with ``G x ≥ h``, or None when no x
+    satisfies it. Lawson & Hanson (Solving Least Squares Problems, 1974, ch. 23): with
+    E = [Gᵀ; hᵀ] and f = (0, …, 0, 1), the non-negative least squares u ≥ 0 minimising |E u − f|
+    gives the residual r = E u − f; r = 0 means infeasible, otherwise x = −r[:n] / r[n]."""
+    from scipy.optimize import nnls
+
+    G = np.asarray(G, float)
+    h = np.asarray(h, float)
+    m, n = G.shape
+    if m == 0 or np.all(h <= 0):  # x = 0 is inside
+        return np.zeros(n)
+    E = np.empty((n + 1, m))
+    E[:n] = G.T
+    E[n] = h
+    f = np.zeros(n + 1)
+    f[n] = 1.0
+    u = nnls(E, f, maxiter=50 * (n + m))[0]
+    r = E @ u - f
+    if -r[n] < 1e-10:
+        return None
+    return -r[:n] / r[n]
+
+
+def least_squares_feasible(H, y, A, b):
+    """The a minimising |H a − y|² subject to ``A a ≤ b`` (H of full column rank), or None when the
+    rows admit no a: with H = Q R (QR), |H a − y|² = |R a − Qᵀ y|² + const, the
+    :func:`nearest_feasible` problem of metric Rᵀ R about R⁻¹ Qᵀ y."""
+    Q, R = np.linalg.qr(H)
+    a0 = np.linalg.solve(R, Q.T @ y)
+    return nearest_feasible(R.T, a0, A, b)
+
+
+def nearest_feasible(L, a_des, A, b):
+    """The a minimising |Lᵀ (a − a_des)|² subject to ``A a ≤ b`` (L lower triangular, L Lᵀ the
+    metric), or None when the rows admit no a. By x = Lᵀ (a − a_des): the least-distance problem
+    −A L⁻ᵀ x ≥ A a_des − b (:func:`ldp`)."""
+    import scipy.linalg as sla
+
+    Linv_T = sla.solve_triangular(L, np.eye(len(a_des)), lower=True).T   # L⁻ᵀ
+    AL = A @ Linv_T
+    x = ldp(-AL, A @ a_des - b)
+    return None if x is None else a_des + Linv_T @ x
+
+
+def contact_rows(info, cop_margin: float = CONTACT_COP_MARGIN_M, fz_min_fraction: float = CONTACT_FZ_MIN_FRACTION,
+                 cop_fraction: float = CONTACT_COP_MARGIN_FRACTION):
     """(G, h) with G w ≤ h the floor wrench w = (F_x, F_y, F_z, M_x, M_y, M_z) at the sole that the
     support foot can take flat: F_z ≥ ``fz_min_fraction`` of the weight, the friction pyramid of the
     standing model's μ, the centre of pressure ``cop_margin`` inside the sole rectangle, the yaw
-    moment within torsional friction (the standing OCP's contact model, with the replay's margins)."""
+    moment within torsional friction (the standing OCP's contact model, with the replay's margins:
+    ``cop_margin``, at most ``cop_fraction`` of each half-size)."""
     mu = info["mu"] / np.sqrt(2.0)
     (hx, hy), (cx, cy) = info["sole_half"], info["sole_centre"]
-    x_lo, x_hi = cx - hx + cop_margin, cx + hx - cop_margin
-    y_lo, y_hi = cy - hy + cop_margin, cy + hy - cop_margin
+    mx, my = np.minimum(cop_margin, cop_fraction * np.asarray(info["sole_half"], float))
+    x_lo, x_hi = cx - hx + mx, cx + hx - mx
+    y_lo, y_hi = cy - hy + my, cy + hy - my
     r = info["mu"] * info["torsion_radius"]
     G = np.array([
         [0, 0, -1, 0, 0, 0],                                # F_z ≥ f_min
@@ -61,8 +126,14 @@ def contact_rows(info, cop_margin: float = CONTACT_COP_MARGIN_M, fz_min_fraction
 class WholeBodyTracker:
     """Computed-torque tracking of a whole-body standing trajectory (module docstring)."""
 
-    def __init__(self, robot, trajectory, ctrl, omega: float = TRACK_OMEGA, zeta: float = TRACK_ZETA):
+    def __init__(self, robot, trajectory, ctrl, omega: float = TRACK_OMEGA, zeta: float = TRACK_ZETA,
+                 law: str | None = None):
         from kickverify.ocp.standing import standing_model
+
+        law = TRACK_LAW if law is None else law
+        if law not in LAWS:
+            raise ValueError(f"tracking law {law!r}: use one of {', '.join(LAWS)}")
+        self.law = law
 
         leg, info = standing_model(robot)
         self.leg, self.info = leg, info
@@ -90,6 +161,20 @@ class WholeBodyTracker:
         self.act_rows = np.array([robot_acts.index(n) for n in leg_acts], int)
         # τ_legs = A_legᵀ τ_act  ->  τ_act = pinv(A_legᵀ) τ_legs
         self._to_act = np.linalg.pinv(leg.actuation[:, nr:].T)
+        self._act_speed = np.ascontiguousarray(leg.actuation[:, nr:])
+        self._stall = np.array([a.stall_torque for a in leg.actuators], float)
+        self._no_load = np.array([a.no_load_speed for a in leg.actuators], float)
+        self.qp_failures = 0
+        self.com = None   #: (c, ċ) measured, relative to the support sole in world axes (set by wrap)
+        from kickverify.ocp.standing import planned_com
+
+        com, vcom, sole = planned_com(robot, trajectory, (leg, info))
+        self.com_ref = np.ascontiguousarray(com - sole)
+        self.vcom_ref = np.ascontiguousarray(vcom)
+        self.force_ref = np.ascontiguousarray(trajectory.contact_wrench[:, :3])
+        self.mass = info["weight"] / 9.81
+        self.omega0 = float(np.sqrt(9.81 / self.com_ref[0, 2]))
+        self._robot = robot
         # measured independent coordinates from the actuators' joints: q_act = A q
         self._A_inv = np.linalg.pinv(ctrl.A)
         self._ctrl = ctrl
@@ -107,10 +192,12 @@ class WholeBodyTracker:
         the first sample its pose at rest)."""
         t = self.t
         if t_rel < t[0]:  # the hold before the trajectory: its first pose, at rest
+            self._k, self._s = -1, 0.0
             return self.q_ref[0], self._zero, self._zero
         k = int(np.clip(np.searchsorted(t, t_rel, side="right") - 1, 0, len(t) - 2))
         s = (t_rel - t[k]) / (t[k + 1] - t[k])
         s = min(1.0, max(0.0, s))
+        self._k, self._s = k, s
         return ((1 - s) * self.q_ref[k] + s * self.q_ref[k + 1], (1 - s) * self.v_ref[k] + s * self.v_ref[k + 1],
                 (1 - s) * self.a_ref[k] + s * self.a_ref[k + 1])
 
@@ -124,6 +211,8 @@ class WholeBodyTracker:
         self._vs[nr:] = v
         C = self.C
         qt, vt = C @ self._qs, C @ self._vs
+        if self.law == "qp":
+            return self._qp_torques(qt, vt, q, v, q_ref, v_ref, a_ref)
         self._as[nr:] = a_ref
         tau0 = C.T @ pin.rnea(self.model, self.data, qt, vt, C @ self._as)
         self._as[nr:] += self.kp * (q_ref - q) + self.kd * (v_ref - v)
@@ -141,6 +230,61 @@ class WholeBodyTracker:
         self.wrench[:] = tau[:nr]
         return self._to_act @ tau[nr:]
 
+    def _qp_torques(self, qt, vt, q, v, q_ref, v_ref, a_ref):
+        """The ``"qp"`` law: τ and the wrench are affine in the legs' accelerations a,
+        (w, τ) = b + M_s a with b = Cᵀ RNEA(q, v, 0) and M_s the legs' columns of Cᵀ M C; a is the
+        nearest to a_des (metric: the legs' block of M) with G w ≤ h and every leg actuator inside
+        its envelope at its measured speed. Rows that admit no a: the envelope is dropped (the
+        actuators clip anyway), then the contact too (a = a_des, clipped)."""
+        nr, C = self.nr, self.C
+        model, data = self.model, self.data
+        self._as[:] = 0.0
+        b = C.T @ pin.rnea(model, data, qt, vt, C @ self._as)
+        M = pin.crba(model, data, qt)
+        M = np.triu(M) + np.triu(M, 1).T
+        Ms = C.T @ M @ C[:, nr:]
+        a_des = a_ref + self.kp * (q_ref - q) + self.kd * (v_ref - v)
+        Mr, Ml = Ms[:nr], Ms[nr:]
+        P = self._to_act
+        lo, hi = envelope_bounds(self._stall, self._no_load, self._act_speed @ v)
+        PM = P @ Ml
+        Pb = P @ b[nr:]
+        A = np.vstack([self.G @ Mr, PM, -PM])
+        rhs = np.concatenate([self.h - self.G @ b[:nr], hi - Pb, Pb - lo])
+        L = np.linalg.cholesky(Ml)
+        if self.com is None:
+            H, y = L.T, L.T @ a_des
+        else:
+            w = np.sqrt(COM_WEIGHT / self.mass)
+            F_des = self.mass * self._com_acc_des()
+            H = np.vstack([L.T, w * Mr[:2]])
+            y = np.concatenate([L.T @ a_des, w * (F_des - b[:2])])
+        a = least_squares_feasible(H, y, A, rhs)
+        if a is None:
+            nc = len(self.h)
+            a = least_squares_feasible(H, y, A[:nc], rhs[:nc])
+            self.qp_failures += 1
+        if a is None:
+            a = a_des
+        tau = b + Ms @ a
+        self.alpha = float(np.linalg.norm(a - a_ref) / max(np.linalg.norm(a_des - a_ref), 1e-12))
+        self.wrench[:] = tau[:nr]
+        return P @ tau[nr:]
+
+    def _com_acc_des(self):
+        """c̈_des (x, y) of the CoM task (COM_K) at the time of the last :meth:`reference`."""
+        k, s_ = self._k, self._s
+        c, cd = self.com
+        if k < 0:   # the hold before the trajectory: the first pose at rest
+            c_ref, v_ref, f_ref = self.com_ref[0], np.zeros(3), np.array([0.0, 0.0, self.mass * 9.81])
+        else:
+            c_ref = (1 - s_) * self.com_ref[k] + s_ * self.com_ref[k + 1]
+            v_ref = (1 - s_) * self.vcom_ref[k] + s_ * self.vcom_ref[k + 1]
+            f_ref = (1 - s_) * self.force_ref[k] + s_ * self.force_ref[k + 1]
+        w0 = self.omega0
+        kk = COM_K * w0
+        return f_ref[:2] / self.mass - kk * w0 * (c[:2] - c_ref[:2]) - (w0 + kk) * (cd[:2] - v_ref[:2])
+
     def wrap(self, feedback, inside, t_rel):
         """A replay feedback callable(data, j, Qa, Va, Ta) that tracks by computed torque at the
         control ticks j where ``inside[j]`` and calls ``feedback`` (the balance feedback) elsewhere."""
@@ -150,11 +294,22 @@ class WholeBodyTracker:
         A_inv = self._A_inv
         q_out, v_out, t_out = self._q_out, self._v_out, self._t_out
         n_ref = len(inside)
+        ids = {}
 
         def fb(d, j, Qa, Va, Ta):
             qa, va, ta = feedback(d, j, Qa, Va, Ta)
             if j >= n_ref or not inside[j]:
                 return qa, va, ta
+            if self.law == "qp" and COM_WEIGHT > 0:
+                import mujoco
+
+                m = d.model
+                if not ids:
+                    sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, self._robot.kick.support)
+                    ids.update(site=sid, root=int(m.body_rootid[m.site_bodyid[sid]]))
+                mujoco.mj_subtreeVel(m, d)
+                r = ids["root"]
+                self.com = (d.subtree_com[r] - d.site_xpos[ids["site"]], np.array(d.subtree_linvel[r]))
             q_act = d.qpos[ctrl.qpos]
             v_act = d.qvel[ctrl.dof]
             q_ind = A_inv @ q_act

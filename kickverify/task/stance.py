@@ -149,11 +149,20 @@ def single_support_pose(robot) -> SingleSupportPose:
                              support_hip_pitch=idx["s_hp"], phi_balanced=float(balanced))
 
 
-def sole_rectangle(robot, sole: str):
+def sole_rectangle(robot, sole: str, support: bool = False):
     """The sole's floor contact as a rectangle: (half sizes (x, y), centre offset (x, y) from the
     ``sole`` frame), in m, from the robot's MuJoCo collision geoms of the sole's body whose lowest
     point is within 2 mm of the floor in the stance (boxes exactly; other shapes by their bounding
-    sphere)."""
+    sphere).
+
+    ``support=True``: the rectangle inside the polygon the floor can push on, for a centre of
+    pressure. A box pushes on its whole footprint, a sphere only at the point under its centre
+    (the G1's feet are four 5 mm spheres: their bounding squares would widen the sole by 5 mm on
+    every side, a fifth of its half-width). The points are the boxes' footprint corners and the
+    spheres' centres; the rectangle spans their x range, and across it the y range that both its
+    ends (the points within 1 mm of the smallest and of the largest x) cover: the chords of the
+    convex hull there, so the rectangle lies inside the hull. For boxes only it is their
+    bounding rectangle, as without ``support`` (unchanged for the OP2X)."""
     import mujoco
 
     m = robot.mj_model
@@ -165,6 +174,7 @@ def sole_rectangle(robot, sole: str):
         raise SpecError(f"{sole!r} is not a site of {robot.name}'s MuJoCo model")
     body = m.site_bodyid[site]
     lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
+    points, boxes_only = [], True
     for g in range(m.ngeom):
         if m.geom_bodyid[g] != body or not (m.geom_contype[g] or m.geom_conaffinity[g]):
             continue
@@ -177,6 +187,22 @@ def sole_rectangle(robot, sole: str):
             continue
         lo = np.minimum(lo, (c - ext)[:2])
         hi = np.maximum(hi, (c + ext)[:2])
+        if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
+            points += [c[:2] + np.array([sx * ext[0], sy * ext[1]]) for sx in (-1, 1) for sy in (-1, 1)]
+        elif m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE:
+            points.append(np.array(c[:2]))
+            boxes_only = False
+        else:
+            boxes_only = False
+            points += [c[:2] + np.array([sx * ext[0], sy * ext[1]]) for sx in (-1, 1) for sy in (-1, 1)]
     if not np.all(np.isfinite(lo)):
         raise SpecError(f"no collision geometry of {sole!r}'s body touches the floor in the stance")
+    if support and not boxes_only:
+        P = np.array(points)
+        x_lo, x_hi = P[:, 0].min(), P[:, 0].max()
+        ends = [P[np.abs(P[:, 0] - x) <= 1e-3, 1] for x in (x_lo, x_hi)]
+        y_lo, y_hi = max(e.min() for e in ends), min(e.max() for e in ends)
+        if y_hi <= y_lo:
+            raise SpecError(f"the floor contact of {sole!r} has no width at both its ends: no sole rectangle")
+        lo, hi = np.array([x_lo, y_lo]), np.array([x_hi, y_hi])
     return (hi - lo) / 2, (hi + lo) / 2 - d.site_xpos[site][:2]
