@@ -213,3 +213,46 @@ def test_distance_optimum_plans_with_the_given_turf(op2x):
         assert sol.distance == pytest.approx(float(launch_distance(vh, v[2], ball)) * v[0] / vh, rel=1e-6)
         sols[decel] = sol
     assert sols[1.2].distance < sols[0.6].distance - 0.1
+
+
+def test_warm_start_plays_a_slow_guess_faster(op2x):
+    """A guess slower than the OCP's time bounds (impact after 1.7 s where T1 <= 1 s: the
+    improved design aimed, its turn before the wind-up) is played faster onto the knots, its path
+    kept: knot k samples the guess at the time its phase reaches in the guess (hand values of the
+    warp), v and a scaled by the rate and its square. A guess within the bounds is sampled as it is."""
+    from dataclasses import replace
+
+    from kickverify.analytic import generate
+
+    kick = generate(op2x, KickSpec()).trajectory
+    ocp = KickOCP(op2x, KickSpec(), "foot-speed", knots=100)
+    n1, nc, n2, tc = ocp.N1, ocp.Nc, ocp.N2, ocp.t_contact
+    # hand values of the warp: (T1, T2) = (1.0, 0.5) on a guess of (1.7, 0.8)
+    times, source, rate = ocp._time_warp(1.0, 0.5, 1.7, 0.8)
+    assert times[n1] == pytest.approx(1.0) and source[n1] == pytest.approx(1.7)
+    assert source[n1 // 2] == pytest.approx(0.85) and rate[n1 // 2] == pytest.approx(1.7)
+    assert source[n1 + nc] == pytest.approx(1.7 + tc) and rate[n1 + 1] == pytest.approx(1.0)
+    k = n1 + nc + n2 // 2
+    assert source[k] == pytest.approx(1.7 + tc + (times[k] - 1.0 - tc) * 0.8 / 0.5) and rate[k] == pytest.approx(1.6)
+    assert source[-1] == pytest.approx(1.7 + tc + 0.8)
+    # the paper kick itself is within the bounds: the knots sample it unchanged
+    x = ocp.warm_start(kick)
+    T1, T2 = x[0], x[1]
+    assert T1 == pytest.approx(kick.impact_time)
+    nf = len(ocp.free)
+    q = x[3:3 + nf * (ocp.N + 1)].reshape(ocp.N + 1, nf)
+    at = ocp._knot_times(T1, T2)
+    assert np.allclose(q, np.stack([np.interp(at, kick.t, kick.q[:, j]) for j in ocp.free], axis=1))
+    # the same kick 4 times slower: T1 clipped to 1 s, the path kept (the impact knot at the
+    # guess's impact pose), speeds scaled back up
+    slow = replace(kick, t=kick.t * 4, v=kick.v / 4, a=kick.a / 16, impact_time=kick.impact_time * 4)
+    assert slow.impact_time > ocp.t_bounds[1]
+    xs = ocp.warm_start(slow)
+    assert xs[0] == pytest.approx(ocp.t_bounds[1])
+    qs = xs[3:3 + nf * (ocp.N + 1)].reshape(ocp.N + 1, nf)
+    vs = xs[3 + nf * (ocp.N + 1):3 + 2 * nf * (ocp.N + 1)].reshape(ocp.N + 1, nf)
+    i = np.searchsorted(kick.t, kick.impact_time)
+    q_imp = np.array([np.interp(kick.impact_time, kick.t, kick.q[:, j]) for j in ocp.free])
+    v_imp = np.array([np.interp(kick.impact_time, kick.t, kick.v[:, j]) for j in ocp.free])
+    assert np.allclose(qs[n1], q_imp, atol=1e-9) and i > 0
+    assert np.allclose(vs[n1], v_imp / 4 * (slow.impact_time / xs[0]), atol=1e-9)

@@ -587,16 +587,19 @@ class KickOCP:
             a = np.zeros((N + 1, n))
             tau = np.zeros((N + 1, n))
         else:
-            T1 = float(trajectory.impact_time)
-            T2 = float(trajectory.t[-1] - trajectory.impact_time - self.t_contact)
-            times = self._knot_times(T1, max(T2, self.t_bounds[0]))
-            interp = lambda Y: np.stack([np.interp(times, trajectory.t, Y[:, j]) for j in range(n)], axis=1)  # noqa: E731
+            # the guess's own durations to the impact and back, and the OCP's (within its bounds):
+            # a guess slower than the bounds allow (the improved design aimed: a turn, then the
+            # wind-up; impact after 1.7 s) is played faster, its path kept, v and a scaled by the rate
+            t1 = float(trajectory.impact_time)
+            t2 = max(float(trajectory.t[-1]) - t1 - self.t_contact, self.t_bounds[0])
+            T1, T2 = (float(np.clip(x, *self.t_bounds)) for x in (t1, t2))
+            times, source, rate = self._time_warp(T1, T2, t1, t2)
+            interp = lambda Y: np.stack([np.interp(source, trajectory.t, Y[:, j]) for j in range(n)], axis=1)  # noqa: E731
             q, v, a, tau = (interp(Y) for Y in (trajectory.q, trajectory.v, trajectory.a, trajectory.tau))
+            v, a = v * rate[:, None], a * rate[:, None] ** 2
             aimed = float(trajectory.parameters.get("kick_direction_deg") or 0.0)
             if self.scenario.directed and abs(aimed) < 1e-9:  # a straight kick as the guess of a directed one
                 q, v, a = self._turned(times, q, v, a, T1)
-        T1 = float(np.clip(T1, *self.t_bounds))
-        T2 = float(np.clip(T2, *self.t_bounds))
         stall = self.shapes["stall"]
         tau_act = np.linalg.lstsq(self.leg.actuation.T, tau.T, rcond=None)[0].T
         u = np.clip(tau_act / stall, -0.95, 0.95)
@@ -610,6 +613,18 @@ class KickOCP:
         s0 = sc.edge_offset(sc.contact_stance, sc.lateral_axis_stance)
         return np.concatenate([[T1, T2, s0], q[:, f].T.ravel("F"), v[:, f].T.ravel("F"), a[:, f].T.ravel("F"),
                                u.T.ravel("F")])
+
+    def _time_warp(self, T1, T2, t1, t2):
+        """The knot times for durations (T1, T2), the times of a guess with durations (t1, t2)
+        they sample, and the rate dτ/dt: each phase of the guess stretched onto the knots' phase
+        (to the impact, the fixed contact time, the return)."""
+        times = self._knot_times(T1, T2)
+        tc = self.t_contact
+        pre, post = times <= T1, times > T1 + tc
+        source = np.where(pre, times * t1 / T1, np.where(post, t1 + tc + (times - T1 - tc) * t2 / T2,
+                                                         times - T1 + t1))
+        rate = np.where(pre, t1 / T1, np.where(post, t2 / T2, 1.0))
+        return times, source, rate
 
     def _turned(self, times, q, v, a, t_impact):
         """A straight kick's knots with the hip yaw turned towards the kick direction (a guess,
