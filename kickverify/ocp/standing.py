@@ -48,7 +48,7 @@ COP_MARGIN = 0.03          #: m kept inside the sole rectangle (head-room for th
 COP_MARGIN_FRACTION = 0.5
 """... but at most this fraction of the rectangle's half-size on each axis (the G1's sole, 25 mm
 half-wide between its contact spheres, would have no room left; the OP2X's 150 × 84 mm keeps 30 mm)."""
-FZ_MIN_FRACTION = 0.2      #: the normal force stays above this fraction of the weight
+FZ_MIN_FRACTION = 0.5      #: the normal force stays above this fraction of the weight
 GRAVITY = 9.81
 TORSION_FRACTION = 0.3
 """The torsional friction radius as a fraction of the sole's smaller half-size. Conservative on
@@ -64,6 +64,18 @@ whole body for 0.9 s, pumping the CoM back and forth, which joint PD could not f
 tracker follows it within 0.4 % at the toe.)"""
 MAX_KNOTS = 200            #: refinement stops here (400 intervals: IPOPT's 120 s cap on this machine)
 SUPPORT_SMOOTHING = 1e-6   #: (m/s) per (rad/s²)² of the support leg's knot-to-knot acceleration change
+TRUNK_TILT_MAX_DEG = 20.0
+"""deg; at every knot the trunk (the floating base's body: the IMU, the head and the arms on it)
+stays within this angle of upright. The OP2X's parallelogram legs keep its trunk parallel to the
+support sole (0 deg in every pose: inactive there); the G1's serial legs let the foot-speed optimum
+fold the pelvis 69 deg over the support leg, a whip of the whole upper body no tracker follows on
+a 5 cm wide foot (measured: a fall 0.55 s into the replay)."""
+REST_ACCELERATION = True
+"""The first and the last knot at rest in the force sense too: every acceleration zero, so the
+plan's floor wrench and torques there are the pose's statics (the replay holds that pose before
+the kick). Without it the G1's optimum starts with F_z = 1.6–2.9 m g and its support ankle pitch
+at its 35 N m stall torque at t = 0, a step the tracker has to take from the static pose in one
+control tick."""
 
 
 def standing_model(robot) -> tuple[LegModel, dict]:
@@ -122,7 +134,8 @@ def standing_model(robot) -> tuple[LegModel, dict]:
     mu = _scene_friction(robot) * FRICTION_MARGIN
     info = dict(n_root=n_root, cols=cols, kick_cols=kick_cols, support_cols=sup_cols, pose=pose,
                 sole_half=half, sole_centre=centre, cop_margin=cop_margin(half), mu=mu, torsion_radius=TORSION_FRACTION * float(min(half)),
-                weight=robot.total_mass() * GRAVITY, sole_world=sole_world)
+                weight=robot.total_mass() * GRAVITY, sole_world=sole_world,
+                trunk=[f.name for f in pm.frames if f.parentJoint == 1 and f.type == pin.FrameType.BODY][0])
     return leg, info
 
 
@@ -186,6 +199,7 @@ class StandingKickOCP(KickOCP):
         ca = self.ca
         info = self._info
         nr = info["n_root"]
+        self._add = add   # KickOCP.build's row adder, for the rows of _extra_cost (called in the same build)
         A = ca.DM(self.scenario.actuators.actuation)
         add((tau[nr:] - (A.T @ tau_act)[nr:]) / tau_scale[nr:], 0.0, 0.0)
         w = tau[:nr] / info["weight"]  # the wrench in units of the weight (N, N m per m g)
@@ -206,9 +220,12 @@ class StandingKickOCP(KickOCP):
         behind its centre along the kick: a standing kick can wind up with the whole body, and
         without this the wind-up swings the foot through the ball (or over it) and back (the
         fixed-trunk optimum never comes near it)."""
+        ca = self.ca
+        if TRUNK_TILT_MAX_DEG is not None:
+            _, R_t = self.dyn.frame_placement(self._info["trunk"])(qt)
+            add(R_t[2, 2], math.cos(math.radians(TRUNK_TILT_MAX_DEG)), ca.inf)
         if k >= self.N1:
             return
-        ca = self.ca
         p, R = self.dyn.frame_placement(self.leg.contact)(qt)
         c = ca.DM(self.ball_centre)
         # a clearance until the last intervals before the impact (a graze would push the ball early)
@@ -227,6 +244,9 @@ class StandingKickOCP(KickOCP):
         motion between knots: a forward simulation misses the next knot by 1 rad/s) and that
         pumps the toe; the support leg of a real kick moves slowly."""
         ca = self.ca
+        if REST_ACCELERATION:
+            free = list(self.free)
+            self._add(ca.vertcat(Acc[free, 0], Acc[free, Acc.shape[1] - 1]), 0.0, 0.0)
         sup = [i for i in range(self._info["n_root"], self.leg.nq)
                if i in self.free and self.leg.joint_names[i] in self._support_names]
         if not sup:
