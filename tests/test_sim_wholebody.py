@@ -136,3 +136,65 @@ def test_replay_measures_the_support_cop_under_the_centre_of_mass(op2x, still):
         want.append(com[:2] - sole[:2])
     assert len(got) > 20
     assert np.allclose(np.mean(got, axis=0), np.mean(want, axis=0), atol=0.002)
+
+
+def test_least_distance_programming_by_hand():
+    """ldp: min |x| with G x ≥ h (Lawson & Hanson's NNLS form) on cases solved by hand."""
+    from kickverify.sim.wholebody import ldp
+
+    assert ldp([[1.0]], [1.0]) == pytest.approx([1.0])                    # x ≥ 1: x = 1
+    assert ldp([[1.0], [-1.0]], [1.0, 0.0]) is None                       # x ≥ 1 and x ≤ 0: none
+    assert ldp([[1.0], [-1.0]], [-1.0, -2.0]) == pytest.approx([0.0])     # -1 ≤ x ≤ 2: x = 0 inside
+    # x + y ≥ 2: the point of the line nearest the origin, (1, 1)
+    assert ldp([[1.0, 1.0]], [2.0]) == pytest.approx([1.0, 1.0])
+    # x ≥ 1, y ≥ 3, x + y ≥ 2 (inactive): (1, 3)
+    assert ldp([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]], [1.0, 3.0, 2.0]) == pytest.approx([1.0, 3.0])
+
+
+def test_nearest_feasible_and_least_squares_by_hand():
+    """nearest_feasible: min (a − a_des)ᵀ L Lᵀ (a − a_des) with A a ≤ b; least_squares_feasible:
+    min |H a − y|² with A a ≤ b. Hand cases."""
+    from kickverify.sim.wholebody import least_squares_feasible, nearest_feasible
+
+    # identity metric, a_des = (2, 2), a_x + a_y ≤ 2: the projection (1, 1)
+    assert nearest_feasible(np.eye(2), np.array([2.0, 2.0]), np.array([[1.0, 1.0]]), np.array([2.0])) == \
+        pytest.approx([1.0, 1.0])
+    # metric diag(4, 1) (L = diag(2, 1)): min 4 (x−2)² + (y−2)² on x + y = 2 -> x = 1.6, y = 0.4
+    L = np.diag([2.0, 1.0])
+    assert nearest_feasible(L, np.array([2.0, 2.0]), np.array([[1.0, 1.0]]), np.array([2.0])) == \
+        pytest.approx([1.6, 0.4])
+    # already inside: a_des itself
+    assert nearest_feasible(L, np.array([0.5, 0.5]), np.array([[1.0, 1.0]]), np.array([2.0])) == \
+        pytest.approx([0.5, 0.5])
+    # |H a − y|² with two targets for one variable, a = 0 and a = 4 (weights 1 and 3): unconstrained
+    # a = 3; with a ≤ 1: a = 1
+    H, y = np.array([[1.0], [np.sqrt(3.0)]]), np.array([0.0, 4.0 * np.sqrt(3.0)])
+    assert least_squares_feasible(H, y, np.zeros((0, 1)), np.zeros(0)) == pytest.approx([3.0])
+    assert least_squares_feasible(H, y, np.array([[1.0]]), np.array([1.0])) == pytest.approx([1.0])
+    assert least_squares_feasible(H, y, np.array([[1.0], [-1.0]]), np.array([1.0, -2.0])) is None
+
+
+def test_qp_law_keeps_the_still_pose_statics_and_the_contact_rows(op2x, still):
+    """The 'qp' law: with no error it gives the pose's statics (the 'scale' law's, already checked
+    against the floating model above); with a large error the wrench it asks for stays inside the
+    contact rows while the 'scale' law's direction is kept as far as they allow."""
+    from kickverify.sim.wholebody import contact_rows
+
+    tr, pose, names = still
+    ctrl = ActuatorController(op2x)
+    scale = WholeBodyTracker(op2x, tr, ctrl, law="scale")
+    qp = WholeBodyTracker(op2x, tr, ctrl, law="qp")
+    z = np.zeros(len(names))
+    assert np.allclose(qp.torques(tr.q[0], z, 0.05), scale.torques(tr.q[0], z, 0.05), atol=1e-6)
+    assert np.allclose(qp.wrench, scale.wrench, atol=1e-6)
+    # the support ankle roll 0.1 rad off: the feedback (ω² e = 10 rad/s² about the ankle) would
+    # put the centre of pressure far outside the sole
+    j = names.index(op2x.joint_names[pose.support_ankle_roll])
+    q = tr.q[0].copy()
+    q[j] += 0.1
+    qp.torques(q, z, 0.05)
+    G, h = contact_rows(qp.info)
+    assert np.all(G @ qp.wrench <= h + 1e-6)
+    assert np.max(G @ qp.wrench - h) > -1e-6   # on a limit: the feedback was cut to fit
+    with pytest.raises(ValueError):
+        WholeBodyTracker(op2x, tr, ctrl, law="nope")

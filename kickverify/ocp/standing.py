@@ -45,7 +45,7 @@ from kickverify.task.stance import leg_columns, single_support_pose, sole_rectan
 
 FRICTION_MARGIN = 0.8
 COP_MARGIN = 0.03          #: m kept inside the sole rectangle (head-room for the replay's tracking errors) ...
-COP_MARGIN_FRACTION = 0.5
+COP_MARGIN_FRACTION = 0.7
 """... but at most this fraction of the rectangle's half-size on each axis (the G1's sole, 25 mm
 half-wide between its contact spheres, would have no room left; the OP2X's 150 × 84 mm keeps 30 mm)."""
 FZ_MIN_FRACTION = 0.5      #: the normal force stays above this fraction of the weight

@@ -104,7 +104,7 @@ def nearest_feasible(L, a_des, A, b):
 
 
 def contact_rows(info, cop_margin: float = CONTACT_COP_MARGIN_M, fz_min_fraction: float = CONTACT_FZ_MIN_FRACTION,
-                 cop_fraction: float = CONTACT_COP_MARGIN_FRACTION):
+                 cop_fraction: float | None = None):
     """(G, h) with G w ≤ h the floor wrench w = (F_x, F_y, F_z, M_x, M_y, M_z) at the sole that the
     support foot can take flat: F_z ≥ ``fz_min_fraction`` of the weight, the friction pyramid of the
     standing model's μ, the centre of pressure ``cop_margin`` inside the sole rectangle, the yaw
@@ -112,6 +112,7 @@ def contact_rows(info, cop_margin: float = CONTACT_COP_MARGIN_M, fz_min_fraction
     ``cop_margin``, at most ``cop_fraction`` of each half-size)."""
     mu = info["mu"] / np.sqrt(2.0)
     (hx, hy), (cx, cy) = info["sole_half"], info["sole_centre"]
+    cop_fraction = CONTACT_COP_MARGIN_FRACTION if cop_fraction is None else cop_fraction
     mx, my = np.minimum(cop_margin, cop_fraction * np.asarray(info["sole_half"], float))
     x_lo, x_hi = cx - hx + mx, cx + hx - mx
     y_lo, y_hi = cy - hy + my, cy + hy - my
