@@ -10,7 +10,11 @@ runs, the process's peak memory, the plan's figures and the replay's (foot speed
 support-foot slip, fall, distance, real-time factor).
 
     .venv/bin/python bench/bench_standing.py [--robot op2x|examples/g1.toml] [--spec FILE]
-        [--knots 100] [--runs 3] [--envelope-margin 1.0] [--json]
+        [--knots 100] [--runs 3] [--envelope-margin 1.0] [--tracking-law scale|qp] [--max-cpu S] [--json]
+
+``--tracking-law``: the whole-body tracker's law (``sim.wholebody.TRACK_LAW``; ``qp`` is the
+least-distance QP with the capture-point CoM task, the G1 needs it). ``--max-cpu``: IPOPT's CPU
+limit per problem (the G1's 200-interval problem needs more than the default 120 s on a busy machine).
 """
 
 from __future__ import annotations
@@ -34,6 +38,8 @@ def main() -> None:
     p.add_argument("--knots", type=int, default=100)
     p.add_argument("--runs", type=int, default=3)
     p.add_argument("--envelope-margin", type=float, default=1.0)
+    p.add_argument("--tracking-law", default=None, choices=("scale", "qp"))
+    p.add_argument("--max-cpu", type=float, default=None)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     args = p.parse_args()
 
@@ -42,6 +48,10 @@ def main() -> None:
     from kickverify.robot import load_robot
     from kickverify.sim.replay import replay
     from kickverify.spec import load_spec
+    from kickverify.sim import wholebody
+
+    if args.tracking_law:
+        wholebody.TRACK_LAW = args.tracking_law
 
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     robot = load_robot(args.robot)
@@ -52,7 +62,7 @@ def main() -> None:
         # the forward-simulation defect is above 1 %, check (build and solve: the last problem's)
         t0 = time.perf_counter()
         sol = ocp_solve(robot, spec, "foot-speed", knots=args.knots, mode="standing", starts=("analytic",),
-                        envelope_margin=args.envelope_margin)
+                        envelope_margin=args.envelope_margin, max_cpu_s=args.max_cpu)
         total.append(time.perf_counter() - t0)
         build.append(sol.stats.build_time_s)
         solve.append(sol.stats.solve_time_s)
@@ -61,7 +71,7 @@ def main() -> None:
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     contact = contact_figures(robot, sol.trajectory)
     res = replay(robot, sol.trajectory, "standing", spec=spec)
-    out = dict(robot=robot.name, knots=args.knots, final_knots=knots, runs=args.runs, envelope_margin=args.envelope_margin,
+    out = dict(robot=robot.name, knots=args.knots, tracking_law=wholebody.TRACK_LAW, final_knots=knots, runs=args.runs, envelope_margin=args.envelope_margin,
                build_s=_med(build), solve_s=_med(solve), total_s=_med(total), iterations=iters,
                status=sol.stats.status, relative_interval_defect=sol.stats.relative_integration_defect,
                peak_rss_mib=rss1, rss_before_models_mib=rss0,
