@@ -133,6 +133,10 @@ def test_directed_ocp_aims_keeps_the_feet_apart_and_replays(robot):
     assert side <= -FEET_MARGIN + 1e-7
     assert low >= ocp.floor - 1e-7
     assert sol.stats.ball_gap_before_impact_m > 0.0
+    # the same rule at 1 kHz, numerically (evaluate.audit.feet_rule: what the designs are held to)
+    from kickverify.evaluate.audit import FEET_RULE_TOL, feet_rule
+
+    assert feet_rule(robot, spec, sol.trajectory, step=1)[0] <= FEET_RULE_TOL
     assert sol.impact_foot_speed == pytest.approx(2.462, rel=0.01)  # golden: README "Kick directions"
     res = replay(robot, sol.trajectory, "fixed-trunk")
     assert res.valid_kick

@@ -142,6 +142,47 @@ def test_box_gap_by_hand():
     assert box_gap(box(np.zeros(3), I), box(np.array([2.0, 0, 0]), Rz)) == pytest.approx(1.5 - 0.5 * math.sqrt(2))
 
 
+def test_feet_side_by_hand(robot):
+    """Scenario.feet_side (the 3-D OCP's feet rule) on a unit cube centred 1 m right of a plane
+    n = -e_y, c = 0.1: the nearest face at -y = 0.5, so 0.5 - 0.1 = 0.4 m on the kicking side."""
+    from dataclasses import replace
+
+    sc = replace(Scenario.of(robot, KickSpec(kick_direction_deg=20.0)), feet_plane=np.array([0.0, -1.0, 0.0, 0.1]))
+    cube = np.array([[x, -1.0 + y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
+    assert sc.feet_side(cube) == pytest.approx(0.4)
+    assert sc.feet_side(cube + [0.0, 1.2, 0.0]) == pytest.approx(-0.8)
+
+
+def test_improved_design_leaves_the_optimums_feet_rule(robot, left20):
+    """The improved design aimed +20 deg swings its foot 42 cm past the plane between the feet in
+    its wind-up (behind the support foot), which the 3-D OCP forbids: evaluate.audit.feet_rule says
+    so, checked against the same rule evaluated on MuJoCo's kinematics (the sole site's pose, the
+    foot box in the sole frame); the gate of a directed check fails on it and the report says it.
+    The straight stance keeps the rule, and a straight spec has none."""
+    from kickverify.evaluate.audit import FEET_RULE_TOL, feet_rule
+    from kickverify.reports.check import _feet_check
+    from kickverify.study.compare import Chain, feet_rule_notes
+    from kickverify.task.scenario import FEET_MARGIN, foot_box
+
+    spec, kick = left20
+    tr = kick.trajectory
+    past, when = feet_rule(robot, spec, tr)
+    assert past == pytest.approx(0.4197, abs=5e-4) and when == pytest.approx(1.136, abs=0.01)
+    sc, box = Scenario.of(robot, spec), foot_box(robot, robot.kick.sole)
+    k = int(np.argmin(np.abs(tr.t - when)))
+    m, d = _mj_state(robot, robot, tr.q[k])
+    p, R = _site(m, d, robot.kick.sole)  # MuJoCo's world is the leg model's frame (test above)
+    assert FEET_MARGIN - sc.feet_side((R @ box.T).T + p) == pytest.approx(past, abs=1e-6)
+    still = type(tr)(**{**tr.__dict__, "q": np.tile(tr.q[0], (len(tr.t), 1))})
+    assert feet_rule(robot, spec, still)[0] <= FEET_RULE_TOL
+    assert feet_rule(robot, KickSpec(), tr) == (0.0, pytest.approx(float("nan"), nan_ok=True))
+    gate = _feet_check(robot, spec, tr, "improved")
+    assert len(gate) == 1 and not gate[0].passed and "42.0 cm" in gate[0].detail
+    assert _feet_check(robot, KickSpec(), tr, "improved") == []
+    notes = feet_rule_notes(Chain(robot=robot, spec=spec, trajectories={"improved": tr}))
+    assert len(notes) == 1 and "not a bound" in notes[0]
+
+
 def test_mirror_image(robot, left20):
     """-20 deg with the left foot is +20 deg with the right one, mirrored: the same swing, the
     turn's yaw and rolls negated, the same ball speed and distance."""

@@ -45,3 +45,6 @@ def test_directed_chain_without_the_optimum(tmp_path, monkeypatch):
         assert row["values"][kick] == pytest.approx(data["replays"][f"{kick}/fixed-trunk"]["kick_distance_m"], rel=0.01)
     md = (out / "report.md").read_text()
     assert "kick aimed at -20 deg" in md and "left_toe" in md
+    # both designs leave the 3-D optimum's feet rule at -20 deg (README "The feet rule is not shared")
+    feet = [f for f in data["findings"] if f.startswith("**Feet rule")]
+    assert len(feet) == 2 and all("not a bound" in f for f in feet) and "42.0 cm" in feet[1], feet

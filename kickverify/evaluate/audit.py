@@ -22,7 +22,7 @@ from kickverify.errors import TrajectoryFileError
 from kickverify.task.actuator import ENVELOPE_TOL, ActuatorModel, actuators_of, envelope_excess
 
 TOL = 1e-9  #: rad, joint range tolerance; the envelope's is task.actuator.ENVELOPE_TOL (of stall)
-__all__ = ["ENVELOPE_TOL", "Audit", "Check", "audit"]
+__all__ = ["ENVELOPE_TOL", "Audit", "Check", "audit", "feet_rule"]
 
 
 @dataclass
@@ -105,3 +105,33 @@ def audit(robot, trajectory) -> Audit:
     max_usage = max(a.peak_usage for a in acts) if acts else 0.0
     return Audit(source=trajectory.source, feasible=all(c.passed for c in checks), checks=checks, actuators=acts,
                  max_usage=float(max_usage))
+
+
+FEET_RULE_TOL = 1e-4  #: m: the OCP keeps its feet rule at knots and midpoints only; a 1 kHz sample may graze it
+
+
+def feet_rule(robot, spec, trajectory, step: int = 2) -> tuple[float, float]:
+    """How far a directed kick's foot leaves the 3-D OCP's feet rule: (m past it at the worst sample,
+    the time of that sample), (0, nan) for a kick that keeps it or a straight spec. The rule is the
+    kicking foot's box on its own side of the plane between the feet by ``FEET_MARGIN``
+    (:meth:`~kickverify.task.scenario.Scenario.feet_side`); a kick that leaves it lies outside
+    the feasible set the 3-D optimum is the best of, so that optimum does not bound it.
+    Every ``step``-th sample, numeric Pinocchio on the kicking leg's model."""
+    import pinocchio as pin
+
+    from kickverify.task.scenario import FEET_MARGIN, Scenario, foot_box
+
+    sc = Scenario.of(robot, spec)
+    if not sc.directed:
+        return 0.0, float("nan")
+    leg = robot.leg_model()
+    data = leg.pin_model.createData()
+    box = foot_box(robot, robot.kick.sole)
+    worst, when = 0.0, float("nan")
+    for k in range(0, len(trajectory.t), max(int(step), 1)):
+        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(trajectory.q[k]))
+        M = data.oMf[leg.sole_id]
+        past = FEET_MARGIN - sc.feet_side((np.asarray(M.rotation) @ box.T).T + np.asarray(M.translation))
+        if past > worst:
+            worst, when = float(past), float(trajectory.t[k])
+    return worst, when

@@ -65,7 +65,7 @@ import numpy as np
 from kickverify.errors import InfeasibleKickError, SpecError
 from kickverify.task.actuator import ENVELOPE_TOL, ActuatorModel, envelope_excess
 from kickverify.task.ball import launch_distance
-from kickverify.task.scenario import Scenario
+from kickverify.task.scenario import FEET_MARGIN, Scenario  # noqa: F401  FEET_MARGIN: the feet rule (Scenario.feet_side)
 
 OBJECTIVES = ("foot-speed", "ball-speed", "distance", "min-time")
 ENVELOPE_MARGIN = 1.0       #: the whole envelope (task.actuator): the optimum is an upper bound
@@ -82,7 +82,6 @@ DISTANCE_SCALE = 2.0        #: m; the distance objective in units of a typical k
 A_BIG = 1e3                 #: rad/s², bound on the joint accelerations (numerical, never active)
 FOOT_LIFT_3D = 0.005        #: m, a 3-D kick's foot box above the floor away from the rest poses (ramped as RAMP_TIME):
 #: a foot that turns or slides on the floor is held by friction in the replay (-14 % foot speed at +20 deg)
-FEET_MARGIN = 0.0005        #: m, the kicking foot's box from the plane between the feet in the stance (3-D kicks)
 BALL_FREE_KNOTS = 1         #: 3-D kicks keep the ball outside the foot at the knots up to this many before the impact
 SUPERELLIPSE = 8            #: exponent of the smooth box (foot box grown by the ball's radius) the ball stays outside
 THREE_D_TOL = 1e-6          #: IPOPT tol of 3-D kicks (1e-8: the same optimum to 1e-4, 30 % more iterations)

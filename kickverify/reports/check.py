@@ -12,6 +12,10 @@ from the study's chain (:func:`kickverify.study.compare.run_chain`, the one ``re
   along the kick and its closed-form distance, both from the impact model, must each be at least
   ``min_ratio`` of the ``ball-speed`` and ``distance`` optima's (the figures that design is built
   for). ``summary["ratio"]`` is the smaller of the two.
+
+A directed spec also checks that the design keeps the 3-D optimum's feet rule (the kicking foot's
+box on its side of the plane between the feet, :func:`kickverify.evaluate.audit.feet_rule`): a
+design that leaves it is not bounded by that optimum.
 """
 
 from __future__ import annotations
@@ -38,6 +42,20 @@ def _kicks(robot, spec, kicks, knots):
     return compare.run_chain(robot, spec, kicks=kicks, modes=(), solve_options=dict(knots=knots), required=kicks)
 
 
+def _feet_check(robot, spec, kick, design: str) -> list[GateCheck]:
+    """A directed spec: the design's foot within the 3-D optimum's feet rule (evaluate.audit.feet_rule);
+    outside it the optimum is not a bound on the design and the ratio compares different tasks."""
+    from kickverify.evaluate.audit import FEET_RULE_TOL, feet_rule
+
+    if not float(spec.kick_direction_deg):
+        return []
+    past, when = feet_rule(robot, spec, kick)
+    return [GateCheck("within the optimum's feet rule", past <= FEET_RULE_TOL,
+                      (f"{design} foot's box {100 * past:.1f} cm past the plane between the feet at t = {when:.3f} s "
+                       "(the 3-D OCP keeps it on its side): the optimum does not bound this design" if past > FEET_RULE_TOL
+                       else f"{design} foot's box on its side of the plane between the feet, as the 3-D OCP keeps it"))]
+
+
 def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100, design: str = "paper") -> tuple[list[GateCheck], dict]:
     """The gate: ``design``'s audit, and its figures over the optimum's (a directed spec: the design
     aimed and the 3-D optimum, both kicked by ``robot``'s leg; choose the leg before, as
@@ -50,7 +68,7 @@ def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100, design: str
         raise SpecError(f"design {design!r}: use one of {', '.join(DESIGNS)}")
     chain = _kicks(robot, spec, ("analytic", "foot-speed"), knots)
     kick, a, sol = chain.trajectories["analytic"], chain.audits["analytic"], chain.solutions["foot-speed"]
-    checks = [GateCheck(c.name, c.passed, c.detail) for c in a.checks]
+    checks = [GateCheck(c.name, c.passed, c.detail) for c in a.checks] + _feet_check(robot, spec, kick, "paper")
     ratio = kick.impact_foot_speed / sol.impact_foot_speed
     checks.append(GateCheck("ratio to optimum", ratio >= min_ratio,
                             f"analytic foot speed {kick.impact_foot_speed:.3f} m/s / optimal "
@@ -66,7 +84,7 @@ def _run_check_improved(robot, spec, min_ratio, knots):
     chain = _kicks(robot, spec, ("improved", "foot-speed", "ball-speed", "distance"), knots)
     kick, a, imp = chain.trajectories["improved"], chain.audits["improved"], chain.impacts["improved"]
     foot = chain.solutions["foot-speed"]
-    checks = [GateCheck(c.name, c.passed, c.detail) for c in a.checks]
+    checks = [GateCheck(c.name, c.passed, c.detail) for c in a.checks] + _feet_check(robot, spec, kick, "improved")
     ratios, figures = {}, {}
     for objective, label, unit in (("ball-speed", "ball exit speed along the kick", "m/s"), ("distance", "distance", "m")):
         sol = chain.solutions[objective]

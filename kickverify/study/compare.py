@@ -280,9 +280,29 @@ def summary_rows(chain: Chain) -> list[dict]:
     return rows
 
 
+def feet_rule_notes(chain: Chain) -> list[str]:
+    """A directed spec: whether each closed-form design keeps the 3-D optimum's feet rule
+    (evaluate.audit.feet_rule); one that leaves it is not bounded by that optimum."""
+    if not float(getattr(chain.spec, "kick_direction_deg", 0.0) or 0.0):
+        return []
+    from kickverify.evaluate.audit import FEET_RULE_TOL, feet_rule
+
+    out = []
+    for kick, name in ((ANALYTIC, "paper design"), (IMPROVED, "improved design")):
+        tr = chain.trajectories.get(kick)
+        if tr is None:
+            continue
+        past, when = feet_rule(chain.robot, chain.spec, tr)
+        if past > FEET_RULE_TOL:
+            out.append(f"**Feet rule ({name}).** Its foot's box goes {100 * past:.1f} cm past the plane between the feet "
+                       f"(t = {when:.3f} s), which the 3-D optimum keeps its foot behind: the optimum is not a bound on "
+                       "this design, and the ratio compares two tasks (README \"Kick directions\").")
+    return out
+
+
 def findings(chain: Chain) -> list[str]:
     """Where the analytic design loses to the optimum, named from the numbers."""
-    out = replay_notes(chain)
+    out = replay_notes(chain) + feet_rule_notes(chain)
     a = chain.analytic
     if a is None and "analytic" not in chain.kicks:
         return out

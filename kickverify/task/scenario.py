@@ -93,6 +93,11 @@ def feet_plane(kick_corners, support_corners) -> np.ndarray:
     return np.array([n[0], n[1], n[2], c])
 
 
+FEET_MARGIN = 0.0005
+"""m: the OCP keeps the kicking foot's box this far on its own side of the plane between the feet
+(3-D kicks: :meth:`Scenario.feet_side`)."""
+
+
 def box_gap(corners_a, corners_b) -> float:
     """A lower bound of the distance between two boxes given by their 8 corners each (in the
     order of :func:`foot_box`: x, then y, then z from low to high), by the separating-axis test:
@@ -167,6 +172,17 @@ class Scenario:
                    hip_pivot=np.array(data.oMi[leg.hip_joint_id].translation),
                    actuators=ActuatorModel.of(leg.actuators, leg.actuation), direction_deg=psi,
                    kick_foot=kick_box, support_foot=support_box, feet_plane=plane)
+
+    def feet_side(self, corners) -> float:
+        """How far (m) a box given by its corners (leg-model frame) lies on the kicking side of
+        the plane between the feet in the stance: min over the corners of n·x − c. The OCP's
+        feet rule for a 3-D kick is ``feet_side ≥ FEET_MARGIN`` at its knots and interval
+        midpoints (the half-space is convex and holds the hip, so it keeps the whole leg off the
+        support leg, which MuJoCo does not collide with); the closed-form designs keep the
+        looser separating-axis gap (:func:`box_gap`), which lets the foot pass in front of,
+        behind or over the support foot (:func:`kickverify.evaluate.audit.feet_rule`)."""
+        n, c = self.feet_plane[:3], self.feet_plane[3]
+        return float((np.asarray(corners, float) @ n).min() - c)
 
     @property
     def directed(self) -> bool:
