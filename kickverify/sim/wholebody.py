@@ -48,7 +48,7 @@ joints' (a − a_des)ᵀ M (a − a_des))."""
 QP_ENVELOPE = "none"
 """Which leg actuators the ``"qp"`` law keeps inside their envelope as rows of its problem:
 ``"none"`` (the actuators clip the torque as in every replay), ``"support"`` or ``"all"``."""
-FOOT_ATTITUDE = True
+FOOT_ATTITUDE = False
 """``"qp"`` law: the support sole's measured tilt enters the model and the ankle's references
 (:meth:`WholeBodyTracker._on_tilted_foot`)."""
 COM_K = 2.0
@@ -103,7 +103,7 @@ def nearest_feasible(L, a_des, A, b):
     return None if x is None else a_des + Linv_T @ x
 
 
-def contact_rows(info, cop_margin: float = CONTACT_COP_MARGIN_M, fz_min_fraction: float = CONTACT_FZ_MIN_FRACTION,
+def contact_rows(info, cop_margin: float | None = None, fz_min_fraction: float | None = None,
                  cop_fraction: float | None = None):
     """(G, h) with G w ≤ h the floor wrench w = (F_x, F_y, F_z, M_x, M_y, M_z) at the sole that the
     support foot can take flat: F_z ≥ ``fz_min_fraction`` of the weight, the friction pyramid of the
@@ -112,6 +112,8 @@ def contact_rows(info, cop_margin: float = CONTACT_COP_MARGIN_M, fz_min_fraction
     ``cop_margin``, at most ``cop_fraction`` of each half-size)."""
     mu = info["mu"] / np.sqrt(2.0)
     (hx, hy), (cx, cy) = info["sole_half"], info["sole_centre"]
+    cop_margin = CONTACT_COP_MARGIN_M if cop_margin is None else cop_margin
+    fz_min_fraction = CONTACT_FZ_MIN_FRACTION if fz_min_fraction is None else fz_min_fraction
     cop_fraction = CONTACT_COP_MARGIN_FRACTION if cop_fraction is None else cop_fraction
     mx, my = np.minimum(cop_margin, cop_fraction * np.asarray(info["sole_half"], float))
     x_lo, x_hi = cx - hx + mx, cx + hx - mx
