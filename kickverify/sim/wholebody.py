@@ -20,6 +20,22 @@ no joint PD on the legs; the envelope clips them as always. Arms and head, locke
 in the model, keep their own PD. K_p = ω², K_d = 2ζω: a critically damped second-order error
 response of bandwidth ω, the same for every joint (the inertia is in the law, not in the gains).
 
+How a_des is fitted to the contact (``TRACK_LAW``, or ``law=`` of the tracker):
+
+- ``"scale"`` (default; the OP2X's figures in README are measured with it): a = a_ref + α (a_des −
+  a_ref) with the largest α ∈ [0, 1] whose wrench the foot can take (:func:`contact_rows`). When
+  the feedforward's own wrench is outside (a state the plan never visits) α = 0: no feedback at all.
+- ``"qp"``: a minimises (a − a_des)ᵀ M_ll (a − a_des) + COM_WEIGHT · m |c̈(a) − c̈_des|² subject to
+  the contact rows (and, ``QP_ENVELOPE``, leg actuator envelopes), solved exactly by least-distance
+  programming on NNLS (:func:`ldp`, :func:`nearest_feasible`, :func:`least_squares_feasible`).
+  c̈(a) = F_xy(a)/m is the CoM acceleration the floor force gives; c̈_des is capture-point feedback
+  on the CoM *measured in MuJoCo* relative to the support sole (COM_K), which sees what the
+  joint angles cannot: the whole robot rotating with a foot that rolls on its soft contacts.
+  Measured on the G1 (tests/test_standing_g1.py): its single-support pose held 1.8 s by "qp"
+  (slip 0.2 mm, tilt 2.4°), while "scale" lets it fall (75°). On the OP2X's standing optimum
+  "qp" gives the toe speed of the plan within 0.02 % but 3.67 m and 4.9 mm of slip against
+  "scale"'s 3.77 m and 2.9 mm, so "scale" stays the default.
+
 Outside the window (the weight shift before, the hold after) the balance feedback of
 :mod:`kickverify.sim.balance` acts as for any standing replay.
 """
