@@ -194,11 +194,12 @@ def cop_paths(path, sole_half, sole_centre, cop_margin, kicks: dict):
     of its standing replay or None), the planned path (from the plan's floor wrench) and the
     measured one (the replay's ``support_cop``, over the trajectory's time), the impact marked."""
     (hx, hy), (cx, cy) = sole_half, sole_centre
+    mx, my = np.broadcast_to(np.asarray(cop_margin, float), (2,))  # the plan's margin along x and y (ocp.standing.cop_margin)
     fig, ax = plt.subplots(figsize=(5.2, 6.4))
     ax.add_patch(plt.Rectangle((cy - hy, cx - hx), 2 * hy, 2 * hx, fill=False, lw=1.5, color="k", label="sole"))
-    ax.add_patch(plt.Rectangle((cy - hy + cop_margin, cx - hx + cop_margin), 2 * (hy - cop_margin),
-                               2 * (hx - cop_margin), fill=False, lw=0.8, ls="--", color="0.4",
-                               label=f"planned limit ({cop_margin * 1000:.0f} mm inside)"))
+    inside = f"{mx * 1000:.0f} mm" if abs(mx - my) < 1e-9 else f"{mx * 1000:.0f} / {my * 1000:.1f} mm"
+    ax.add_patch(plt.Rectangle((cy - hy + my, cx - hx + mx), 2 * (hy - my), 2 * (hx - mx), fill=False, lw=0.8,
+                               ls="--", color="0.4", label=f"planned limit ({inside} inside)"))
     for name, (tr, rep) in kicks.items():
         style = KICK_STYLES.get(name, dict(color="#444444"))
         colour = style.get("color", "#444444")

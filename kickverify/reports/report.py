@@ -180,14 +180,14 @@ def make_figures(tmp: Path, chain: Chain, say) -> list[tuple[str, str]]:
         out.append(("3_foot_speed.png", "Foot (contact point) speed along the kick, impact marked"))
     whole = {k: t for k, t in chain.trajectories.items() if t.contact_wrench is not None}
     if whole:
-        from kickverify.ocp.standing import COP_MARGIN, standing_model
+        from kickverify.ocp.standing import standing_model
 
         _, info = standing_model(chain.robot)
         shown = {k: (t, chain.replays.get((k, "standing"))) for k, t in whole.items()}
         for k in ("analytic", "foot-speed"):
             if (k, "standing") in chain.replays:
                 shown[k] = (None, chain.replays[(k, "standing")])
-        fig.cop_paths(d / "7_support_cop.png", info["sole_half"], info["sole_centre"], COP_MARGIN, shown)
+        fig.cop_paths(d / "7_support_cop.png", info["sole_half"], info["sole_centre"], info["cop_margin"], shown)
         out.append(("7_support_cop.png", "Standing on one leg: the support foot's centre of pressure in its sole, "
                                           "planned by the whole-body optimum and measured in the standing replays"))
     if chain.replays:
