@@ -591,7 +591,7 @@ def build_parser() -> argparse.ArgumentParser:
                           "edge or the kick is aimed elsewhere), sagittal, or 3d (every leg joint, the ball sent along "
                           "the kick direction, the foot kept off the support foot)")
     sol.add_argument("--max-cpu", type=float, default=None, metavar="S",
-                     help="IPOPT's CPU-time limit per problem, s (default 120; a 3-D kick at +-45 deg needs ~400)")
+                     help="IPOPT's CPU-time limit per problem, s (default 120 per 100 intervals: 240 for a refinement to 200)")
     sol.add_argument("--leg", default="auto", choices=["auto", "robot", "other"],
                      help="kicking leg: the robot file's (robot), its mirror (other), or auto: the other leg for a "
                           "kick aimed to the outside of the robot file's kicking foot")

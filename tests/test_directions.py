@@ -221,3 +221,38 @@ def test_three_d_optimum_beats_the_sagittal_one_straight_ahead(robot):
     assert flat.impact_foot_speed == pytest.approx(1.792, rel=0.005)
     assert full.impact_foot_speed == pytest.approx(2.03, rel=0.01)
     assert full.impact_foot_speed > 1.1 * flat.impact_foot_speed
+
+
+def test_directed_analytic_start_is_the_improved_design(robot, monkeypatch):
+    """ocp.solve's "analytic" start for a directed spec is the improved design aimed at ψ (a kick
+    in that direction: +45 deg converges from it at 100 intervals, not from the straight paper
+    kick); straight ahead it stays the paper kick. The solve itself is stubbed: only the guess is
+    looked at."""
+    from kickverify import ocp
+    from kickverify.errors import InfeasibleKickError
+    from kickverify.ocp import problem
+
+    seen = []
+
+    def stub(robot, spec, objective, warm=None, **kw):
+        seen.append(warm)
+        raise InfeasibleKickError("stub")
+
+    monkeypatch.setattr(problem, "solve_refined", stub)
+    for psi in (45.0, 0.0):
+        with pytest.raises(InfeasibleKickError):
+            ocp.solve(robot, KickSpec(kick_direction_deg=psi), starts=("analytic",), plane="3d")
+    aimed, straight = seen
+    assert aimed.parameters["design"] == "improved" and aimed.parameters["kick_direction_deg"] == 45.0
+    assert straight.source == "analytic" and float(straight.parameters.get("kick_direction_deg") or 0.0) == 0.0
+
+
+def test_ipopt_cpu_limit_grows_with_the_problem():
+    """IPOPT's CPU-time cap is MAX_CPU_S per 100 intervals (a refinement to 200 gets twice)."""
+    from kickverify.ocp.problem import MAX_CPU_S, KickOCP
+    from kickverify.robot import load_robot
+
+    r = load_robot("op2x")
+    assert KickOCP(r, KickSpec(), knots=100)._solver_options()["ipopt.max_cpu_time"] == pytest.approx(MAX_CPU_S)
+    assert KickOCP(r, KickSpec(), knots=200)._solver_options()["ipopt.max_cpu_time"] == pytest.approx(2 * MAX_CPU_S)
+    assert KickOCP(r, KickSpec(), knots=50)._solver_options()["ipopt.max_cpu_time"] == pytest.approx(MAX_CPU_S)

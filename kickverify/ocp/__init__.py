@@ -48,8 +48,10 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
     joints the fixed-trunk kick may move, ``"auto"`` (the sagittal ones unless the ball lies
     beyond the striking edge or the spec aims the kick away from straight ahead), ``"sagittal"`` or
     ``"3d"`` (every leg joint, the ball sent along the kick direction, the feet kept apart); for
-    a directed kick the analytic start is the straight paper kick with its hip yaw turned (a guess).
-    ``max_cpu_s``: IPOPT's CPU-time limit per problem (None: 120 s; a 3-D kick at ±45° needs more).
+    a directed kick the analytic start is the improved design aimed (:mod:`kickverify.analytic.improved`),
+    or where that cannot be built the straight paper kick with its hip yaw turned (a guess).
+    ``max_cpu_s``: IPOPT's CPU-time limit per problem (None: 120 s per 100 intervals, so a refinement
+    to 200 gets 240 s).
 
     Returns the best :class:`~kickverify.ocp.problem.OcpSolution`; its ``starts`` lists every
     start as dict(start, status, figure, iterations, solve_time_s, agreed). Raises
@@ -106,7 +108,17 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
 
                     from kickverify.analytic import generate
 
-                    # a directed kick starts from the straight one (the problem turns its hip yaw)
+                    if float(getattr(spec, "kick_direction_deg", 0.0) or 0.0):
+                        # a directed kick starts from the improved design aimed (a kick in that
+                        # direction: +45 deg converges in 365 IPOPT iterations from it, against
+                        # 1605 and past the CPU cap from the straight kick), else from the
+                        # straight paper kick, whose hip yaw the problem turns
+                        from kickverify.analytic.improved import generate as generate_improved
+
+                        try:
+                            return generate_improved(robot, spec).trajectory
+                        except SpecError:
+                            pass
                     return generate(robot, replace(spec, kick_direction_deg=0.0)).trajectory
                 plan.append(("analytic", make))
             elif name == "rest":

@@ -77,6 +77,7 @@ CONTACT_KNOTS = 4           #: intervals over the foot-ball contact after the im
 RAMP_TIME = 0.1             #: s over which the clearance ramps up (quadratically) from the rest poses
 SUCCESS = {"Solve_Succeeded", "Solved_To_Acceptable_Level"}
 REFINE_TOL = 0.01           #: relative interval defect above which the knots are doubled
+MAX_CPU_S = 120.0           #: s, IPOPT's CPU-time limit per 100 intervals (a refined problem's grows with its size)
 MAX_KNOTS = 400             #: most collocation intervals (memory: ~1 GB at 400)
 DISTANCE_SCALE = 2.0        #: m; the distance objective in units of a typical kick's (IPOPT scaling)
 A_BIG = 1e3                 #: rad/s², bound on the joint accelerations (numerical, never active)
@@ -737,7 +738,7 @@ class KickOCP:
     def _solver_options(self, structure=None) -> dict:
         if self.solver == "ipopt":
             opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.max_iter": 3000, "ipopt.tol": 1e-8,
-                    "ipopt.acceptable_tol": 1e-6, "ipopt.max_cpu_time": 120.0,
+                    "ipopt.acceptable_tol": 1e-6, "ipopt.max_cpu_time": MAX_CPU_S * max(1.0, self.N / 100),
                     "ipopt.sb": "yes",
                     # adaptive barrier update: on the kick it needs 3-7x fewer iterations than the
                     # monotone default where the sole grazes the floor (563 -> 83 on one spec), same optimum
