@@ -270,3 +270,113 @@ def geom_points(model, data, body: int) -> np.ndarray:
             corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * aabb[3:] + aabb[:3]
             pts.append(corners @ R.T + c)
     return np.vstack(pts) if pts else np.zeros((0, 3))
+
+
+# ---------------------------------------------------------------------------------------------
+# [feet]: a sole's collision shape (MuJoCo only; Pinocchio has no contacts, the sole frame stays)
+#
+#     [feet.left_sole]          # a [kick] sole or support frame (a MuJoCo site)
+#     box = "spheres"           # one box over the foot's collision spheres (below), or
+#     box = { half_size = [hx, hy, hz], center = [cx, cy, cz] }   # m, in the sole frame
+#
+# Either way the box replaces every collision sphere of the frame's body and is aligned with
+# the frame. "spheres": the box spans the spheres' centres in x and y (the floor pushes on a
+# sphere only under its centre, so this rectangle is the polygon the spheres could push on)
+# and their full extent in z (the bottom where the spheres' lowest point was). A URDF foot that
+# touches the floor through a few tiny spheres (the Unitree G1: four 5 mm spheres) rocks on them
+# in MuJoCo; the box is a flat sole of the same footprint.
+
+@dataclass(frozen=True)
+class SoleBox:
+    frame: str
+    source: str                               #: "spheres" or "given"
+    half_size: tuple = ()                     #: m, in the frame ("given" only; "spheres": from the model)
+    center: tuple = ()
+
+
+def sole_boxes_from_table(table, path, frames) -> tuple:
+    """The ``[feet]`` table of a robot TOML as SoleBox entries (RobotFileError naming the problem);
+    ``frames``: the names it may use (the sites the kick needs)."""
+    if table is None:
+        return ()
+    if not isinstance(table, dict):
+        raise RobotFileError(f"{path}: [feet] must be a table of sole frames, e.g. [feet.left_sole] box = \"spheres\"")
+    out = []
+    for frame, entry in table.items():
+        if frame not in frames:
+            raise RobotFileError(f"{path}: [feet] names {frame!r}, which is not a frame of the kick; "
+                                 f"use one of {', '.join(frames)}")
+        if not isinstance(entry, dict) or set(entry) != {"box"}:
+            raise RobotFileError(f"{path}: [feet.{frame}] must hold exactly box = \"spheres\" or "
+                                 "box = {{ half_size = [hx, hy, hz], center = [cx, cy, cz] }}")
+        box = entry["box"]
+        if box == "spheres":
+            out.append(SoleBox(frame=frame, source="spheres"))
+            continue
+        if not isinstance(box, dict) or set(box) != {"half_size", "center"}:
+            raise RobotFileError(f"{path}: [feet.{frame}] box = {box!r}; use \"spheres\" or "
+                                 "{ half_size = [hx, hy, hz], center = [cx, cy, cz] } (m, in the frame)")
+        vals = {}
+        for key in ("half_size", "center"):
+            v = box[key]
+            if (not isinstance(v, list) or len(v) != 3
+                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+                raise RobotFileError(f"{path}: [feet.{frame}] box.{key} must be three numbers (m)")
+            vals[key] = tuple(float(x) for x in v)
+        if min(vals["half_size"]) <= 0:
+            raise RobotFileError(f"{path}: [feet.{frame}] box.half_size {list(vals['half_size'])} must be > 0 on every axis")
+        out.append(SoleBox(frame=frame, source="given", half_size=vals["half_size"], center=vals["center"]))
+    return tuple(out)
+
+
+def _quat_mat(q) -> np.ndarray:
+    import mujoco
+
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, np.asarray(q, float) / np.linalg.norm(q))
+    return R.reshape(3, 3)
+
+
+def box_over_spheres(centres, radii, site_pos, site_quat):
+    """(half size, centre) in the site's frame of the box over spheres given in its body's frame:
+    the centres' rectangle in the frame's x and y, the spheres' full extent along its z."""
+    R = _quat_mat(site_quat)
+    P = (np.asarray(centres, float) - np.asarray(site_pos, float)) @ R   # rows: R^T (c - s)
+    r = np.asarray(radii, float)
+    lo = np.array([P[:, 0].min(), P[:, 1].min(), (P[:, 2] - r).min()])
+    hi = np.array([P[:, 0].max(), P[:, 1].max(), (P[:, 2] + r).max()])
+    return (hi - lo) / 2, (hi + lo) / 2
+
+
+def apply_sole_boxes(spec, boxes, where: str) -> None:
+    """Replace, in the MjSpec ``spec`` (sites already added), each SoleBox's body's collision
+    spheres by one box geom aligned with its frame; the box takes the first sphere's contact
+    settings. RobotFileError naming the problem."""
+    import mujoco
+
+    for sb in boxes:
+        site = spec.site(sb.frame)
+        if site is None:
+            raise RobotFileError(f"{where}: [feet] frame {sb.frame} is not a MuJoCo site")
+        body = site.parent
+        spheres = [g for g in body.geoms if g.type == mujoco.mjtGeom.mjGEOM_SPHERE and (g.contype or g.conaffinity)]
+        if sb.source == "spheres":
+            if len(spheres) < 2:
+                raise RobotFileError(f"{where}: [feet.{sb.frame}] box = \"spheres\" but body {body.name} has "
+                                 f"{len(spheres)} collision sphere(s); give half_size and center")
+            h, c = box_over_spheres([g.pos for g in spheres], [g.size[0] for g in spheres], site.pos, site.quat)
+            if min(h[:2]) <= 0:
+                raise RobotFileError(f"{where}: [feet.{sb.frame}] the collision spheres of {body.name} lie on a line: "
+                                 "no box; give half_size and center")
+        else:
+            h, c = np.asarray(sb.half_size), np.asarray(sb.center)
+        like = spheres[0] if spheres else None
+        R = _quat_mat(site.quat)
+        box = body.add_geom(name=f"{sb.frame}_box", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(h),
+                            pos=list(np.asarray(site.pos) + R @ c), quat=list(site.quat))
+        if like is not None:
+            for attr in ("contype", "conaffinity", "condim", "friction", "solref", "solimp", "solmix",
+                         "priority", "margin", "gap", "group"):
+                setattr(box, attr, getattr(like, attr))
+        for g in spheres:
+            spec.delete(g)

@@ -237,7 +237,7 @@ def _balanced_inertias(pm, mm) -> list[str]:
 
 
 def _load_engines(desc: Path, kind: str, floating: bool, frames: dict, site_names, path: Path,
-                  balanced_links: list):
+                  balanced_links: list, sole_boxes: tuple = ()):
     import mujoco
     import pinocchio as pin
 
@@ -275,6 +275,7 @@ def _load_engines(desc: Path, kind: str, floating: bool, frames: dict, site_name
             fresh = _mujoco_base_spec(desc, kind, floating, root_joint)
             for name, body, pos, q in sites:
                 (fresh.worldbody if body is None else fresh.body(body)).add_site(name=name, pos=pos, quat=q)
+            selfcollision.apply_sole_boxes(fresh, sole_boxes, str(path))
             if balance:
                 fresh.compiler.balanceinertia = True
             return fresh
@@ -382,7 +383,8 @@ def _build(path: Path, spec: dict) -> RobotModel:
     site_names = list(frames_table) if isinstance(frames_table, dict) else []
     site_names += [str(kick_table[r]) for r in ("sole", "contact", "support") if r in kick_table]
     balanced = []
-    pm, mm, build_spec = _load_engines(desc, kind, floating, frames_table, site_names, path, balanced)
+    sole_boxes = selfcollision.sole_boxes_from_table(spec.get("feet"), path, list(dict.fromkeys(site_names)))
+    pm, mm, build_spec = _load_engines(desc, kind, floating, frames_table, site_names, path, balanced, sole_boxes)
 
     import mujoco
 
