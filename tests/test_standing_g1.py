@@ -1,4 +1,5 @@
-"""The G1 standing on one leg (issue 11): the sole the floor can push on (four 5 mm spheres), the
+"""The G1 standing on one leg (issue 11): the sole the floor can push on (one box over
+the URDF's four 5 mm spheres, examples/g1.toml [feet]), the
 plan's and the tracker's centre-of-pressure margins on it, and the balanced single-support pose
 held in MuJoCo by the whole-body tracker's 'qp' law."""
 
@@ -18,42 +19,46 @@ def g1():
     return load_robot(ROOT / "examples" / "g1.toml")
 
 
-def test_sole_rectangle_of_sphere_feet_is_between_the_sphere_centres(g1, op2x):
-    """The G1's foot touches the floor with four spheres (r = 5 mm) at x = −0.05 and 0.12 m,
+def test_sole_rectangle_of_the_box_feet_is_the_sphere_centres_rectangle(g1, op2x):
+    """The G1's URDF foot touches the floor with four spheres (r = 5 mm) at x = −0.05 and 0.12 m,
     y = ±0.025 (heel) and ±0.03 m (toe) in the ankle-roll link, whose sole frame is at x = 0.035 m.
-    A sphere pushes only under its centre, so the rectangle for a centre of pressure is
-    x ∈ [−0.05, 0.12], y ∈ [−0.025, 0.025] (the heel's narrower chord): half-sizes (0.085, 0.025),
-    centred on the sole frame. Without ``support`` the spheres' bounding squares: (0.09, 0.035).
-    The OP2X's box feet give the same rectangle either way."""
+    examples/g1.toml's [feet] replaces them in MuJoCo by one box over their centres (2026-12-19;
+    before, the support rectangle was the spheres' hull chord, half-sizes (0.085, 0.025), and
+    without ``support`` their bounding squares, (0.09, 0.035)): x ∈ [−0.05, 0.12], y ∈ [−0.03,
+    0.03], half-sizes (0.085, 0.03) centred on the sole frame, the same with or without
+    ``support`` (a box pushes on its whole footprint). The OP2X's box feet: the same either way."""
     from kickverify.task.stance import sole_rectangle
 
     half, centre = sole_rectangle(g1, "left_sole", support=True)
-    assert half == pytest.approx([0.085, 0.025], abs=1e-9)
+    assert half == pytest.approx([0.085, 0.03], abs=1e-9)
     assert centre == pytest.approx([0.0, 0.0], abs=1e-9)
-    half0, _ = sole_rectangle(g1, "left_sole")
-    assert half0 == pytest.approx([0.09, 0.035], abs=1e-9)
+    half0, centre0 = sole_rectangle(g1, "left_sole")
+    assert half0 == pytest.approx([0.085, 0.03], abs=1e-9)
+    assert centre0 == pytest.approx([0.0, 0.0], abs=1e-9)
     a, b = sole_rectangle(op2x, op2x.kick.support), sole_rectangle(op2x, op2x.kick.support, support=True)
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
 
 
 def test_cop_margins_fit_a_narrow_sole(g1):
-    """Plan: 30 mm inside, at most 0.7 of the half-size: G1 (0.085, 0.025) -> (0.03, 0.0175),
-    its CoP within ±7.5 mm laterally; the OP2X's (0.15, 0.08425) -> (0.03, 0.03), as before.
-    Tracker: 10 mm, at most a quarter: G1 -> (0.01, 0.00625), its CoP within ±18.75 mm."""
+    """Plan: 30 mm inside, at most 0.7 of the half-size: G1 box sole (0.085, 0.03) -> (0.03, 0.021),
+    its CoP within ±9 mm laterally (with the spheres' chord, 0.025: ±7.5 mm); the OP2X's
+    (0.15, 0.08425) -> (0.03, 0.03), as before. Tracker: 10 mm, at most a quarter: G1 ->
+    (0.01, 0.0075), its CoP within ±22.5 mm (spheres: ±18.75 mm)."""
     from kickverify.ocp.standing import cop_margin, standing_model
     from kickverify.sim.wholebody import contact_rows
 
     assert cop_margin([0.085, 0.025]) == pytest.approx([0.03, 0.0175])
+    assert cop_margin([0.085, 0.03]) == pytest.approx([0.03, 0.021])
     assert cop_margin([0.15, 0.08425]) == pytest.approx([0.03, 0.03])
     _, info = standing_model(g1)
-    assert info["cop_margin"] == pytest.approx([0.03, 0.0175])
+    assert info["cop_margin"] == pytest.approx([0.03, 0.021])
     G, h = contact_rows(info)
     fz = info["weight"]
 
     def ok(w):
         return bool(np.all(G @ np.asarray(w, float) <= h + 1e-9))
 
-    assert ok([0, 0, fz, 0.01874 * fz, 0, 0]) and not ok([0, 0, fz, 0.01876 * fz, 0, 0])   # y ≤ 25 − 6.25 mm
+    assert ok([0, 0, fz, 0.02249 * fz, 0, 0]) and not ok([0, 0, fz, 0.02251 * fz, 0, 0])   # y ≤ 30 − 7.5 mm
     assert ok([0, 0, fz, 0, -0.07499 * fz, 0]) and not ok([0, 0, fz, 0, -0.07501 * fz, 0])  # x ≤ 85 − 10 mm
 
 
