@@ -270,6 +270,10 @@ def print_solve(s: dict) -> None:
               "places the ball at the impact only): the replay will meet the ball earlier than planned")
     if s.get("plane") == "3d" or s.get("kick_direction_deg"):
         print(f"  3-D kick aimed at {s['kick_direction_deg']:+.1f} deg: the ball leaves at {s['launch_direction_deg']:+.2f} deg")
+    if s.get("refinement_failed"):
+        print(f"  WARNING: refining this optimum did not converge ({s['refinement_failed'][:160]}); shown is the "
+              f"{s['knots']}-interval optimum, relative interval defect {s['relative_integration_defect']:.3f} "
+              "(--max-cpu gives IPOPT more time)")
 
 
 def _kicking_leg(robot, spec, leg: str, quiet: bool = False):

@@ -256,3 +256,35 @@ def test_warm_start_plays_a_slow_guess_faster(op2x):
     v_imp = np.array([np.interp(kick.impact_time, kick.t, kick.v[:, j]) for j in ocp.free])
     assert np.allclose(qs[n1], q_imp, atol=1e-9) and i > 0
     assert np.allclose(vs[n1], v_imp / 4 * (slow.impact_time / xs[0]), atol=1e-9)
+
+
+def test_refinement_that_fails_keeps_the_coarser_optimum(op2x):
+    """solve_refined doubles the knots while the interval defect is above REFINE_TOL; when the refined
+    problem does not converge it returns the last converged optimum with ``refinement_failed``
+    saying why (a problem class stubbed: 100 intervals converge with a 3 % defect, 200 do not);
+    with no converged problem at all the error propagates."""
+    from types import SimpleNamespace
+
+    from kickverify.ocp.problem import REFINE_TOL, SolverStats, solve_refined
+
+    calls = []
+
+    class Stub:
+        def __init__(self, robot, spec, objective, knots=100, **kw):
+            self.knots = knots
+
+        def solve(self, warm=None, progress=None):
+            calls.append(self.knots)
+            if self.knots > 100:
+                raise InfeasibleKickError("IPOPT status Maximum_CpuTime_Exceeded after 1020 iterations")
+            stats = SolverStats("Solve_Succeeded", True, 300, 1.0, 0.1, 0.0, -2.9, 0.0, 0.0, 3 * REFINE_TOL, self.knots)
+            return SimpleNamespace(stats=stats, trajectory=None)
+
+    said = []
+    sol = solve_refined(op2x, KickSpec(), knots=100, problem_class=Stub, progress=said.append)
+    assert calls == [100, 200] and sol.stats.knots == 100
+    assert sol.stats.refinement_failed.startswith("200 intervals: IPOPT status Maximum_CpuTime_Exceeded")
+    assert any("did not converge" in m for m in said)
+    calls.clear()
+    with pytest.raises(InfeasibleKickError):
+        solve_refined(op2x, KickSpec(), knots=200, problem_class=Stub)

@@ -128,6 +128,7 @@ class SolverStats:
     cache_hit: bool = False           #: ... and were found there (nothing was built)
     ball_gap_before_impact_m: float = float("nan")  #: m, nearest the kicking foot's box came to the ball's
     #: surface before the impact (1 kHz, up to 5 ms before it; < 0: it went through the ball first)
+    refinement_failed: str = ""       #: why the refined problem did not converge (this is the coarser optimum)
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -1031,16 +1032,29 @@ def solve_refined(robot, spec, objective="foot-speed", knots=100, warm=None, pro
                   problem_class=None, max_knots=MAX_KNOTS, **options) -> OcpSolution:
     """Solve, then double the knots (warm-started from the last solution) while the relative
     forward-simulation defect exceeds REFINE_TOL or the 1 kHz motion leaves the limits between
-    knots, up to MAX_KNOTS intervals. ``problems``: a dict (knots -> KickOCP) shared by calls for
+    knots, up to MAX_KNOTS intervals. A refined problem that does not converge leaves the last
+    converged optimum, its ``stats.refinement_failed`` saying why (its defect and limits as measured). ``problems``: a dict (knots -> KickOCP) shared by calls for
     the same robot, spec and objective, so that other starts reuse the built NLP. ``problem_class``:
     KickOCP (default) or a problem derived from it (ocp.standing.StandingKickOCP)."""
     problem_class = problem_class or KickOCP
     refinements = 0
     problems = {} if problems is None else problems
+    last = None
     while True:
         if knots not in problems:
             problems[knots] = problem_class(robot, spec, objective, knots=knots, **options)
-        sol = problems[knots].solve(warm, progress=progress)
+        try:
+            sol = problems[knots].solve(warm, progress=progress)
+        except InfeasibleKickError as exc:
+            if last is None:
+                raise
+            # the coarser problem converged, its refinement did not (3-D +-45 deg: 1020 IPOPT iterations
+            # at 200 intervals within 240 s of CPU): that optimum, saying so, rather than none
+            last.stats.refinement_failed = f"{knots} intervals: {exc}"
+            if progress:
+                progress(f"refining to {knots} intervals did not converge ({exc}); keeping the {knots // 2}-interval "
+                         f"optimum (relative interval defect {last.stats.relative_integration_defect:.3f})")
+            return last
         sol.stats.refinements = refinements
         ok = sol.stats.relative_integration_defect <= REFINE_TOL and within_limits(robot, sol.trajectory)
         if ok or 2 * knots > max_knots:
@@ -1050,4 +1064,5 @@ def solve_refined(robot, spec, objective="foot-speed", knots=100, warm=None, pro
                      f"{knots} -> {2 * knots} intervals")
         knots *= 2
         warm = sol.trajectory
+        last = sol
         refinements += 1
