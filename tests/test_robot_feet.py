@@ -101,3 +101,30 @@ def test_mujoco_pinocchio_and_foot_box_agree_on_the_box_sole(g1):
         assert pin_world == pytest.approx(mj, abs=1e-9)
         assert mj[::2, 2] == pytest.approx(0.0, abs=1e-9)
 
+
+
+def test_g1_notes_name_the_box(g1):
+    notes = [n for n in g1.notes if n.startswith("[feet]")]
+    assert notes == [f"[feet] {s}: MuJoCo collides the foot through one box over its collision spheres' centres "
+                     "(half size 85.0 x 30.0 x 5.0 mm, aligned with the frame); Pinocchio is unchanged"
+                     for s in ("right_sole", "left_sole")]
+
+
+def test_a_given_box_is_placed_in_the_sole_frame(tmp_path):
+    """left_sole box given as half size (0.1, 0.04, 0.006), centre (0.01, 0, 0.006) in the sole
+    frame (0.035, 0, -0.035 on the link, unrotated): a MuJoCo box of that size at
+    (0.045, 0, -0.029) on the link; the right foot, not listed, keeps its four spheres."""
+    import mujoco
+
+    text = (ROOT / "examples" / "g1.toml").read_text()
+    head, _, rest = text.partition("[feet.right_sole]")
+    rest = rest.split("[[actuators]]", 1)[1]
+    given = '[feet.left_sole]\nbox = { half_size = [0.1, 0.04, 0.006], center = [0.01, 0.0, 0.006] }\n\n[[actuators]]'
+    (tmp_path / "g1.toml").write_text(head + given + rest)
+    r = load_robot(tmp_path / "g1.toml")
+    m = r.mj_model
+    g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "left_sole_box")
+    assert m.geom_size[g] == pytest.approx([0.1, 0.04, 0.006], abs=1e-12)
+    assert m.geom_pos[g] == pytest.approx([0.045, 0.0, -0.029], abs=1e-12)
+    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "right_ankle_roll_link")
+    assert sorted(m.geom_type[np.where(m.geom_bodyid == body)[0]]) == [mujoco.mjtGeom.mjGEOM_SPHERE] * 4

@@ -550,7 +550,22 @@ def _build(path: Path, spec: dict) -> RobotModel:
                       mj_spec_builder=build_spec, notes=notes, self_collisions=self_collisions,
                       balance=_balance_table(spec.get("balance"), path))
     model.notes.extend(_sole_notes(model))
+    model.notes.extend(_sole_box_notes(mm, sole_boxes))
     return model
+
+
+def _sole_box_notes(mm, sole_boxes) -> list[str]:
+    """One note per [feet] box: what replaced the foot's collision spheres in MuJoCo."""
+    import mujoco
+
+    out = []
+    for sb in sole_boxes:
+        g = mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_GEOM, f"{sb.frame}_box")
+        h = mm.geom_size[g] * 1e3
+        how = "over its collision spheres' centres" if sb.source == "spheres" else "as given"
+        out.append(f"[feet] {sb.frame}: MuJoCo collides the foot through one box {how} (half size "
+                   f"{h[0]:.1f} x {h[1]:.1f} x {h[2]:.1f} mm, aligned with the frame); Pinocchio is unchanged")
+    return out
 
 
 SOLE_TOL_M = 2e-4
