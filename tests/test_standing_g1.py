@@ -101,7 +101,8 @@ def test_g1_standing_plan_starts_and_ends_in_the_statics_upright_and_inside_the_
     sense (every acceleration 0, so the floor wrench is the pose's weight, F = (0, 0, m g)), the
     pelvis within TRUNK_TILT_MAX_DEG of upright at every knot, the normal force at least
     FZ_MIN_FRACTION of the weight, and the centre of pressure at least the plan's margin inside
-    the sphere-centre rectangle (lateral 0.7 × 25 mm = 17.5 mm of the 25 mm half-width)."""
+    the box sole (examples/g1.toml [feet]; lateral 0.7 × 30 mm = 21 mm of the 30 mm half-width;
+    17.5 mm of 25 mm on the spheres' chord before the box)."""
     import pinocchio as pin
 
     from kickverify.analytic import generate
@@ -120,7 +121,7 @@ def test_g1_standing_plan_starts_and_ends_in_the_statics_upright_and_inside_the_
         assert W[k, :3] == pytest.approx([0.0, 0.0, weight], abs=1e-6)
     fig = ocp.contact_figures(sol.trajectory)
     assert fig["min_normal_force_fraction"] >= FZ_MIN_FRACTION - 1e-6
-    assert fig["min_cop_margin_m"] >= 0.0175 - 1e-6
+    assert fig["min_cop_margin_m"] >= 0.021 - 1e-6
     m = ocp.leg.pin_model
     d = m.createData()
     fid = m.getFrameId(ocp._info["trunk"])
