@@ -81,10 +81,12 @@ def _still(g1, seconds):
 def test_g1_holds_its_single_support_pose_under_the_qp_tracker(g1, monkeypatch):
     """The G1 in MuJoCo, shifted onto its left foot by the balance phases, then its balanced
     single-support pose held for 0.3 + 1.5 s by the whole-body tracker's 'qp' law: no fall, the
-    support foot does not slip by 5 mm (measured 0.2 mm, 2.4 deg of tilt). With the 'scale' law the
-    same replay falls (75 deg): the support ankle roll is left 15 mrad off the pose by the balance
+    support foot does not slip by 5 mm (measured on the box sole, 2026-12-19: 0.2 mm, 2.8 deg of
+    tilt; on the URDF's four spheres: 0.2 mm, 2.4 deg). With the 'scale' law the same replay on
+    the spheres fell (75 deg): the support ankle roll is left 15 mrad off the pose by the balance
     phases, its correction needs a centre of pressure past the sole's edge, the scale drops to 0
-    and no feedback is left while the soft sphere contacts let the foot roll."""
+    and no feedback is left while the soft sphere contacts let the foot roll; on the box sole it
+    stands but the foot slips 52 mm (12 deg of tilt)."""
     from kickverify.sim import wholebody
     from kickverify.sim.replay import replay
     from kickverify.spec import load_spec
