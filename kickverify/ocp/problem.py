@@ -65,7 +65,7 @@ import numpy as np
 from kickverify.errors import InfeasibleKickError, SpecError
 from kickverify.task.actuator import ENVELOPE_TOL, ActuatorModel, envelope_excess
 from kickverify.task.ball import launch_distance
-from kickverify.task.scenario import FEET_MARGIN, Scenario  # noqa: F401  FEET_MARGIN: the feet rule (Scenario.feet_side)
+from kickverify.task.scenario import FEET_MARGIN, Scenario  # FEET_MARGIN: the feet rule (Scenario.feet_side)
 
 OBJECTIVES = ("foot-speed", "ball-speed", "distance", "min-time")
 ENVELOPE_MARGIN = 1.0       #: the whole envelope (task.actuator): the optimum is an upper bound

@@ -64,9 +64,6 @@ joints' (a − a_des)ᵀ M (a − a_des))."""
 QP_ENVELOPE = "none"
 """Which leg actuators the ``"qp"`` law keeps inside their envelope as rows of its problem:
 ``"none"`` (the actuators clip the torque as in every replay), ``"support"`` or ``"all"``."""
-FOOT_ATTITUDE = False
-"""``"qp"`` law: the support sole's measured tilt enters the model and the ankle's references
-(:meth:`WholeBodyTracker._on_tilted_foot`)."""
 COM_K = 2.0
 """The CoM task is capture-point (DCM) feedback: the divergent component ξ = c + ċ/ω₀ of the
 linear inverted pendulum (ω₀ = √(g/z_c)) made to converge to the plan's at rate k = COM_K ω₀, which
@@ -194,13 +191,6 @@ class WholeBodyTracker:
         on_support = [i for i, a in enumerate(leg.actuators) if a.joint in sup]
         self._envelope_rows = {"none": [], "support": on_support, "all": list(range(len(leg.actuators)))}[QP_ENVELOPE]
         self.com = None   #: (c, ċ) measured, relative to the support sole in world axes (set by wrap)
-        self.foot = None  #: (roll, pitch), (ω_x, ω_y) of the support sole measured (set by wrap)
-        from kickverify.task.stance import leg_coordinates
-
-        pitch = [c for c, ax in leg_coordinates(robot, robot.kick.support) if abs(ax[1]) > 0.9]
-        ankles = [robot.joint_names[info["pose"].support_ankle_roll]] + ([robot.joint_names[pitch[-1]]] if pitch else [])
-        self._ankles = [nr + names.index(n) for n in ankles if n in names]
-        self._trunk_frame = self.model.getFrameId(info["trunk"])
         from kickverify.ocp.standing import planned_com
 
         com, vcom, sole = planned_com(robot, trajectory, (leg, info))
@@ -245,8 +235,6 @@ class WholeBodyTracker:
         self._qs[nr:] = q
         self._vs[nr:] = v
         C = self.C
-        if self.law == "qp" and self.foot is not None and FOOT_ATTITUDE:
-            q_ref, v_ref = self._on_tilted_foot(q_ref, v_ref)
         qt, vt = C @ self._qs, C @ self._vs
         if self.law == "qp":
             return self._qp_torques(qt, vt, q, v, q_ref, v_ref, a_ref)
@@ -266,29 +254,6 @@ class WholeBodyTracker:
         tau = tau0 + alpha * (tau1 - tau0)
         self.wrench[:] = tau[:nr]
         return self._to_act @ tau[nr:]
-
-    def _on_tilted_foot(self, q_ref, v_ref):
-        """The support sole measured tilted by (roll, pitch) (MuJoCo's soft contacts let a foot
-        loaded towards an edge roll by a degree or two, and each degree moves the G1's CoM by 12
-        mm): the model's root takes the measured tilt, and the support ankle's references turn by
-        what keeps the trunk's orientation the plan's (least squares on the trunk's angular
-        Jacobian), so the body is tracked upright in the world, not on the foot."""
-        nr = self.nr
-        (roll, pitch), (wx, wy) = self.foot
-        self._qs[3:5] = roll, pitch
-        self._vs[3:5] = wx, wy
-        self._qs[5] = self._vs[5] = 0.0
-        C = self.C
-        J = pin.computeFrameJacobian(self.model, self.data, C @ self._qs, self._trunk_frame,
-                                     pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[3:] @ C
-        ank = self._ankles
-        sol = np.linalg.lstsq(J[:, ank], -J[:, 3:5], rcond=None)[0]   # ankle change per unit tilt
-        q_ref = q_ref.copy()
-        v_ref = v_ref.copy()
-        i = [a - nr for a in ank]
-        q_ref[i] += sol @ np.array([roll, pitch])
-        v_ref[i] += sol @ np.array([wx, wy])
-        return q_ref, v_ref
 
     def _qp_torques(self, qt, vt, q, v, q_ref, v_ref, a_ref):
         """The ``"qp"`` law: τ and the wrench are affine in the legs' accelerations a,
@@ -371,11 +336,6 @@ class WholeBodyTracker:
                 mujoco.mj_subtreeVel(m, d)
                 r = ids["root"]
                 self.com = (d.subtree_com[r] - d.site_xpos[ids["site"]], np.array(d.subtree_linvel[r]))
-                R = d.site_xmat[ids["site"]].reshape(3, 3)
-                w6 = np.zeros(6)
-                mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, ids["site"], w6, 0)
-                self.foot = ((float(np.arctan2(R[2, 1], R[2, 2])), float(-np.arcsin(np.clip(R[2, 0], -1, 1)))),
-                             (float(w6[0]), float(w6[1])))
             q_act = d.qpos[ctrl.qpos]
             v_act = d.qvel[ctrl.dof]
             q_ind = A_inv @ q_act
