@@ -12,7 +12,7 @@ PYTEST_ARGS ?=
 # module fixtures built once); TEST_WORKERS=0 runs it in this process.
 TEST_WORKERS ?= 2
 
-.PHONY: test report install clean bench bench-crocoddyl
+.PHONY: test test-slow test-all report install clean bench bench-crocoddyl
 
 install: $(STAMP)
 
@@ -40,8 +40,20 @@ $(STAMP): $(VENV)/.created $(VENV)/.sysdeps $(BRIDGE)
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $@
 
+# `make test`: every test but those marked `slow` (whole-chain replays, 3-D and G1 solves, the
+# in-walk goldens: about 9 of the suite's 21 CPU minutes), so that a fresh clone installs and tests
+# in under 15 minutes on two cores. `make test-slow` runs the slow ones, `make test-all` all of
+# them; CI (.ci/run) runs `make test` and then `make test-slow`, so every test runs there.
+PYTEST := $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile --durations=15
+
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile --durations=15 $(PYTEST_ARGS)
+	$(PYTEST) -m "not slow" $(PYTEST_ARGS)
+
+test-slow: $(STAMP)
+	$(PYTEST) -m slow $(PYTEST_ARGS)
+
+test-all: $(STAMP)
+	$(PYTEST) $(PYTEST_ARGS)
 
 report: $(STAMP)
 	$(BIN)/kickverify report --out report
