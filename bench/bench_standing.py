@@ -10,9 +10,10 @@ runs, the process's peak memory, the plan's figures and the replay's (foot speed
 support-foot slip, fall, distance, real-time factor).
 
     .venv/bin/python bench/bench_standing.py [--robot op2x|examples/g1.toml] [--spec FILE]
-        [--knots 100] [--runs 3] [--envelope-margin 1.0] [--tracking-law scale|qp] [--max-cpu S] [--json]
+        [--knots 100] [--runs 3] [--envelope-margin M] [--tracking-law scale|qp] [--max-cpu S] [--json]
 
-``--tracking-law``: the whole-body tracker's law (``sim.wholebody.TRACK_LAW``; ``qp`` is the
+``--tracking-law``: the whole-body tracker's law (default: the robot file's ``[standing]``, else
+``sim.wholebody.TRACK_LAW``; ``qp`` is the
 least-distance QP with the capture-point CoM task, the G1 needs it). ``--max-cpu``: IPOPT's CPU
 limit per problem (the G1's 200-interval problem needs more than the default 120 s on a busy machine).
 """
@@ -37,7 +38,7 @@ def main() -> None:
     p.add_argument("--spec", default=None)
     p.add_argument("--knots", type=int, default=100)
     p.add_argument("--runs", type=int, default=3)
-    p.add_argument("--envelope-margin", type=float, default=1.0)
+    p.add_argument("--envelope-margin", type=float, default=None, help="default: the robot file's [standing], else 1")
     p.add_argument("--tracking-law", default=None, choices=("scale", "qp"))
     p.add_argument("--max-cpu", type=float, default=None)
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -50,12 +51,12 @@ def main() -> None:
     from kickverify.spec import load_spec
     from kickverify.sim import wholebody
 
-    if args.tracking_law:
-        wholebody.TRACK_LAW = args.tracking_law
 
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     robot = load_robot(args.robot)
     spec = load_spec(args.spec)
+    law = args.tracking_law or robot.standing.get("tracking_law", wholebody.TRACK_LAW)
+    margin = args.envelope_margin if args.envelope_margin is not None else robot.standing.get("envelope_margin", 1.0)
     build, solve, iters, total, knots = [], [], [], [], []
     for _ in range(args.runs):
         # what `kickverify solve --mode standing --starts analytic` does: build, solve, refine while
@@ -70,8 +71,8 @@ def main() -> None:
         knots.append(sol.stats.knots)
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     contact = contact_figures(robot, sol.trajectory)
-    res = replay(robot, sol.trajectory, "standing", spec=spec)
-    out = dict(robot=robot.name, knots=args.knots, tracking_law=wholebody.TRACK_LAW, final_knots=knots, runs=args.runs, envelope_margin=args.envelope_margin,
+    res = replay(robot, sol.trajectory, "standing", spec=spec, tracking_law=law)
+    out = dict(robot=robot.name, knots=args.knots, tracking_law=law, final_knots=knots, runs=args.runs, envelope_margin=margin,
                build_s=_med(build), solve_s=_med(solve), total_s=_med(total), iterations=iters,
                status=sol.stats.status, relative_interval_defect=sol.stats.relative_integration_defect,
                peak_rss_mib=rss1, rss_before_models_mib=rss0,
@@ -88,7 +89,7 @@ def main() -> None:
         print(json.dumps(out))
         return
     r, pl = out["replay"], out["plan"]
-    print(f"{robot.name} standing OCP, foot-speed, {args.knots} knots, envelope margin {args.envelope_margin:g}, "
+    print(f"{robot.name} standing OCP, foot-speed, {args.knots} knots, envelope margin {margin:g}, {law} law, "
           f"{args.runs} runs (load average {out['load_average'][0]:.2f})")
     for key in ("build_s", "solve_s", "total_s"):
         s = out[key]

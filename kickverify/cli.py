@@ -457,7 +457,7 @@ def cmd_replay(args) -> int:
 
     trajectory = KickTrajectory.load(args.trajectory)
     robot = load_robot(args.robot)
-    result = replay(robot, trajectory, args.mode)
+    result = replay(robot, trajectory, args.mode, tracking_law=args.tracking_law)
     if args.render:
         from kickverify.sim.render import filmstrip
 
@@ -640,6 +640,9 @@ def build_parser() -> argparse.ArgumentParser:
     rpl.add_argument("--robot", default="op2x", help="built-in name or robot TOML (default op2x)")
     rpl.add_argument("--mode", choices=["fixed-trunk", "standing"], default="fixed-trunk",
                      help="fixed-trunk: trunk held at the stance height; standing: free robot with balance control")
+    rpl.add_argument("--tracking-law", choices=["scale", "qp"], default=None,
+                     help="standing replay of a whole-body (standing) optimum: how the tracker fits its feedback to "
+                          "the contact (default: the robot file's [standing] tracking_law, else scale)")
     rpl.add_argument("--render", default=None, metavar="FILE.png", help="write a filmstrip of the kick (needs libOSMesa)")
     rpl.add_argument("--json", action="store_true", help="machine-readable output")
     rpl.set_defaults(func=cmd_replay)

@@ -51,7 +51,8 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
     a directed kick the analytic start is the improved design aimed (:mod:`kickverify.analytic.improved`),
     or where that cannot be built the straight paper kick with its hip yaw turned (a guess).
     ``max_cpu_s``: IPOPT's CPU-time limit per problem (None: 120 s per 100 intervals, so a refinement
-    to 200 gets 240 s).
+    to 200 gets 240 s). In standing mode a None ``envelope_margin`` or ``max_cpu_s`` takes the robot
+    file's ``[standing]`` default (``robot.standing``) when it sets one.
 
     Returns the best :class:`~kickverify.ocp.problem.OcpSolution`; its ``starts`` lists every
     start as dict(start, status, figure, iterations, solve_time_s, agreed). Raises
@@ -73,6 +74,7 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
         if solver != "ipopt":
             raise SpecError("the standing OCP is solved with IPOPT only: use --solver ipopt")
         refine = dict(problem_class=standing.StandingKickOCP, max_knots=standing.MAX_KNOTS)
+        envelope_margin, max_cpu_s = standing.robot_defaults(robot, envelope_margin, max_cpu_s)
     from kickverify.ocp.problem import PLANES
 
     if plane not in PLANES:

@@ -18,8 +18,8 @@ Contact (every knot and interval midpoint's envelope as in the fixed-trunk OCP):
 - centre of pressure (−M_y/F_z, M_x/F_z) inside the sole rectangle the floor can push on
   (:func:`kickverify.task.stance.sole_rectangle` with ``support=True``) less ``COP_MARGIN``, at
   most ``COP_MARGIN_FRACTION`` of each half-size (:func:`cop_margin`);
-- yaw moment |M_z| ≤ μ F_z r with r = ``TORSION_FRACTION`` of the sole's smaller half-size (a
-  conservative torsional friction radius).
+- yaw moment |M_z| ≤ μ F_z r with r = ``TORSION_FRACTION`` (or the robot file's ``[standing]
+  torsion_fraction``) of the sole's smaller half-size (a conservative torsional friction radius).
 
 Start and end: the statically balanced single-support pose of :mod:`kickverify.task.stance` (the
 lean that puts the CoM over the support sole, the kicking foot lifted), at rest. A sagittal kick
@@ -78,6 +78,20 @@ at its 35 N m stall torque at t = 0, a step the tracker has to take from the sta
 control tick."""
 
 
+def robot_defaults(robot, envelope_margin=None, max_cpu_s=None) -> tuple:
+    """(envelope_margin, max_cpu_s) of a standing solve: the arguments, where None the robot
+    file's ``[standing]`` figures (None where it sets none: the OCP's own defaults)."""
+    table = getattr(robot, "standing", {}) or {}
+    return (table.get("envelope_margin") if envelope_margin is None else envelope_margin,
+            table.get("max_cpu_s") if max_cpu_s is None else max_cpu_s)
+
+
+def torsion_fraction(robot) -> float:
+    """The robot's torsional friction radius as a share of its support sole's smaller half-size:
+    its file's ``[standing] torsion_fraction``, else ``TORSION_FRACTION``."""
+    return float((getattr(robot, "standing", {}) or {}).get("torsion_fraction", TORSION_FRACTION))
+
+
 def standing_model(robot) -> tuple[LegModel, dict]:
     """The LegModel of both legs with the robot rooted at its support sole (module docstring),
     and facts the OCP needs (root coordinates, pose, sole rectangle, friction)."""
@@ -133,7 +147,7 @@ def standing_model(robot) -> tuple[LegModel, dict]:
     half, centre = sole_rectangle(robot, robot.kick.support, support=True)
     mu = _scene_friction(robot) * FRICTION_MARGIN
     info = dict(n_root=n_root, cols=cols, kick_cols=kick_cols, support_cols=sup_cols, pose=pose,
-                sole_half=half, sole_centre=centre, cop_margin=cop_margin(half), mu=mu, torsion_radius=TORSION_FRACTION * float(min(half)),
+                sole_half=half, sole_centre=centre, cop_margin=cop_margin(half), mu=mu, torsion_radius=torsion_fraction(robot) * float(min(half)),
                 weight=robot.total_mass() * GRAVITY, sole_world=sole_world,
                 trunk=[f.name for f in pm.frames if f.parentJoint == 1 and f.type == pin.FrameType.BODY][0])
     return leg, info
@@ -171,6 +185,18 @@ class StandingKickOCP(KickOCP):
         self._standing, self._info = standing_model(robot)
         self._support_names = {robot.joint_names[c] for c in self._info["support_cols"]}
         super().__init__(robot, spec, objective, knots, **kw)
+
+    def cache_key(self) -> dict:
+        """KickOCP's key and the contact model's figures, which the reduced model does not carry
+        (the sole rectangle from MuJoCo's foot geometry, μ, the torsion radius, the weight)."""
+        key = super().cache_key()
+        info = self._info
+        key["contact"] = dict(sole_half=[float(x) for x in info["sole_half"]],
+                              sole_centre=[float(x) for x in info["sole_centre"]],
+                              cop_margin=np.asarray(info["cop_margin"], float).ravel().tolist(),
+                              mu=float(info["mu"]), torsion_radius=float(info["torsion_radius"]),
+                              weight=float(info["weight"]))
+        return key
 
     # ---- hooks of KickOCP
     def _leg_model(self, robot):

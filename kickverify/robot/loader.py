@@ -28,6 +28,16 @@ BALANCE_KEYS = ("settle_s", "shift_s", "lift_s", "k_dcm", "k_com_lateral", "k_co
                 "track_shift")
 """Keys of a robot TOML's ``[balance]`` table: the standing controller's figures
 (``kickverify.sim.balance``); every one is optional, what is missing is derived from the model."""
+TRACKING_LAWS = ("scale", "qp")  #: sim.wholebody.LAWS (the robot layer does not import the simulator)
+STANDING_KEYS = ("envelope_margin", "tracking_law", "torsion_fraction", "max_cpu_s")
+"""Keys of a robot TOML's ``[standing]`` table: the robot's defaults for the whole-body standing
+kick (``kickverify solve --mode standing`` and its replay); every one is optional:
+``envelope_margin`` (the standing OCP's share of every actuator envelope, (0, 1]; default 1),
+``tracking_law`` (the whole-body tracker's law, ``"scale"`` or ``"qp"``; default
+``sim.wholebody.TRACK_LAW``), ``torsion_fraction`` (the yaw-moment limit's friction radius as a
+share of the support sole's smaller half-size, (0, 1]; default ``ocp.standing.TORSION_FRACTION``),
+``max_cpu_s`` (IPOPT's CPU limit per standing problem, s; default ``ocp.problem.MAX_CPU_S`` per 100
+intervals). An argument given to ``solve``/``replay`` (or on the command line) wins over the file."""
 
 
 def builtin_names() -> list[str]:
@@ -548,7 +558,8 @@ def _build(path: Path, spec: dict) -> RobotModel:
                       joint_names=names, tree_joints=tree, coupling=C, lower=lower, upper=upper,
                       velocity_limit=vel, actuators=actuators, kick=kick_leg, stance=stance, base_body=base_body,
                       mj_spec_builder=build_spec, notes=notes, self_collisions=self_collisions,
-                      balance=_balance_table(spec.get("balance"), path))
+                      balance=_balance_table(spec.get("balance"), path),
+                      standing=_standing_table(spec.get("standing"), path))
     model.notes.extend(_sole_notes(model))
     model.notes.extend(_sole_box_notes(mm, sole_boxes))
     return model
@@ -625,6 +636,34 @@ def _balance_table(table, path: Path) -> dict:
             out[k] = _number(v, path, f"balance.{k}", positive=True)
         else:
             out[k] = _number(v, path, f"balance.{k}", nonnegative=True)
+    return out
+
+
+def _standing_table(table, path: Path) -> dict:
+    """``[standing]``: the robot's defaults for the whole-body standing kick (see STANDING_KEYS)."""
+    if table is None:
+        return {}
+    if not isinstance(table, dict):
+        raise RobotFileError(f"{path}: [standing] must be a table of {', '.join(STANDING_KEYS)}")
+    unknown = sorted(set(table) - set(STANDING_KEYS))
+    if unknown:
+        raise RobotFileError(f"{path}: [standing] has unknown key {unknown[0]!r}; keys: {', '.join(STANDING_KEYS)}")
+    out = {}
+    for k, v in table.items():
+        if k == "tracking_law":
+            if v not in TRACKING_LAWS:
+                raise RobotFileError(f"{path}: [standing] tracking_law = {v!r}; use one of {', '.join(map(repr, TRACKING_LAWS))}")
+            out[k] = v
+        elif k == "max_cpu_s":
+            x = _number(v, path, "standing.max_cpu_s", positive=True)
+            if x > 86400:
+                raise RobotFileError(f"{path}: [standing] max_cpu_s = {x:g} must lie in (0, 86400] s")
+            out[k] = x
+        else:
+            x = _number(v, path, f"standing.{k}", positive=True)
+            if x > 1.0:
+                raise RobotFileError(f"{path}: [standing] {k} = {x:g} must lie in (0, 1]")
+            out[k] = x
     return out
 
 

@@ -121,6 +121,7 @@ class RobotModel:
     mj_spec_builder: object = None  #: () -> a fresh mujoco.MjSpec of the robot as mj_model was built
     self_collisions: object = None  #: kickverify.robot.collisions.SelfCollisions: the pairs MuJoCo does not collide
     balance: dict = field(default_factory=dict)  #: [balance] of the robot TOML (kickverify.sim.balance: the rest derived)
+    standing: dict = field(default_factory=dict)  #: [standing] of the robot TOML (loader.STANDING_KEYS: the standing kick's defaults)
 
     def mj_spec(self):
         """A fresh ``mujoco.MjSpec`` of the robot, built exactly as ``mj_model`` was (resolved

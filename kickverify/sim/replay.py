@@ -622,7 +622,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
            stop_speed: float = STOP_SPEED, max_time: float = MAX_TIME_S,
            continue_ball_alone: bool = True, passive_contact: bool = False,
            tracking: str = "computed-torque", coarse_timestep: float | None = COARSE_TIMESTEP_S,
-           ball_timestep: float | None = None) -> ReplayResult:
+           ball_timestep: float | None = None, tracking_law: str | None = None) -> ReplayResult:
     """Replay ``trajectory`` on ``robot`` in MuJoCo with a ball (module docstring).
 
     ``passive_contact``: the kicking leg's actuators give no torque on the control ticks that
@@ -632,7 +632,9 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     ``tracking``: how a whole-body standing trajectory (one with a planned contact wrench) is
     followed: ``"computed-torque"`` (default; :mod:`kickverify.sim.wholebody`, inverse dynamics
     of the robot rooted at its support sole) or ``"pd"`` (joint PD plus the plan's torques and the
-    balance feedback, as for any other trajectory). Other trajectories always use the latter."""
+    balance feedback, as for any other trajectory). Other trajectories always use the latter.
+    ``tracking_law``: the computed-torque tracker's law (:data:`kickverify.sim.wholebody.LAWS`;
+    None: the robot file's ``[standing] tracking_law``, else ``wholebody.TRACK_LAW``)."""
     from kickverify.sim import balance
 
     wall0 = time.perf_counter()
@@ -642,6 +644,11 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         raise SpecError(f"replay mode {mode!r}: use one of {', '.join(MODES)}")
     if tracking not in TRACKING:
         raise SpecError(f"tracking {tracking!r}: use one of {', '.join(TRACKING)}")
+    if tracking_law is not None:
+        from kickverify.sim.wholebody import LAWS
+
+        if tracking_law not in LAWS:
+            raise SpecError(f"tracking law {tracking_law!r}: use one of {', '.join(LAWS)}")
     if mode == "standing" and not robot.floating:
         raise SpecError(f"standing mode needs a floating-base robot; {robot.name} has a fixed base")
     spec = _spec_of(trajectory, spec)
@@ -725,7 +732,7 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
 
         # the tracker takes over for the hold before the trajectory (its first state as reference)
         window = (t_rel >= t_traj0 - WHOLE_BODY_HOLD_S) & (t_rel <= t_traj1)
-        feedback = WholeBodyTracker(robot, trajectory, ctrl).wrap(feedback, window, t_rel)
+        feedback = WholeBodyTracker(robot, trajectory, ctrl, law=tracking_law).wrap(feedback, window, t_rel)
     turf = FastTurfResistance(m, ball)
 
     # ---- records

@@ -20,7 +20,8 @@ no joint PD on the legs; the envelope clips them as always. Arms and head, locke
 in the model, keep their own PD. K_p = ω², K_d = 2ζω: a critically damped second-order error
 response of bandwidth ω, the same for every joint (the inertia is in the law, not in the gains).
 
-How a_des is fitted to the contact (``TRACK_LAW``, or ``law=`` of the tracker):
+How a_des is fitted to the contact (``law=`` of the tracker, else the robot file's ``[standing]
+tracking_law``, else ``TRACK_LAW``):
 
 - ``"scale"`` (default; the OP2X's figures in README are measured with it): a = a_ref + α (a_des −
   a_ref) with the largest α ∈ [0, 1] whose wrench the foot can take (:func:`contact_rows`). When
@@ -152,7 +153,8 @@ class WholeBodyTracker:
                  law: str | None = None):
         from kickverify.ocp.standing import standing_model
 
-        law = TRACK_LAW if law is None else law
+        if law is None:   # the robot file's [standing] tracking_law, else the module's default
+            law = (getattr(robot, "standing", {}) or {}).get("tracking_law", TRACK_LAW)
         if law not in LAWS:
             raise ValueError(f"tracking law {law!r}: use one of {', '.join(LAWS)}")
         self.law = law
