@@ -586,7 +586,8 @@ def build_parser() -> argparse.ArgumentParser:
                           "support foot (floor wrench in friction and CoP limits, starts and ends balanced)")
     sol.add_argument("--envelope-margin", type=float, default=None,
                      help="fraction of each actuator's torque-speed envelope the plan may use (default 1: all of it, "
-                          "the upper bound; e.g. 0.7 leaves head-room for a tracking controller)")
+                          "the upper bound; e.g. 0.7 leaves head-room for a tracking controller; standing: the robot "
+                          "file's [standing] envelope_margin when it sets one)")
     sol.add_argument("--direction", type=float, default=None, metavar="DEG",
                      help="kick direction, deg from straight ahead, positive to the left, -45 to 45 "
                           "(spec kick_direction_deg; not 0: the 3-D kick)")

@@ -153,21 +153,27 @@ def test_feet_side_by_hand(robot):
     assert sc.feet_side(cube + [0.0, 1.2, 0.0]) == pytest.approx(-0.8)
 
 
-def test_improved_design_leaves_the_optimums_feet_rule(robot, left20):
-    """The improved design aimed +20 deg swings its foot 42 cm past the plane between the feet in
-    its wind-up (behind the support foot), which the 3-D OCP forbids: evaluate.audit.feet_rule says
-    so, checked against the same rule evaluated on MuJoCo's kinematics (the sole site's pose, the
-    foot box in the sole frame); the gate of a directed check fails on it and the report says it.
-    The straight stance keeps the rule, and a straight spec has none."""
+def test_feet_rule_holds_the_improved_design_and_catches_the_paper_one(robot, left20):
+    """The improved design aimed +20 deg keeps the 3-D OCP's feet rule at every 1 kHz sample (its
+    lines and moves are checked on Scenario.feet_side, the OCP's own rule; until 2026-12-20 it kept
+    only the boxes apart and its wind-up swung the foot 42 cm past the plane, behind the support
+    foot). The paper's design aimed +20 deg still keeps only the boxes apart: its follow-through
+    passes 3.0 cm over the support toe at 0.92 s. evaluate.audit.feet_rule says so, checked against
+    the same rule evaluated on MuJoCo's kinematics (the sole site's pose, the foot box in the sole
+    frame); the gate of a directed check fails on it and the report says it, and passes the
+    improved one. The straight stance keeps the rule, and a straight spec has none."""
+    from kickverify.analytic import generate as generate_paper
     from kickverify.evaluate.audit import FEET_RULE_TOL, feet_rule
     from kickverify.reports.check import _feet_check
-    from kickverify.study.compare import Chain, feet_rule_notes
+    from kickverify.study.compare import ANALYTIC, IMPROVED, Chain, feet_rule_notes
     from kickverify.task.scenario import FEET_MARGIN, foot_box
 
     spec, kick = left20
-    tr = kick.trajectory
+    assert feet_rule(robot, spec, kick.trajectory, step=1)[0] <= FEET_RULE_TOL
+    assert _feet_check(robot, spec, kick.trajectory, "improved")[0].passed
+    tr = generate_paper(robot, spec).trajectory
     past, when = feet_rule(robot, spec, tr)
-    assert past == pytest.approx(0.4197, abs=5e-4) and when == pytest.approx(1.136, abs=0.01)
+    assert past == pytest.approx(0.0300, abs=5e-4) and when == pytest.approx(0.922, abs=0.01)
     sc, box = Scenario.of(robot, spec), foot_box(robot, robot.kick.sole)
     k = int(np.argmin(np.abs(tr.t - when)))
     m, d = _mj_state(robot, robot, tr.q[k])
@@ -176,11 +182,11 @@ def test_improved_design_leaves_the_optimums_feet_rule(robot, left20):
     still = type(tr)(**{**tr.__dict__, "q": np.tile(tr.q[0], (len(tr.t), 1))})
     assert feet_rule(robot, spec, still)[0] <= FEET_RULE_TOL
     assert feet_rule(robot, KickSpec(), tr) == (0.0, pytest.approx(float("nan"), nan_ok=True))
-    gate = _feet_check(robot, spec, tr, "improved")
-    assert len(gate) == 1 and not gate[0].passed and "42.0 cm" in gate[0].detail
-    assert _feet_check(robot, KickSpec(), tr, "improved") == []
-    notes = feet_rule_notes(Chain(robot=robot, spec=spec, trajectories={"improved": tr}))
-    assert len(notes) == 1 and "not a bound" in notes[0]
+    gate = _feet_check(robot, spec, tr, "paper")
+    assert len(gate) == 1 and not gate[0].passed and "3.0 cm" in gate[0].detail
+    assert _feet_check(robot, KickSpec(), tr, "paper") == []
+    notes = feet_rule_notes(Chain(robot=robot, spec=spec, trajectories={ANALYTIC: tr, IMPROVED: kick.trajectory}))
+    assert len(notes) == 1 and "not a bound" in notes[0] and "paper design" in notes[0]
 
 
 def test_mirror_image(robot, left20):
@@ -297,7 +303,7 @@ def test_limits_and_aim_by_construction_over_random_directions(robot, psi, dista
 @pytest.mark.slow
 @pytest.mark.parametrize("psi", [20.0, -45.0])
 def test_replayed_launch_direction(robot, psi):
-    """Replayed with the trunk fixed, the ball leaves within 5 deg of the aim (measured: +0.37 deg
+    """Replayed with the trunk fixed, the ball leaves within 5 deg of the aim (measured: +0.02 deg
     at +20, +1.10 deg at -45) and the foot meets it at the planned speed (1 %). Golden figures of
     the README's "Kick directions" table."""
     from kickverify.sim.replay import replay
@@ -307,7 +313,7 @@ def test_replayed_launch_direction(robot, psi):
     assert res.valid_kick
     assert abs(res.launch_direction_error_deg) < 5.0
     assert res.impact_foot_speed == pytest.approx(kick.trajectory.impact_foot_speed, rel=0.01)
-    golden = {20.0: 3.975, -45.0: 2.506}[psi]
+    golden = {20.0: 3.441, -45.0: 2.506}[psi]
     assert res.kick_distance_m == pytest.approx(golden, rel=0.01)
 
 

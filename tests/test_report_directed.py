@@ -36,8 +36,8 @@ def test_directed_chain_without_the_optimum(tmp_path, monkeypatch):
         assert fixed["foot_touched_ball"] and not fixed["problems"], (kick, fixed["problems"])
         assert abs(fixed["launch_direction_error_deg"]) < 5.0 and fixed["kick_direction_deg"] == -20.0, kick
         assert f"{kick}/standing" in data["replays"]
-    # the golden figures of tests/test_directions_improved.py, mirrored (+20 deg there: 3.975 / 2.377 m)
-    assert data["replays"]["improved/fixed-trunk"]["kick_distance_m"] == pytest.approx(3.975, rel=0.02)
+    # the golden figures of tests/test_directions_improved.py, mirrored (+20 deg there: 3.441 / 2.377 m)
+    assert data["replays"]["improved/fixed-trunk"]["kick_distance_m"] == pytest.approx(3.441, rel=0.02)
     assert data["replays"]["analytic/fixed-trunk"]["kick_distance_m"] == pytest.approx(2.377, rel=0.02)
     # the summary's figures are along the kick direction d, not along +x (cos 20 deg = 0.94 of it)
     row = next(r for r in data["summary"] if r["key"] == "kick_distance_fixed-trunk")
@@ -45,6 +45,7 @@ def test_directed_chain_without_the_optimum(tmp_path, monkeypatch):
         assert row["values"][kick] == pytest.approx(data["replays"][f"{kick}/fixed-trunk"]["kick_distance_m"], rel=0.01)
     md = (out / "report.md").read_text()
     assert "kick aimed at -20 deg" in md and "left_toe" in md
-    # both designs leave the 3-D optimum's feet rule at -20 deg (README "The feet rule is not shared")
+    # the paper design leaves the 3-D optimum's feet rule at -20 deg, the improved one keeps it
+    # (README "The feet rule")
     feet = [f for f in data["findings"] if f.startswith("**Feet rule")]
-    assert len(feet) == 2 and all("not a bound" in f for f in feet) and "42.0 cm" in feet[1], feet
+    assert len(feet) == 1 and "not a bound" in feet[0] and "(paper design)" in feet[0] and "3.0 cm" in feet[0], feet

@@ -26,8 +26,10 @@ def test_standing_table_is_checked():
     assert ok == {"envelope_margin": 0.5, "tracking_law": "qp", "torsion_fraction": 0.2, "max_cpu_s": 600.0}
     for bad, words in (({"margin": 0.5}, "unknown key 'margin'"),
                        ({"tracking_law": "pd"}, "tracking_law = 'pd'; use one of 'scale', 'qp'"),
-                       ({"envelope_margin": 1.5}, r"must lie in \(0, 1\]"),
+                       ({"envelope_margin": 1.5}, r"must lie in \[0.2, 1\]"),
+                       ({"envelope_margin": 0.1}, r"must lie in \[0.2, 1\]"),
                        ({"envelope_margin": 0}, "envelope_margin"),
+                       ({"torsion_fraction": 1.5}, r"must lie in \(0, 1\]"),
                        ({"torsion_fraction": "a lot"}, "is not a number"),
                        ({"max_cpu_s": 1e6}, r"\(0, 86400\]")):
         with pytest.raises(RobotFileError, match=words):
@@ -84,6 +86,11 @@ def test_tracker_law_from_the_file_unless_given(op2x, g1):
                               impact_time=0.5, impact_foot_speed=0.0, source="test", robot=robot.name,
                               contact_wrench=w)
 
+    from kickverify.errors import SpecError
+    from kickverify.sim.replay import replay
+
+    with pytest.raises(SpecError, match="tracking law 'pd': use one of scale, qp"):
+        replay(op2x, still(op2x), "standing", tracking_law="pd")
     assert WholeBodyTracker(op2x, still(op2x), ActuatorController(op2x)).law == TRACK_LAW
     tr = still(g1)
     ctrl = ActuatorController(g1)

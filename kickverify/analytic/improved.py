@@ -154,8 +154,11 @@ the mirror image, ``RobotModel.mirrored_kick``), and every line of §2 gains two
 
 The search of §3 runs over (k_c, κ, κ_y) (grid ``YAW_RATES``, the pattern one step either way in
 κ_y). A directed line must also keep every joint in range, every corner of the foot's box above the
-floor, the box off the support foot's (separating-axis gap ≥ ``FEET_MARGIN``; the foot may pass
-in front of the support foot) and off the ball until just before the impact, over the swing and
+floor, the box on its own side of the plane between the feet by ``FEET_MARGIN``
+(:meth:`~kickverify.task.scenario.Scenario.feet_side`: the 3-D OCP's feet rule, so that the
+optimum bounds the design; the half-space holds the hip, so the legs cannot cross; until
+2026-12-20 only the boxes were kept apart, which let the wind-up pass behind the support foot)
+and off the ball until just before the impact, over the swing and
 ``BRAKE_ALLOWANCE`` past the continue. The prepare turns the leg on its way to the swing's start
 (s: 0 → 1 on its first move), the return turns it back: straight, by (0, k_c), or back along the
 swing line to its start and the prepare retraced (the first of the three that keeps the feet
@@ -182,7 +185,7 @@ from kickverify.analytic.phases import DEFAULT_THETA_EXT
 from kickverify.errors import KickverifyError, SpecError
 from kickverify.spec import KickSpec
 from kickverify.task.actuator import envelope_excess
-from kickverify.task.scenario import Scenario
+from kickverify.task.scenario import FEET_MARGIN, Scenario
 from kickverify.trajectory import KickTrajectory
 
 __all__ = [
@@ -219,7 +222,8 @@ TURN_ITERATIONS = 4           #: the turn is solved at the impact pose, which th
 TWIST_ITERATIONS = 4          #: of the fixed point θ_r = θ_k of a twisted line (§5)
 TWIST_TOL = 1e-5              #: rad: its tolerance (the heading at impact is off by κ_y times what is left)
 TURN_POSE_TOL = 1e-3          #: rad: ... until the impact pose moves less than this (heading error < κ_y × it)
-FEET_MARGIN = 0.0005          #: m: a turned foot's box stays this far from the support foot's
+# FEET_MARGIN (m): a turned foot's box stays this far on its side of the plane between the feet:
+# the task layer's, the 3-D OCP's own
 YAW_RATES = (0.0, 0.25, 0.5, 0.75)  #: κ_y grid of a directed kick's swing line (§5), rad of hip yaw per rad of swing
 LIFT_CLEARANCE = 0.01         #: m: the "lift" way holds the sole this far above the support foot's box
 BRAKE_ALLOWANCE = 0.15       #: rad past θ_k + θ_ext a directed line is checked over in the search (the braking)
@@ -694,18 +698,13 @@ class _Leg:
         return np.array(sole.translation), np.array(sole.rotation)
 
     def clearances(self, q, scenario):
-        """(lowest corner of the kicking foot's box above the floor, a lower bound of the gap
-        between the feet's boxes (:func:`~kickverify.task.scenario.box_gap`), the ball's distance
-        outside the box less its radius), m."""
-        from kickverify.task.scenario import box_gap
-
+        """(lowest corner of the kicking foot's box above the floor, how far the box lies on its
+        own side of the plane between the feet (:meth:`~kickverify.task.scenario.Scenario.feet_side`,
+        the 3-D OCP's feet rule), the ball's distance outside the box less its radius), m."""
         p, R = self.sole_pose(q)
         corners = (R @ scenario.kick_foot.T).T + p
         floor = float(corners[:, 2].min() - self.floor)
-        plane = scenario.feet_plane  # the boxes lie on its two sides: they are at least this far apart
-        feet = float((corners @ plane[:3]).min() - plane[3])
-        if feet < FEET_MARGIN:  # not on its own side: the boxes' own gap (e.g. in front of the support foot)
-            feet = box_gap(corners, scenario.support_foot)
+        feet = scenario.feet_side(corners)
         lo, hi = scenario.kick_foot.min(axis=0), scenario.kick_foot.max(axis=0)
         local = R.T @ (scenario.ball_centre - p)
         ball = float(np.linalg.norm(local - np.clip(local, lo, hi))) - scenario.ball.radius

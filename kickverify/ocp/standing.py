@@ -182,6 +182,9 @@ class StandingKickOCP(KickOCP):
                             f"{'3d' if kw.get('sagittal') is False else 'auto'}): solve a directed or 3-D kick "
                             "with --mode fixed-trunk")
         kw.setdefault("t_bounds", T_BOUNDS)
+        margin = robot_defaults(robot)[0]   # the robot file's [standing] envelope_margin
+        if margin is not None and kw.get("envelope_margin") is None:
+            kw["envelope_margin"] = margin
         self._standing, self._info = standing_model(robot)
         self._support_names = {robot.joint_names[c] for c in self._info["support_cols"]}
         super().__init__(robot, spec, objective, knots, **kw)

@@ -32,7 +32,7 @@ TRACKING_LAWS = ("scale", "qp")  #: sim.wholebody.LAWS (the robot layer does not
 STANDING_KEYS = ("envelope_margin", "tracking_law", "torsion_fraction", "max_cpu_s")
 """Keys of a robot TOML's ``[standing]`` table: the robot's defaults for the whole-body standing
 kick (``kickverify solve --mode standing`` and its replay); every one is optional:
-``envelope_margin`` (the standing OCP's share of every actuator envelope, (0, 1]; default 1),
+``envelope_margin`` (the standing OCP's share of every actuator envelope, [0.2, 1]; default 1),
 ``tracking_law`` (the whole-body tracker's law, ``"scale"`` or ``"qp"``; default
 ``sim.wholebody.TRACK_LAW``), ``torsion_fraction`` (the yaw-moment limit's friction radius as a
 share of the support sole's smaller half-size, (0, 1]; default ``ocp.standing.TORSION_FRACTION``),
@@ -661,8 +661,9 @@ def _standing_table(table, path: Path) -> dict:
             out[k] = x
         else:
             x = _number(v, path, f"standing.{k}", positive=True)
-            if x > 1.0:
-                raise RobotFileError(f"{path}: [standing] {k} = {x:g} must lie in (0, 1]")
+            lo = 0.2 if k == "envelope_margin" else 0.0   # the OCP's own bound on the margin
+            if x > 1.0 or x < lo:
+                raise RobotFileError(f"{path}: [standing] {k} = {x:g} must lie in {'[0.2' if lo else '(0'}, 1]")
             out[k] = x
     return out
 

@@ -178,9 +178,10 @@ class Scenario:
         the plane between the feet in the stance: min over the corners of n·x − c. The OCP's
         feet rule for a 3-D kick is ``feet_side ≥ FEET_MARGIN`` at its knots and interval
         midpoints (the half-space is convex and holds the hip, so it keeps the whole leg off the
-        support leg, which MuJoCo does not collide with); the closed-form designs keep the
-        looser separating-axis gap (:func:`box_gap`), which lets the foot pass in front of,
-        behind or over the support foot (:func:`kickverify.evaluate.audit.feet_rule`)."""
+        support leg, which MuJoCo does not collide with). The improved design keeps the same
+        rule; the paper's design aimed keeps only the looser separating-axis gap (:func:`box_gap`),
+        which lets the foot pass in front of, behind or over the support foot
+        (:func:`kickverify.evaluate.audit.feet_rule`)."""
         n, c = self.feet_plane[:3], self.feet_plane[3]
         return float((np.asarray(corners, float) @ n).min() - c)
 
