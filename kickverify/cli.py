@@ -270,10 +270,31 @@ def print_solve(s: dict) -> None:
               "places the ball at the impact only): the replay will meet the ball earlier than planned")
     if s.get("plane") == "3d" or s.get("kick_direction_deg"):
         print(f"  3-D kick aimed at {s['kick_direction_deg']:+.1f} deg: the ball leaves at {s['launch_direction_deg']:+.2f} deg")
+    off = _launch_off_aim(s)
+    if off is not None:
+        print(f"  WARNING: the impact model sends the ball {off:+.1f} deg off the kick direction (launch velocity "
+              f"{', '.join(f'{x:.2f}' for x in s['launch_velocity'])} m/s): the foot meets the ball off its centre line, "
+              "and the objective's figures are its components along the kick")
     if s.get("refinement_failed"):
         print(f"  WARNING: refining this optimum did not converge ({s['refinement_failed'][:160]}); shown is the "
               f"{s['knots']}-interval optimum, relative interval defect {s['relative_integration_defect']:.3f} "
               "(--max-cpu gives IPOPT more time)")
+
+
+LAUNCH_OFF_AIM_DEG = 5.0
+"""deg; ``solve`` warns when the optimum's ball (its impact model) leaves farther than this from the
+kick direction (the issue's 5 deg for a kick's launch): the G1's standing optimum, whose lean tilts
+the swing plane, meets the ball 6.8 cm off its centre line and sends it 44.6 deg off."""
+
+
+def _launch_off_aim(s: dict):
+    """The optimum's launch azimuth less its kick direction (deg, wrapped), when larger than
+    LAUNCH_OFF_AIM_DEG; else None."""
+    azimuth, aim = s.get("launch_direction_deg"), s.get("kick_direction_deg") or 0.0
+    if azimuth is None or not math.isfinite(azimuth) or not s.get("launch_velocity"):
+        return None
+    off = (azimuth - aim + 180.0) % 360.0 - 180.0
+    return off if abs(off) > LAUNCH_OFF_AIM_DEG else None
 
 
 def _kicking_leg(robot, spec, leg: str, quiet: bool = False):

@@ -111,3 +111,20 @@ def test_the_contact_model_is_in_the_standing_problems_key(op2x):
     b = StandingKickOCP(replace(op2x, standing={"torsion_fraction": 0.1}), KickSpec(), knots=10).cache_key()
     assert a["contact"]["torsion_radius"] != b["contact"]["torsion_radius"]
     assert {k: v for k, v in a.items() if k != "contact"} == {k: v for k, v in b.items() if k != "contact"}
+
+
+def test_solve_warns_when_the_ball_leaves_off_the_kick_direction(capsys):
+    """cli._launch_off_aim by hand: the G1 standing optimum's launch velocity (4.73, -4.67, 1.77)
+    m/s has azimuth atan2(-4.67, 4.73) = -44.6 deg; an aimed kick 1 deg off its 20 deg passes;
+    the difference is wrapped (170 against -170 deg is 20 deg apart)."""
+    import math
+
+    from kickverify import cli
+
+    g1 = dict(launch_velocity=[4.73, -4.67, 1.77], kick_direction_deg=0.0,
+              launch_direction_deg=math.degrees(math.atan2(-4.67, 4.73)))
+    assert cli._launch_off_aim(g1) == pytest.approx(-44.63, abs=0.01)
+    assert cli._launch_off_aim(dict(launch_velocity=[1, 0, 0], kick_direction_deg=20.0, launch_direction_deg=21.0)) is None
+    assert cli._launch_off_aim(dict(launch_velocity=[1, 0, 0], kick_direction_deg=170.0,
+                                    launch_direction_deg=-170.0)) == pytest.approx(20.0)
+    assert cli._launch_off_aim(dict(launch_velocity=None, launch_direction_deg=-44.6)) is None
