@@ -136,13 +136,17 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
     records, solutions = [], []
     problems = {}  # knots -> KickOCP: every start solves the same NLP, built once
     store_key = None
+    # the problem first: its constructor rejects what it cannot solve (a directed standing kick,
+    # a directed sagittal one, Fatrop in 3-D) in a second, before any start is made (the improved
+    # design aimed takes half a minute)
+    from kickverify.ocp.problem import KickOCP
+
+    cls = refine.get("problem_class", KickOCP)
+    options = {k: v for k, v in refine.items() if k not in ("problem_class", "max_knots")}
+    problems[knots] = cls(robot, spec, objective, knots=knots, solver=solver, compiled=compiled, **options)
     if reuse:
         from kickverify.ocp import optima
-        from kickverify.ocp.problem import KickOCP
 
-        cls = refine.get("problem_class", KickOCP)
-        options = {k: v for k, v in refine.items() if k not in ("problem_class", "max_knots")}
-        problems[knots] = cls(robot, spec, objective, knots=knots, solver=solver, compiled=compiled, **options)
         call = dict(knots=knots, starts=list(starts), warm_start=bool(warm_start), warm=optima.trajectory_digest(warm),
                     known={k: optima.trajectory_digest(v) for k, v in sorted((known or {}).items())},
                     solver=solver, compiled=bool(compiled), mode=mode, max_knots=refine.get("max_knots"), plane=plane,
