@@ -131,3 +131,28 @@ def test_g1_standing_plan_starts_and_ends_in_the_statics_upright_and_inside_the_
         pin.framesForwardKinematics(m, d, ocp.leg.coupling @ kn["q"][k])
         tilt = np.degrees(np.arccos(np.clip(d.oMf[fid].rotation[2, 2], -1.0, 1.0)))
         assert tilt <= TRUNK_TILT_MAX_DEG + 1e-4, k
+
+
+@pytest.mark.slow
+def test_g1_standing_optimum_with_the_files_defaults_replays_without_a_fall(g1):
+    """Issue 11's G1 target, with examples/g1.toml's [standing] defaults (half of every envelope,
+    the 'qp' law; IPOPT's cap raised here so that a slower machine still refines to 200
+    intervals): the foot-speed optimum (README "The G1", 2026-12-20: 200 intervals, toe 10.06 m/s,
+    ball along the kick 4.73 m/s) replayed standing does not fall and meets the ball within 3 % of
+    the planned toe speed (9.95 m/s, -1.05 %). Golden, not met by the issue: the support foot slips
+    11.7 mm (the issue allows 5) and the ball leaves 11.7 deg right (the impact 6.8 cm off the
+    ball's centre line)."""
+    from kickverify.ocp import solve
+    from kickverify.sim.replay import replay
+    from kickverify.spec import load_spec
+
+    spec = load_spec(ROOT / "examples" / "g1_spec.toml")
+    sol = solve(g1, spec, "foot-speed", mode="standing", starts=("analytic",), max_cpu_s=3000.0)
+    assert sol.stats.knots == 200 and not sol.stats.refinement_failed
+    assert sol.impact_foot_speed == pytest.approx(10.06, abs=0.05)
+    assert sol.ball_exit_speed == pytest.approx(4.73, abs=0.05)
+    r = replay(g1, sol.trajectory, "standing", spec=spec)
+    assert not r.fell and r.foot_touched_ball
+    assert r.impact_foot_speed == pytest.approx(sol.impact_foot_speed, rel=0.03)
+    assert r.support_slip_m == pytest.approx(0.0117, abs=0.003)
+    assert r.launch_direction_error_deg == pytest.approx(-11.7, abs=2.0)
