@@ -41,7 +41,7 @@ $(STAMP): $(VENV)/.created $(VENV)/.sysdeps $(BRIDGE)
 	touch $@
 
 # `make test`: every test but those marked `slow` (whole-chain replays, 3-D and G1 solves, the
-# in-walk goldens: about 18 of the suite's 30 CPU minutes), so that a fresh clone installs and tests
+# in-walk goldens, the directed designs' property test: about 20 of the suite's 30 CPU minutes), so that a fresh clone installs and tests
 # in under 15 minutes on two cores. `make test-slow` runs the slow ones, `make test-all` all of
 # them; CI (.ci/run) runs `make test` and then `make test-slow`, so every test runs there.
 PYTEST := $(BIN)/python -m pytest -q -n $(TEST_WORKERS) --dist loadfile --durations=15

@@ -189,6 +189,7 @@ def test_feet_rule_holds_the_improved_design_and_catches_the_paper_one(robot, le
     assert len(notes) == 1 and "not a bound" in notes[0] and "paper design" in notes[0]
 
 
+@pytest.mark.slow   # makes the -20 deg design (~40 s since the design keeps the feet rule)
 def test_mirror_image(robot, left20):
     """-20 deg with the left foot is +20 deg with the right one, mirrored: the same swing, the
     turn's yaw and rolls negated, the same ball speed and distance."""
@@ -277,6 +278,7 @@ def test_paper_aimed_feet_apart_in_mujoco_and_replayed(robot, paper20):
         generate_paper(robot, KickSpec(kick_direction_deg=45.0))
 
 
+@pytest.mark.slow   # three directed designs (~80 s); the straight property test stays in `make test`
 @settings(max_examples=3, deadline=None, phases=[Phase.explicit, Phase.generate],
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(psi=st.floats(-45.0, 45.0).filter(lambda x: abs(x) > 1.0), distance=st.floats(0.16, 0.26))
