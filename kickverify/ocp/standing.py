@@ -81,7 +81,7 @@ control tick."""
 def robot_defaults(robot, envelope_margin=None, max_cpu_s=None) -> tuple:
     """(envelope_margin, max_cpu_s) of a standing solve: the arguments, where None the robot
     file's ``[standing]`` figures (None where it sets none: the OCP's own defaults)."""
-    table = getattr(robot, "standing", {}) or {}
+    table = robot.standing
     return (table.get("envelope_margin") if envelope_margin is None else envelope_margin,
             table.get("max_cpu_s") if max_cpu_s is None else max_cpu_s)
 
@@ -89,7 +89,7 @@ def robot_defaults(robot, envelope_margin=None, max_cpu_s=None) -> tuple:
 def torsion_fraction(robot) -> float:
     """The robot's torsional friction radius as a share of its support sole's smaller half-size:
     its file's ``[standing] torsion_fraction``, else ``TORSION_FRACTION``."""
-    return float((getattr(robot, "standing", {}) or {}).get("torsion_fraction", TORSION_FRACTION))
+    return float(robot.standing.get("torsion_fraction", TORSION_FRACTION))
 
 
 def standing_model(robot) -> tuple[LegModel, dict]:

@@ -608,16 +608,23 @@ def _sole_notes(robot) -> list[str]:
     return out
 
 
-def _balance_table(table, path: Path) -> dict:
-    """``[balance]``: overrides of the standing controller's derived figures (see BALANCE_KEYS)."""
+def _keyed_table(table, path: Path, name: str, keys) -> dict:
+    """An optional TOML table of known keys: {} when absent, else the table (RobotFileError naming
+    the table and its keys when it is not a table or has a key outside ``keys``)."""
     if table is None:
         return {}
     if not isinstance(table, dict):
-        raise RobotFileError(f"{path}: [balance] must be a table of {', '.join(BALANCE_KEYS)}")
-    unknown = sorted(set(table) - set(BALANCE_KEYS))
+        raise RobotFileError(f"{path}: [{name}] must be a table of {', '.join(keys)}")
+    unknown = sorted(set(table) - set(keys))
     if unknown:
-        raise RobotFileError(f"{path}: [balance] has unknown key {unknown[0]!r}; keys: {', '.join(BALANCE_KEYS)}")
+        raise RobotFileError(f"{path}: [{name}] has unknown key {unknown[0]!r}; keys: {', '.join(keys)}")
+    return table
+
+
+def _balance_table(table, path: Path) -> dict:
+    """``[balance]``: overrides of the standing controller's derived figures (see BALANCE_KEYS)."""
     out = {}
+    table = _keyed_table(table, path, "balance", BALANCE_KEYS)
     for k, v in table.items():
         if k in ("clip_cop", "track_shift"):
             if not isinstance(v, bool):
@@ -641,14 +648,8 @@ def _balance_table(table, path: Path) -> dict:
 
 def _standing_table(table, path: Path) -> dict:
     """``[standing]``: the robot's defaults for the whole-body standing kick (see STANDING_KEYS)."""
-    if table is None:
-        return {}
-    if not isinstance(table, dict):
-        raise RobotFileError(f"{path}: [standing] must be a table of {', '.join(STANDING_KEYS)}")
-    unknown = sorted(set(table) - set(STANDING_KEYS))
-    if unknown:
-        raise RobotFileError(f"{path}: [standing] has unknown key {unknown[0]!r}; keys: {', '.join(STANDING_KEYS)}")
     out = {}
+    table = _keyed_table(table, path, "standing", STANDING_KEYS)
     for k, v in table.items():
         if k == "tracking_law":
             if v not in TRACKING_LAWS:

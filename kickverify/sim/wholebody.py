@@ -154,7 +154,7 @@ class WholeBodyTracker:
         from kickverify.ocp.standing import standing_model
 
         if law is None:   # the robot file's [standing] tracking_law, else the module's default
-            law = (getattr(robot, "standing", {}) or {}).get("tracking_law", TRACK_LAW)
+            law = robot.standing.get("tracking_law", TRACK_LAW)
         if law not in LAWS:
             raise ValueError(f"tracking law {law!r}: use one of {', '.join(LAWS)}")
         self.law = law
