@@ -24,6 +24,8 @@ def test_standing_table_is_checked():
     ok = loader._standing_table({"envelope_margin": 0.5, "tracking_law": "qp", "torsion_fraction": 0.2,
                                  "max_cpu_s": 600}, "x.toml")
     assert ok == {"envelope_margin": 0.5, "tracking_law": "qp", "torsion_fraction": 0.2, "max_cpu_s": 600.0}
+    assert loader._standing_table({"speed_margin": 0.9, "wrench_smoothing": 0}, "x.toml") == \
+        {"speed_margin": 0.9, "wrench_smoothing": 0.0}
     for bad, words in (({"margin": 0.5}, "unknown key 'margin'"),
                        ({"tracking_law": "pd"}, "tracking_law = 'pd'; use one of 'scale', 'qp'"),
                        ({"envelope_margin": 1.5}, r"must lie in \[0.2, 1\]"),
@@ -31,7 +33,11 @@ def test_standing_table_is_checked():
                        ({"envelope_margin": 0}, "envelope_margin"),
                        ({"torsion_fraction": 1.5}, r"must lie in \(0, 1\]"),
                        ({"torsion_fraction": "a lot"}, "is not a number"),
-                       ({"max_cpu_s": 1e6}, r"\(0, 86400\]")):
+                       ({"max_cpu_s": 1e6}, r"\(0, 86400\]"),
+                       ({"speed_margin": 0.4}, r"speed_margin = 0.4 must lie in \[0.5, 1\]"),
+                       ({"speed_margin": 1.2}, r"must lie in \[0.5, 1\]"),
+                       ({"wrench_smoothing": -1}, "must not be negative"),
+                       ({"wrench_smoothing": 2e3}, r"must lie in \[0, 1000\]")):
         with pytest.raises(RobotFileError, match=words):
             loader._standing_table(bad, "x.toml")
     with pytest.raises(RobotFileError, match="must be a table"):

@@ -154,6 +154,10 @@ class OcpSolution:
 class KickOCP:
     """The kick trajectory optimisation for one robot, spec and objective."""
 
+    speed_margin = 1.0
+    """The envelope's no-load speeds are taken as this fraction of the actuators' (1: the model);
+    below 1 the plan keeps speed head-room, where a tracker still has torque to correct with."""
+
     def __init__(self, robot, spec, objective="foot-speed", knots=100, impact_fraction=0.5,
                  t_bounds=(0.05, 1.0), sagittal=None, ipopt_options=None, solver="ipopt", compiled=None,
                  envelope_margin=ENVELOPE_MARGIN, ball=None):
@@ -393,7 +397,7 @@ class KickOCP:
         C = ca.DM(leg.coupling)
         act = sc.actuators
         A = act.actuation
-        stall, no_load = act.stall, act.no_load
+        stall, no_load = act.stall, act.no_load * self.speed_margin
         rnea = self.dyn.rnea()
         place = self.dyn.frame_placement(leg.contact)
         place_sole = self.dyn.frame_placement(leg.sole)

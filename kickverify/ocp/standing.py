@@ -64,6 +64,10 @@ whole body for 0.9 s, pumping the CoM back and forth, which joint PD could not f
 tracker follows it within 0.4 % at the toe.)"""
 MAX_KNOTS = 200            #: refinement stops here (400 intervals: IPOPT's 120 s cap on this machine)
 SUPPORT_SMOOTHING = 1e-6   #: (m/s) per (rad/s²)² of the support leg's knot-to-knot acceleration change
+WRENCH_SMOOTHING = 0.0
+SPEED_MARGIN = 1.0
+"""(m/s) per (m g)² of the floor wrench's mean squared knot-to-knot change (forces in units of the
+weight, moments in m g · m); the robot file's ``[standing] wrench_smoothing`` overrides it."""
 TRUNK_TILT_MAX_DEG = 20.0
 """deg; at every knot the trunk (the floating base's body: the IMU, the head and the arms on it)
 stays within this angle of upright. The OP2X's parallelogram legs keep its trunk parallel to the
@@ -187,6 +191,9 @@ class StandingKickOCP(KickOCP):
             kw["envelope_margin"] = margin
         self._standing, self._info = standing_model(robot)
         self._support_names = {robot.joint_names[c] for c in self._info["support_cols"]}
+        self._wrenches = []
+        self.wrench_smoothing = float(robot.standing.get("wrench_smoothing", WRENCH_SMOOTHING))
+        self.speed_margin = float(robot.standing.get("speed_margin", SPEED_MARGIN))
         super().__init__(robot, spec, objective, knots, **kw)
 
     def cache_key(self) -> dict:
@@ -199,6 +206,8 @@ class StandingKickOCP(KickOCP):
                               cop_margin=np.asarray(info["cop_margin"], float).ravel().tolist(),
                               mu=float(info["mu"]), torsion_radius=float(info["torsion_radius"]),
                               weight=float(info["weight"]))
+        key["wrench_smoothing"] = self.wrench_smoothing
+        key["speed_margin"] = self.speed_margin
         return key
 
     # ---- hooks of KickOCP
@@ -232,6 +241,7 @@ class StandingKickOCP(KickOCP):
         A = ca.DM(self.scenario.actuators.actuation)
         add((tau[nr:] - (A.T @ tau_act)[nr:]) / tau_scale[nr:], 0.0, 0.0)
         w = tau[:nr] / info["weight"]  # the wrench in units of the weight (N, N m per m g)
+        self._wrenches.append(w)
         fx, fy, fz, mx, my, mz = (w[i] for i in range(6))
         mu = info["mu"] / math.sqrt(2.0)
         (hx, hy), (cx, cy) = info["sole_half"], info["sole_centre"]
@@ -276,12 +286,17 @@ class StandingKickOCP(KickOCP):
         if REST_ACCELERATION:
             free = list(self.free)
             self._add(ca.vertcat(Acc[free, 0], Acc[free, Acc.shape[1] - 1]), 0.0, 0.0)
+        cost = 0.0
+        wrenches, self._wrenches = self._wrenches[-(self.N + 1):], []
+        if self.wrench_smoothing > 0:
+            W = ca.horzcat(*wrenches)
+            cost = cost + self.wrench_smoothing * ca.sumsqr(W[:, 1:] - W[:, :-1]) / self.N
         sup = [i for i in range(self._info["n_root"], self.leg.nq)
                if i in self.free and self.leg.joint_names[i] in self._support_names]
         if not sup:
-            return 0.0
+            return cost
         dA = Acc[sup, 1:] - Acc[sup, :-1]
-        return SUPPORT_SMOOTHING * ca.sumsqr(dA) / self.N
+        return cost + SUPPORT_SMOOTHING * ca.sumsqr(dA) / self.N
 
     def _coordinate_torques(self, Q, V, Acc, tau_act):
         """Coordinate torques at the knots; the root's are the floor's wrench (numeric RNEA)."""

@@ -29,10 +29,14 @@ BALANCE_KEYS = ("settle_s", "shift_s", "lift_s", "k_dcm", "k_com_lateral", "k_co
 """Keys of a robot TOML's ``[balance]`` table: the standing controller's figures
 (``kickverify.sim.balance``); every one is optional, what is missing is derived from the model."""
 TRACKING_LAWS = ("scale", "qp")  #: sim.wholebody.LAWS (the robot layer does not import the simulator)
-STANDING_KEYS = ("envelope_margin", "tracking_law", "torsion_fraction", "max_cpu_s")
+STANDING_KEYS = ("envelope_margin", "speed_margin", "tracking_law", "torsion_fraction", "wrench_smoothing",
+                 "max_cpu_s")
 """Keys of a robot TOML's ``[standing]`` table: the robot's defaults for the whole-body standing
 kick (``kickverify solve --mode standing`` and its replay); every one is optional:
 ``envelope_margin`` (the standing OCP's share of every actuator envelope, [0.2, 1]; default 1),
+``speed_margin`` (the share of every no-load speed the standing plan may reach, [0.5, 1]; default
+``ocp.standing.SPEED_MARGIN``), ``wrench_smoothing`` (the price of the floor wrench's knot-to-knot
+change, m/s per (m g)², [0, 1000]; default ``ocp.standing.WRENCH_SMOOTHING``),
 ``tracking_law`` (the whole-body tracker's law, ``"scale"`` or ``"qp"``; default
 ``sim.wholebody.TRACK_LAW``), ``torsion_fraction`` (the yaw-moment limit's friction radius as a
 share of the support sole's smaller half-size, (0, 1]; default ``ocp.standing.TORSION_FRACTION``),
@@ -660,11 +664,16 @@ def _standing_table(table, path: Path) -> dict:
             if x > 86400:
                 raise RobotFileError(f"{path}: [standing] max_cpu_s = {x:g} must lie in (0, 86400] s")
             out[k] = x
+        elif k == "wrench_smoothing":
+            x = _number(v, path, "standing.wrench_smoothing", nonnegative=True)
+            if x > 1000.0:
+                raise RobotFileError(f"{path}: [standing] wrench_smoothing = {x:g} must lie in [0, 1000] m/s per (m g)^2")
+            out[k] = x
         else:
             x = _number(v, path, f"standing.{k}", positive=True)
-            lo = 0.2 if k == "envelope_margin" else 0.0   # the OCP's own bound on the margin
+            lo = {"envelope_margin": 0.2, "speed_margin": 0.5}.get(k, 0.0)   # the OCP's own bounds
             if x > 1.0 or x < lo:
-                raise RobotFileError(f"{path}: [standing] {k} = {x:g} must lie in {'[0.2' if lo else '(0'}, 1]")
+                raise RobotFileError(f"{path}: [standing] {k} = {x:g} must lie in {f'[{lo:g}' if lo else '(0'}, 1]")
             out[k] = x
     return out
 

@@ -16,7 +16,9 @@ What it does, in order (times in simulated seconds; the kick trajectory starts a
    clearance the fixed trunk does not need).
 4. kick: the kicking leg follows the trajectory (+ the offsets); the support leg holds the leaned
    stance with feedback on the trunk's attitude (below).
-5. after the trajectory: the kicking foot is put down again over ``LIFT_S`` and the pose held.
+5. after the trajectory: the kicking foot is put down again over ``LIFT_S`` and the pose held
+   (a whole-body plan's replay instead keeps its tracker on, holding the plan's last pose:
+   :mod:`kickverify.sim.wholebody`).
 
 Feedforward. The legs get the quasi-static torques of the reference pose: gravity minus the
 contact wrench at the feet, ``τ = g(q) − Jᵀ F``. F is the wrench at one foot's sole frame that

@@ -731,7 +731,8 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
         from kickverify.sim.wholebody import WholeBodyTracker
 
         # the tracker takes over for the hold before the trajectory (its first state as reference)
-        window = (t_rel >= t_traj0 - WHOLE_BODY_HOLD_S) & (t_rel <= t_traj1)
+        # and keeps the robot in the trajectory's last state (the plan's balanced end) after it
+        window = t_rel >= t_traj0 - WHOLE_BODY_HOLD_S
         feedback = WholeBodyTracker(robot, trajectory, ctrl, law=tracking_law).wrap(feedback, window, t_rel)
     turf = FastTurfResistance(m, ball)
 

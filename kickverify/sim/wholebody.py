@@ -37,8 +37,13 @@ tracking_law``, else ``TRACK_LAW``):
   "qp" gives the toe speed of the plan within 0.02 % but 3.67 m and 4.9 mm of slip against
   "scale"'s 3.77 m and 2.9 mm, so "scale" stays the default.
 
-Outside the window (the weight shift before, the hold after) the balance feedback of
-:mod:`kickverify.sim.balance` acts as for any standing replay.
+Before the window (the weight shift) the balance feedback of :mod:`kickverify.sim.balance` acts
+as for any standing replay. The window opens ``replay.WHOLE_BODY_HOLD_S`` before the trajectory
+(its first pose held) and stays open after it: the tracker holds the plan's last pose, the
+balanced single-support end at rest, for the rest of the replay. (Until 2026-12-20 the balance
+feedback took over there and put the kicking foot down; on the G1 that hand-off turned the support
+foot by 5° and rolled it onto an edge: 3.4 of the 6.4 mm of slip of one replay, and 17° of roll
+after another. The OP2X's standing optimum: slip 2.9 → 2.65 mm, toe and distance unchanged.)
 """
 
 from __future__ import annotations
@@ -216,11 +221,14 @@ class WholeBodyTracker:
 
     def reference(self, t_rel: float):
         """(q, v, a) of the legs at trajectory time ``t_rel`` (linear between the samples; before
-        the first sample its pose at rest)."""
+        the first sample its first pose at rest, after the last its last pose at rest)."""
         t = self.t
         if t_rel < t[0]:  # the hold before the trajectory: its first pose, at rest
             self._k, self._s = -1, 0.0
             return self.q_ref[0], self._zero, self._zero
+        if t_rel > t[-1]:  # the hold after it: the last pose (the plan's balanced end), at rest
+            self._k, self._s = len(t) - 2, 1.0
+            return self.q_ref[-1], self._zero, self._zero
         k = int(np.clip(np.searchsorted(t, t_rel, side="right") - 1, 0, len(t) - 2))
         s = (t_rel - t[k]) / (t[k + 1] - t[k])
         s = min(1.0, max(0.0, s))
