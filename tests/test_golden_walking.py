@@ -30,7 +30,8 @@ def test_in_walk_table(op2x, kick):
 def test_standing_optimum(op2x):
     """README: 2.28 m/s at the toe, ball 2.98 m/s, closed-form distance 3.76 m (from the analytic
     start; the rest start agrees, README), refined to 200 intervals; replayed standing with the
-    whole-body tracker: 2.27 m/s at the toe (−0.4 %), 3.74 m, the support foot slips 2.5 mm, no fall."""
+    whole-body tracker: 2.27 m/s at the toe (−0.4 %), 3.77 m, the support foot slips 2.7 mm (2.5 before the
+    tracker held the end pose too), no fall."""
     from kickverify.ocp import solve
     from kickverify.sim.replay import replay
 

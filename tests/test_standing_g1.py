@@ -136,12 +136,13 @@ def test_g1_standing_plan_starts_and_ends_in_the_statics_upright_and_inside_the_
 @pytest.mark.slow
 def test_g1_standing_optimum_with_the_files_defaults_replays_without_a_fall(g1):
     """Issue 11's G1 target, with examples/g1.toml's [standing] defaults (half of every envelope,
-    the 'qp' law; IPOPT's cap raised here so that a slower machine still refines to 200
-    intervals): the foot-speed optimum (README "The G1", 2026-12-20: 200 intervals, toe 10.06 m/s,
-    ball along the kick 4.73 m/s) replayed standing does not fall and meets the ball within 3 % of
-    the planned toe speed (9.95 m/s, -1.05 %). Golden, not met by the issue: the support foot slips
-    11.7 mm (the issue allows 5) and the ball leaves 11.7 deg right (the impact 6.8 cm off the
-    ball's centre line)."""
+    85 % of every no-load speed, a price of 3 on the floor wrench's change, the yaw limit at 0.2 of
+    the sole's half-width, the 'qp' law; IPOPT's cap raised here so that a slower machine still
+    refines to 200 intervals): the foot-speed optimum (README "The G1", 2026-12-20: 200 intervals,
+    toe 8.75 m/s, ball along the kick 4.09 m/s) replayed standing does not fall, meets the ball
+    within 3 % of the planned toe speed (-2.0 %) and the support foot slips less than the issue's
+    5 mm (4.6 mm). Golden, not an issue target: the ball leaves 16.7 deg right (the impact off the
+    ball's centre line, README)."""
     from kickverify.ocp import solve
     from kickverify.sim.replay import replay
     from kickverify.spec import load_spec
@@ -149,10 +150,11 @@ def test_g1_standing_optimum_with_the_files_defaults_replays_without_a_fall(g1):
     spec = load_spec(ROOT / "examples" / "g1_spec.toml")
     sol = solve(g1, spec, "foot-speed", mode="standing", starts=("analytic",), max_cpu_s=3000.0)
     assert sol.stats.knots == 200 and not sol.stats.refinement_failed
-    assert sol.impact_foot_speed == pytest.approx(10.06, abs=0.05)
-    assert sol.ball_exit_speed == pytest.approx(4.73, abs=0.05)
+    assert sol.impact_foot_speed == pytest.approx(8.745, abs=0.05)
+    assert sol.ball_exit_speed == pytest.approx(4.086, abs=0.05)
     r = replay(g1, sol.trajectory, "standing", spec=spec)
     assert not r.fell and r.foot_touched_ball
     assert r.impact_foot_speed == pytest.approx(sol.impact_foot_speed, rel=0.03)
-    assert r.support_slip_m == pytest.approx(0.0117, abs=0.003)
-    assert r.launch_direction_error_deg == pytest.approx(-11.7, abs=2.0)
+    assert r.support_slip_m < 0.005
+    assert r.support_slip_m == pytest.approx(0.00458, abs=0.0004)
+    assert r.launch_direction_error_deg == pytest.approx(-16.7, abs=2.0)
