@@ -18,7 +18,8 @@ EXIT_USAGE = 2
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, status 2, no usage dump
-        self.exit(EXIT_USAGE, f"kickverify: error: {message} (see 'kickverify {self.prog.split()[-1]} --help')\n")
+        words = self.prog.split()   # "kickverify" or "kickverify solve"
+        self.exit(EXIT_USAGE, f"kickverify: error: {message} (see '{' '.join(['kickverify', *words[1:]])} --help')\n")
 
 
 def _fmt_limit(x: float) -> str:
@@ -211,6 +212,8 @@ def solve_summary(robot, spec, objective, knots, progress=None, starts=STARTS, s
         from kickverify.ocp.standing import contact_figures
 
         out["contact"] = contact_figures(robot, sol.trajectory)
+        for key in ("min_cop_margin_m", "max_friction_ratio", "min_normal_force_n"):  # issue 11's figures, on top too
+            out[key] = out["contact"][key]
     kick = chain.analytic
     if kick is None:
         out["analytic"] = None

@@ -152,3 +152,25 @@ def test_standing_optimum_replays_standing_as_planned(op2x):
     assert res.impact_foot_speed == pytest.approx(sol.impact_foot_speed, rel=0.03)
     assert abs(res.impact_time - sol.t_impact) < 0.005
     assert res.kick_distance_m > 2.39
+
+
+@pytest.mark.slow
+def test_solve_standing_json_has_the_contact_figures_on_top(tmp_path):
+    """Issue 11's target: `kickverify solve --mode standing --json` (OP2X, 20 intervals refined
+    as the defect asks) prints min_cop_margin_m >= 0, max_friction_ratio <= mu and
+    min_normal_force_n > 0 at the top of its object, the same figures as its "contact" table."""
+    import json
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "kickverify.cli", "solve", "--mode", "standing", "--knots", "20",
+                          "--starts", "analytic", "--json", "--out", str(tmp_path / "o.npz")],
+                         capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    c = d["contact"]
+    assert d["mode"] == "standing" and d["success"]
+    for key in ("min_cop_margin_m", "max_friction_ratio", "min_normal_force_n"):
+        assert d[key] == c[key]
+    assert d["min_cop_margin_m"] >= 0 and d["min_normal_force_n"] > 0
+    assert d["max_friction_ratio"] <= c["friction_coefficient"]
