@@ -21,6 +21,10 @@ Contact (every knot and interval midpoint's envelope as in the fixed-trunk OCP):
 - yaw moment |M_z| ≤ μ F_z r with r = ``TORSION_FRACTION`` (or the robot file's ``[standing]
   torsion_fraction``) of the sole's smaller half-size (a conservative torsional friction radius).
 
+Objective: the fixed-trunk OCP's, plus ``SUPPORT_SMOOTHING`` on the support leg and, per robot,
+``WRENCH_SMOOTHING`` on the floor wrench's change; the envelope's no-load speeds may be scaled by
+``SPEED_MARGIN`` (both from the robot file's ``[standing]`` table, README "Standing defaults").
+
 Start and end: the statically balanced single-support pose of :mod:`kickverify.task.stance` (the
 lean that puts the CoM over the support sole, the kicking foot lifted), at rest. A sagittal kick
 holds the out-of-plane joints of both legs (hip yaw, hip roll, ankle roll) at that pose; the
@@ -65,9 +69,14 @@ tracker follows it within 0.4 % at the toe.)"""
 MAX_KNOTS = 200            #: refinement stops here (400 intervals: IPOPT's 120 s cap on this machine)
 SUPPORT_SMOOTHING = 1e-6   #: (m/s) per (rad/s²)² of the support leg's knot-to-knot acceleration change
 WRENCH_SMOOTHING = 0.0
-SPEED_MARGIN = 1.0
 """(m/s) per (m g)² of the floor wrench's mean squared knot-to-knot change (forces in units of the
-weight, moments in m g · m); the robot file's ``[standing] wrench_smoothing`` overrides it."""
+weight, moments in m g · m), added to the objective; the robot file's ``[standing]
+wrench_smoothing`` overrides it. 0: the optimum may pump the normal force between its bound and
+2 m g within 0.1 s to widen its CoP and yaw limits, which the G1's replay does not follow."""
+SPEED_MARGIN = 1.0
+"""The share of every actuator's no-load speed the standing plan may reach (``KickOCP.speed_margin``;
+the robot file's ``[standing] speed_margin`` overrides it): below 1 the tracker keeps torque to
+correct with at the plan's fastest (the G1's kicking knee at 95 % of its no-load speed)."""
 TRUNK_TILT_MAX_DEG = 20.0
 """deg; at every knot the trunk (the floating base's body: the IMU, the head and the arms on it)
 stays within this angle of upright. The OP2X's parallelogram legs keep its trunk parallel to the
