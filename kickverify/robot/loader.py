@@ -650,6 +650,15 @@ def _balance_table(table, path: Path) -> dict:
     return out
 
 
+_STANDING_RANGES = {  # key: (lowest, highest, lowest allowed, unit of the message)
+    "envelope_margin": (0.2, 1.0, True, ""),          # the OCP's own bounds
+    "speed_margin": (0.5, 1.0, True, ""),
+    "torsion_fraction": (0.0, 1.0, False, ""),
+    "wrench_smoothing": (0.0, 1000.0, True, " m/s per (m g)^2"),
+    "max_cpu_s": (0.0, 86400.0, False, " s"),
+}
+
+
 def _standing_table(table, path: Path) -> dict:
     """``[standing]``: the robot's defaults for the whole-body standing kick (see STANDING_KEYS)."""
     out = {}
@@ -659,22 +668,12 @@ def _standing_table(table, path: Path) -> dict:
             if v not in TRACKING_LAWS:
                 raise RobotFileError(f"{path}: [standing] tracking_law = {v!r}; use one of {', '.join(map(repr, TRACKING_LAWS))}")
             out[k] = v
-        elif k == "max_cpu_s":
-            x = _number(v, path, "standing.max_cpu_s", positive=True)
-            if x > 86400:
-                raise RobotFileError(f"{path}: [standing] max_cpu_s = {x:g} must lie in (0, 86400] s")
-            out[k] = x
-        elif k == "wrench_smoothing":
-            x = _number(v, path, "standing.wrench_smoothing", nonnegative=True)
-            if x > 1000.0:
-                raise RobotFileError(f"{path}: [standing] wrench_smoothing = {x:g} must lie in [0, 1000] m/s per (m g)^2")
-            out[k] = x
-        else:
-            x = _number(v, path, f"standing.{k}", positive=True)
-            lo = {"envelope_margin": 0.2, "speed_margin": 0.5}.get(k, 0.0)   # the OCP's own bounds
-            if x > 1.0 or x < lo:
-                raise RobotFileError(f"{path}: [standing] {k} = {x:g} must lie in {f'[{lo:g}' if lo else '(0'}, 1]")
-            out[k] = x
+            continue
+        lo, hi, closed, unit = _STANDING_RANGES[k]
+        x = _number(v, path, f"standing.{k}", positive=not closed, nonnegative=closed)
+        if x > hi or x < lo:
+            raise RobotFileError(f"{path}: [standing] {k} = {x:g} must lie in {'[' if closed else '('}{lo:g}, {hi:g}]{unit}")
+        out[k] = x
     return out
 
 
