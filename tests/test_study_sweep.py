@@ -371,3 +371,20 @@ def test_chunks_hand_out_every_run_once_and_shrink_at_the_end(tmp_path):
     sizes = [len(c) for c in chunks]
     assert max(sizes) == CHUNK and sizes[-3:] == [1, 1, 1]
     assert sizes[len(sizes) // 2:] == sorted(sizes[len(sizes) // 2:], reverse=True)
+
+
+def test_finished_store_removes_a_killed_drivers_temporary_results(tmp_path):
+    """A driver killed while it wrote results.parquet (io.write_atomic: a temporary beside it,
+    renamed only when whole) leaves `.results.parquet.*`; the next run that finishes the sweep
+    removes it with the parts, and keeps results.parquet itself (seen in a fresh-clone run of
+    test_sweep_killed_and_resumed, 2026-12-20)."""
+    from kickverify.study.sweep import RESULTS, Store
+
+    store = Store(tmp_path)
+    store.parts.mkdir()
+    (store.parts / "part-0.parquet").write_bytes(b"x")
+    (tmp_path / RESULTS).write_bytes(b"rows")
+    (tmp_path / f".{RESULTS}.a7h99kdo").write_bytes(b"half")
+    (tmp_path / ".other").write_bytes(b"not the store's")
+    store.remove_parts()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".other", RESULTS]

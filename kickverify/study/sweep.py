@@ -421,9 +421,13 @@ class Store:
         return rows
 
     def remove_parts(self) -> None:
-        """After a consolidation that has all their rows."""
+        """After a consolidation that has all their rows; also the temporary file of a
+        ``results.parquet`` write that a killed driver left half-written (``io.write_atomic``'s
+        ``.results.parquet.*``: never renamed, so never read)."""
         if self.parts.exists():
             shutil.rmtree(self.parts, ignore_errors=True)
+        for tmp in self.out.glob(f".{RESULTS}.*"):
+            tmp.unlink(missing_ok=True)
 
 
 def _parquet_bytes(rows: list[dict]) -> bytes:
