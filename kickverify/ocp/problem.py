@@ -34,7 +34,11 @@ constraints, solver, checks.
   normal between the front face's and the top face's, n·x_foot ≥ 0 and n·z_foot ≥ 0: a rolled
   foot otherwise meets the ball with its front face, whose normal the edge model does not know); the ball where it lies, outside the foot's box grown
   by the ball's radius (a smooth box, exponent SUPERELLIPSE) at the knots and interval midpoints
-  until BALL_FREE_KNOTS before the impact. The durations carry
+  until BALL_FREE_KNOTS before the impact. The box rows are written on the one face that holds
+  the least value (its four corners) and an orientation row that keeps it so (the foot turned
+  less than 90° from the stance: :meth:`KickOCP.foot_faces`), and the envelope is held at the
+  intervals' quarter points too (ENVELOPE_POINTS_3D), so the 1 kHz motion keeps it without
+  doubling the knots; MUMPS orders the 3-D KKT system by AMD (THREE_D_MUMPS_ORDER). The durations carry
   a small price (TIME_PRICE) so that they do not drift where the objective is flat.
 - **Objectives**: ``foot-speed`` (max contact-point velocity along the kick direction at impact:
   the paper's goal), ``ball-speed`` (max ball exit speed from the leg's effective mass at the
@@ -86,6 +90,11 @@ FOOT_LIFT_3D = 0.005        #: m, a 3-D kick's foot box above the floor away fro
 BALL_FREE_KNOTS = 1         #: 3-D kicks keep the ball outside the foot at the knots up to this many before the impact
 SUPERELLIPSE = 8            #: exponent of the smooth box (foot box grown by the ball's radius) the ball stays outside
 THREE_D_TOL = 1e-6          #: IPOPT tol of 3-D kicks (1e-8: the same optimum to 1e-4, 30 % more iterations)
+ENVELOPE_POINTS_3D = (0.25, 0.75)  #: 3-D kicks: interval fractions where the envelope is held besides the midpoint
+#: MUMPS's fill-reducing ordering for 3-D kicks: approximate minimum degree. MUMPS's automatic choice
+#: (METIS here) spent 92-110 ms per IPOPT iteration on the 3-D OP2X problem against 33-37 ms with AMD,
+#: same optimum to 1e-6, equal or fewer iterations (+10 deg: 407 -> 107); bench/README.md
+THREE_D_MUMPS_ORDER = 0
 PLANES = ("auto", "sagittal", "3d")  #: the OCP's joints: auto (sagittal unless the ball or the aim needs more)
 SOLVERS = ("ipopt", "fatrop")  #: NLP solvers (kickverify.ocp.fatrop: the stage form for Fatrop)
 #: Fatrop's options: its monotone barrier from mu 1e-3 (1e-1, its default, drives mu to 1e-9 long
@@ -426,6 +435,7 @@ class KickOCP:
         Q, V, Aacc = full(Qf, leg.q_stance), full(Vf, np.zeros(n)), full(Af, np.zeros(n))
         U = ca.SX.sym("u", na, N + 1)
         plane = self.stance_plane() if self.feet_apart else None  # (n, c): n·x = c between the feet
+        faces = self.foot_faces() if self.feet_apart else None
         lo_f, hi_f = sc.kick_foot.min(axis=0), sc.kick_foot.max(axis=0)
         box_mid, box_reach = (lo_f + hi_f) / 2, (hi_f - lo_f) / 2 + spec.ball_radius  # foot box grown by r_b
         g, lbg, ubg = [], [], []
@@ -453,9 +463,16 @@ class KickOCP:
             corners above the floor (a tilted foot), and (``ball``) the ball where it lies outside
             the box grown by the ball's radius (a smooth box, exponent SUPERELLIPSE)."""
             ps, R_s = place_sole(qt)
-            corners = ca.horzcat(*[ps + R_s @ ca.DM(c) for c in sc.kick_foot])  # (3, 8)
-            add(corners.T @ ca.DM(plane[:3]) - plane[3], FEET_MARGIN, ca.inf)
-            add(corners[2, :] - self.floor - lift, -1e-9, ca.inf)
+            # a linear function's least value over the box lies on the face its sign along the
+            # face's axis picks; that sign is held (the foot turned less than 90 deg from the
+            # stance), so the face's four corners give the same rows as all eight (faces())
+            (side, j_side, sg_side), (low, j_low, sg_low) = faces
+            n_pl = ca.DM(plane[:3])
+            side_c = ca.horzcat(*[ps + R_s @ ca.DM(c) for c in sc.kick_foot[side]])  # (3, 4)
+            low_c = ca.horzcat(*[ps + R_s @ ca.DM(c) for c in sc.kick_foot[low]])
+            add(side_c.T @ n_pl - plane[3], FEET_MARGIN, ca.inf)
+            add(low_c[2, :] - self.floor - lift, -1e-9, ca.inf)
+            add(ca.vertcat(sg_side * ca.dot(R_s[:, j_side], n_pl), sg_low * R_s[2, j_low]), 0.0, ca.inf)
             if ball:
                 rel_f = R_s.T @ (ca.DM(self.ball_centre) - ps) - ca.DM(box_mid)
                 add(ca.sum1((rel_f / ca.DM(box_reach)) ** SUPERELLIPSE), 1.0, ca.inf)
@@ -486,6 +503,14 @@ class KickOCP:
             w_mid = ca.DM(A) @ v_mid / no_load
             u_mid = (U[:, k] + U[:, k + 1]) / 2
             add(*act.casadi_rows(u_mid, w_mid, m))
+            if not self.sagittal:
+                # 3-D kicks: at the quarter points as well (v quadratic, τ linear: a row's excess
+                # between checked points falls with the square of their spacing), so the 1 kHz
+                # motion keeps the envelope to ENVELOPE_TOL without doubling the knots
+                for sigma in ENVELOPE_POINTS_3D:
+                    v_s = interval_speed(V[:, k], Aacc[:, k], Aacc[:, k + 1], h, sigma)
+                    u_s = U[:, k] + sigma * (U[:, k + 1] - U[:, k])
+                    add(*act.casadi_rows(u_s, ca.DM(A) @ v_s / no_load, m))
             if self.feet_apart and k < self.N1 - BALL_FREE_KNOTS:  # the same between the knots (q quadratic)
                 q_mid = (Q[:, k] + Q[:, k + 1]) / 2 + h * (V[:, k] - V[:, k + 1]) / 8
                 t_mid = (self._knot_time(k, T1, T2) + self._knot_time(k + 1, T1, T2)) / 2
@@ -659,6 +684,32 @@ class KickOCP:
         W = self._foot_rotation_rates()
         return next((i for i in range(self.leg.nq) if abs(W[2, i]) > 0.9 * np.linalg.norm(W[:, i]) > 1e-6), None)
 
+    def foot_faces(self):
+        """The kicking foot box's faces the 3-D feet rule and floor rows need: for the plane
+        between the feet and for the floor, (corner indices of the face, the sole-frame axis j
+        normal to it, the sign s of that axis's component along the plane's normal / the
+        vertical in the stance). The least of n·x over the box's eight corners is over the four
+        of that face while s·(R e_j)·n ≥ 0 (a linear function is least at the vertex its signs
+        pick), so the OCP writes four corners and that one orientation row instead of eight
+        corners: the same feasible set for every foot turned less than 90° from the stance."""
+        import pinocchio as pin
+
+        leg = self.leg
+        data = leg.pin_model.createData()
+        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
+        R0 = np.asarray(data.oMf[leg.sole_id].rotation)
+        box = self.scenario.kick_foot
+        out = []
+        for normal in (self.stance_plane()[:3], np.array([0.0, 0.0, 1.0])):
+            along = R0.T @ normal
+            j = int(np.argmax(np.abs(along)))
+            sign = 1.0 if along[j] > 0 else -1.0
+            edge = box[:, j].min() if sign > 0 else box[:, j].max()
+            idx = np.where(np.abs(box[:, j] - edge) < 1e-12)[0]
+            assert len(idx) == 4, "the foot box is not a box in its sole frame"
+            out.append((idx, j, sign))
+        return tuple(out)
+
     def stance_plane(self) -> np.ndarray:
         """(n, c) of the plane between the feet in the stance (``Scenario.feet_plane``): a 3-D kick
         keeps every corner of its foot's box on the kicking side (n·x ≥ c + FEET_MARGIN). A plane
@@ -750,6 +801,7 @@ class KickOCP:
                     "ipopt.mu_strategy": "adaptive"}
             if not self.sagittal:  # 3-D: the last 0.01 % of the optimum took 30 % of the iterations (+20 deg: 373 -> 263)
                 opts["ipopt.tol"] = THREE_D_TOL
+                opts["ipopt.mumps_pivot_order"] = THREE_D_MUMPS_ORDER
             opts.update(self.ipopt_options)
             return opts
         s = structure
@@ -1014,6 +1066,13 @@ def _rk4(model, data, C, state, taus, h):
     k3 = f(state + h / 2 * k2, taus[1])
     k4 = f(state + h * k3, taus[2])
     return state + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def interval_speed(v0, a0, a1, h, sigma):
+    """The collocation's speed at the fraction ``sigma`` of an interval of length ``h`` (numbers or
+    CasADi): the acceleration linear from a0 to a1, integrated from v0 (the trapezoidal
+    transcription's interpolant, as ``KickOCP._resample`` samples it)."""
+    return v0 + h * (sigma * a0 + sigma ** 2 / 2 * (a1 - a0))
 
 
 def within_limits(robot, trajectory) -> bool:
