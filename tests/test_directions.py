@@ -138,6 +138,10 @@ def test_directed_ocp_aims_keeps_the_feet_apart_and_replays(robot):
 
     assert feet_rule(robot, spec, sol.trajectory, step=1)[0] <= FEET_RULE_TOL
     assert sol.impact_foot_speed == pytest.approx(2.462, rel=0.01)  # golden: README "Kick directions"
+    # the envelope held at the quarter points too: the 100-interval motion keeps it at 1 kHz
+    from kickverify.ocp.problem import within_limits
+
+    assert within_limits(robot, sol.trajectory)
     res = replay(robot, sol.trajectory, "fixed-trunk")
     assert res.valid_kick
     assert abs(res.launch_direction_error_deg) < 5.0
@@ -203,6 +207,29 @@ def test_outward_kick_is_the_other_foots_mirror_image(robot):
     assert np.allclose(b.launch_velocity, np.diag([1, -1, 1]) @ a.launch_velocity, atol=1e-3)
     res = replay(robot, b.trajectory, "fixed-trunk")
     assert res.valid_kick and res.ball_launch_direction_deg < 0.0
+
+
+@pytest.mark.slow
+def test_forty_five_degrees_from_solves_defaults_without_refinement(robot):
+    """+45 deg from `solve`'s own analytic start (the improved design aimed), as `kickverify solve
+    --direction 45 --starts analytic` runs it: the 100-interval optimum keeps every limit at
+    1 kHz, so it is not refined (before the quarter-point envelope rows it was, and the
+    200-interval problem did not converge within IPOPT's cap); replayed with the trunk fixed the
+    ball leaves within 5 deg of the aim. Golden figures: bench/README.md "The 3-D OCP 2-10x faster"."""
+    from kickverify import ocp
+    from kickverify.ocp.problem import within_limits
+    from kickverify.sim.replay import replay
+
+    sol = ocp.solve(robot, KickSpec(kick_direction_deg=45.0), "foot-speed", starts=("analytic",))
+    assert sol.stats.refinements == 0 and not getattr(sol.stats, "refinement_failed", None)
+    assert len(sol.knots["t"]) == 101
+    assert within_limits(robot, sol.trajectory)
+    assert sol.impact_foot_speed == pytest.approx(2.9556, rel=0.005)
+    res = replay(robot, sol.trajectory, "fixed-trunk")
+    assert res.valid_kick
+    assert abs(res.launch_direction_error_deg) < 5.0
+    assert res.impact_foot_speed == pytest.approx(2.958, rel=0.01)
+    assert res.kick_distance_m == pytest.approx(6.06, rel=0.02)
 
 
 @pytest.mark.slow
