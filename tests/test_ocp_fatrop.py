@@ -137,6 +137,26 @@ def test_cache_reuses_and_rebuilds(cache_dir):
     assert i6.rebuilt and "versions" in i6.reason and len(calls) == 5
 
 
+@needs_cc
+def test_compile_too_large_for_memory_is_not_started(cache_dir, monkeypatch):
+    """gcc needs ~110 bytes of memory per byte of generated C (measured: the OP2X sagittal
+    problem's 18.8 MB took 2.03 GB). Where that is more than 60 % of the memory available the
+    compile is not started (the 3-D kick's 145 MB passed 18 GB of a 24 GB machine): the cache
+    says why and the solver evaluates on CasADi's VM, with the VM's optimum; nothing is stored."""
+    import casadi as ca
+
+    assert cache.compile_memory(18_800_000) == pytest.approx(2.03e9, rel=0.03)
+    have = cache.available_memory()
+    assert have is None or have > 0
+    nlp, extra = _small_nlp()
+    monkeypatch.setattr(cache, "available_memory", lambda: 1000)  # 1 kB: any C is too large
+    s, info = cache.compiled_nlpsol("t", "ipopt", lambda: (nlp, [extra], {}), OPTS, key=["small", "memory"])
+    assert not info.compiled and "GiB available" in info.reason and "generated C" in info.reason
+    reference = ca.nlpsol("ref", "ipopt", nlp, OPTS)(x0=[0.5, 0.5], lbg=-np.inf, ubg=1.0)
+    assert float(s(x0=[0.5, 0.5], lbg=-np.inf, ubg=1.0)["f"]) == pytest.approx(float(reference["f"]), rel=1e-10)
+    assert not any(p.name == "lib.so" for p in (cache_dir / "ocp").rglob("*"))
+
+
 def test_cache_dir_from_environment(cache_dir):
     assert cache.cache_root() == cache_dir / "ocp"
     assert cache.entry_dir("ab" + "0" * 62).parent == cache_dir / "ocp" / "ab"

@@ -51,6 +51,27 @@ CACHE_ENV = "KICKVERIFY_CACHE_DIR"
 FLAGS = ("-O1",)                 #: default optimisation; ``$KICKVERIFY_CFLAGS`` replaces it (e.g. "-O0")
 FLAGS_ENV = "KICKVERIFY_CFLAGS"
 SOLVER_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+CC_BYTES_PER_SOURCE_BYTE = 110   #: gcc's peak memory per byte of generated C: the OP2X sagittal problem's
+#: 18.8 MB took 2.03 GB at -O1 (153 s) and 2.05 GB at -O0 (45 s); the 3-D one's 145 MB passed 18 GB
+CC_MEMORY_SHARE = 0.6            #: the most of the memory available a compile may be expected to take
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new process (``MemAvailable`` of /proc/meminfo), or None
+    where that cannot be read."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def compile_memory(source_bytes: int) -> int:
+    """gcc's expected peak memory (bytes) for ``source_bytes`` of generated C."""
+    return int(CC_BYTES_PER_SOURCE_BYTE * source_bytes)
 
 
 def cache_root() -> Path:
@@ -201,7 +222,9 @@ def load_payload(path: Path) -> dict:
 def store(key: str, parts, functions, payload: dict | None = None) -> tuple[Path, float, float]:
     """Generate C for ``functions`` (casadi.Function), compile it and write the entry; returns
     (path, generate seconds, compile seconds). Raises OSError / subprocess errors on failure
-    (nothing is left behind)."""
+    (nothing is left behind), and OSError without starting the compiler when the generated C is
+    too large for the memory available (:func:`compile_memory`: the 3-D kick's 145 MB would need
+    about 16 GiB); the callers then evaluate the functions in CasADi's virtual machine."""
     import casadi as ca
 
     cc = compiler()
@@ -217,6 +240,11 @@ def store(key: str, parts, functions, payload: dict | None = None) -> tuple[Path
             cg.add(fn)
         cg.generate(str(tmp) + os.sep)
         t1 = time.perf_counter()
+        size = (tmp / "lib.c").stat().st_size
+        need, have = compile_memory(size), available_memory()
+        if have is not None and need > CC_MEMORY_SHARE * have:  # not started: gcc would be killed for memory
+            raise OSError(f"the generated C is {size / 1e6:.0f} MB, for which gcc needs about {need / 2**30:.1f} GiB, "
+                          f"more than {CC_MEMORY_SHARE:.0%} of the {have / 2**30:.1f} GiB available")
         subprocess.run([cc[0], *flags(), "-shared", "-fPIC", "lib.c", "-o", "lib.so", "-lm"], cwd=tmp, check=True,
                        capture_output=True)
         t2 = time.perf_counter()
