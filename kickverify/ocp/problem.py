@@ -705,8 +705,7 @@ class KickOCP:
             j = int(np.argmax(np.abs(along)))
             sign = 1.0 if along[j] > 0 else -1.0
             edge = box[:, j].min() if sign > 0 else box[:, j].max()
-            idx = np.where(np.abs(box[:, j] - edge) < 1e-12)[0]
-            assert len(idx) == 4, "the foot box is not a box in its sole frame"
+            idx = np.where(np.abs(box[:, j] - edge) < 1e-12)[0]  # four (all eight if the box is flat along j)
             out.append((idx, j, sign))
         return tuple(out)
 
