@@ -86,11 +86,22 @@ def check_writable_file(path: str | os.PathLike) -> Path:
     return path
 
 
+def _temporary_prefix(path: Path) -> str:
+    return f".{path.name}."
+
+
+def leftover_temporaries(path: str | os.PathLike) -> list[Path]:
+    """The temporary files a :func:`write_atomic` of ``path`` that was killed before its rename
+    left beside it (never renamed, so never read)."""
+    path = Path(path)
+    return sorted(path.parent.glob(_temporary_prefix(path) + "*"))
+
+
 def write_atomic(path: str | os.PathLike, data: bytes | str) -> None:
     """Write a file via a temporary file and a rename."""
     path = check_writable_file(path)
     mode = "wb" if isinstance(data, bytes) else "w"
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.resolve().parent)
+    fd, tmp = tempfile.mkstemp(prefix=_temporary_prefix(path), dir=path.resolve().parent)
     try:
         with os.fdopen(fd, mode) as fh:
             fh.write(data)

@@ -388,3 +388,24 @@ def test_finished_store_removes_a_killed_drivers_temporary_results(tmp_path):
     (tmp_path / ".other").write_bytes(b"not the store's")
     store.remove_parts()
     assert sorted(p.name for p in tmp_path.iterdir()) == [".other", RESULTS]
+
+
+def test_leftover_temporaries_are_the_ones_write_atomic_makes(tmp_path, monkeypatch):
+    """io.write_atomic killed before its rename (os.replace failing here) removes its temporary
+    itself; one a SIGKILL left (made by mkstemp with write_atomic's prefix) is what
+    io.leftover_temporaries names, and only for that file."""
+    import tempfile
+
+    from kickverify import io as kio
+
+    target = tmp_path / "results.parquet"
+    fd, left = tempfile.mkstemp(prefix=".results.parquet.", dir=tmp_path)  # as write_atomic names it
+    os.close(fd)
+    (tmp_path / ".other.parquet.x").write_bytes(b"")
+    kio.write_atomic(target, b"rows")
+    assert target.read_bytes() == b"rows"
+    assert kio.leftover_temporaries(target) == [Path(left)]
+    monkeypatch.setattr(kio.os, "replace", lambda a, b: (_ for _ in ()).throw(OSError("killed")))
+    with pytest.raises(OSError):
+        kio.write_atomic(target, b"more")
+    assert kio.leftover_temporaries(target) == [Path(left)]

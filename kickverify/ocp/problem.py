@@ -499,6 +499,8 @@ class KickOCP:
             h = self._knot_time(k + 1, T1, T2) - self._knot_time(k, T1, T2)
             # envelope at the interval midpoint too, on the collocation interpolants (v quadratic,
             # τ linear), so the resampled motion stays inside between the knots
+            # (= interval_speed(..., 0.5) where the trapezoid rows hold; written on V[:, k + 1] as
+            # it always was, so the sagittal NLP and its iterates stay the same)
             v_mid = (V[:, k] + V[:, k + 1]) / 2 + h * (Aacc[:, k] - Aacc[:, k + 1]) / 8
             w_mid = ca.DM(A) @ v_mid / no_load
             u_mid = (U[:, k] + U[:, k + 1]) / 2

@@ -60,7 +60,7 @@ from kickverify.errors import KickverifyError, OutputError, SpecError
 from kickverify.evaluate.audit import audit
 from kickverify.evaluate.bound import replayed_figures
 from kickverify.evaluate.impact import impact_figures, launch_distance_along
-from kickverify.io import check_writable_dir, write_atomic
+from kickverify.io import check_writable_dir, leftover_temporaries, write_atomic
 from kickverify.ocp import figure_of
 from kickverify.robot import load_robot
 from kickverify.sim.replay import replay
@@ -426,7 +426,7 @@ class Store:
         ``.results.parquet.*``: never renamed, so never read)."""
         if self.parts.exists():
             shutil.rmtree(self.parts, ignore_errors=True)
-        for tmp in self.out.glob(f".{RESULTS}.*"):
+        for tmp in leftover_temporaries(self.out / RESULTS):
             tmp.unlink(missing_ok=True)
 
 
