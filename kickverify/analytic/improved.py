@@ -693,21 +693,23 @@ class _Leg:
         return yaw[0], roll[0], roll[-1]
 
     def sole_pose(self, q):
-        self.pin.framesForwardKinematics(self.model, self.data, self.C @ q)
-        sole = self.data.oMf[self.leg.sole_id]
+        self.pin.forwardKinematics(self.model, self.data, self.C @ q)
+        sole = self.pin.updateFramePlacement(self.model, self.data, self.leg.sole_id)
         return np.array(sole.translation), np.array(sole.rotation)
 
-    def clearances(self, q, scenario):
+    def clearances(self, q, scenario, pose=None):
         """(lowest corner of the kicking foot's box above the floor, how far the box lies on its
         own side of the plane between the feet (:meth:`~kickverify.task.scenario.Scenario.feet_side`,
-        the 3-D OCP's feet rule), the ball's distance outside the box less its radius), m."""
-        p, R = self.sole_pose(q)
+        the 3-D OCP's feet rule), the ball's distance outside the box less its radius), m.
+        ``pose``: the sole's (p, R) at ``q`` if the caller has it."""
+        p, R = self.sole_pose(q) if pose is None else pose
         corners = (R @ scenario.kick_foot.T).T + p
         floor = float(corners[:, 2].min() - self.floor)
         feet = scenario.feet_side(corners)
         lo, hi = scenario.kick_foot.min(axis=0), scenario.kick_foot.max(axis=0)
         local = R.T @ (scenario.ball_centre - p)
-        ball = float(np.linalg.norm(local - np.clip(local, lo, hi))) - scenario.ball.radius
+        outside = local - np.minimum(np.maximum(local, lo), hi)
+        ball = math.sqrt(float(outside.dot(outside))) - scenario.ball.radius
         return floor, feet, ball
 
     def solve_turn(self, scenario, theta, knee, edge_offset=0.0):
@@ -759,26 +761,44 @@ class _Leg:
         return turn
 
     def terms(self, poses, e) -> _Terms:
+        """(I1)'s m, b, g per pose, as actuator torques, signed by each group's direction of motion:
+        m = A⁻ᵀ Cᵀ M(q) C e, b = A⁻ᵀ Cᵀ (rnea(q, C e, 0) − g(q)), g = A⁻ᵀ Cᵀ rnea(q, 0, 0) (C the
+        coupling of the leg coordinates to the tree's). The tree's vectors are gathered pose by pose
+        and mapped to the actuators in one product (the design calls this ~3000 times a search)."""
         pin, model, data, C = self.pin, self.model, self.data, self.C
         c = self.leg.actuation @ e
         sign = np.where(c >= 0.0, 1.0, -1.0)
         zero = np.zeros(model.nv)
         ev = C @ e
-        m, b, g = [], [], []
-        for q in poses:
-            qt = C @ q
-            M = C.T @ pin.crba(model, data, qt) @ C
-            grav = C.T @ pin.rnea(model, data, qt, zero, zero)
-            cor = C.T @ pin.rnea(model, data, qt, ev, zero) - grav
-            m.append(self.to_act @ (M @ e))
-            b.append(self.to_act @ cor)
-            g.append(self.to_act @ grav)
-        return _Terms(c=c, mu=np.array(m) * sign, beta=np.array(b) * sign, gamma=np.array(g) * sign)
+        tree = np.asarray(poses, float) @ C.T
+        n = len(tree)
+        mass, grav, cor = np.empty((n, model.nv)), np.empty((n, model.nv)), np.empty((n, model.nv))
+        crba, rnea = pin.crba, pin.rnea
+        for i in range(n):
+            qt = tree[i]
+            mass[i] = crba(model, data, qt) @ ev
+            grav[i] = rnea(model, data, qt, zero, zero)
+            cor[i] = rnea(model, data, qt, ev, zero)
+        to_act = self.to_act @ C.T
+        return _Terms(c=c, mu=(mass @ to_act.T) * sign, beta=((cor - grav) @ to_act.T) * sign,
+                      gamma=(grav @ to_act.T) * sign)
 
-    def line_poses(self, theta_a, theta_b, knee_offset, knee_rate):
+    def line_poses(self, theta_a, theta_b, knee_offset, knee_rate) -> np.ndarray:
+        """(n, nq) poses of the swing line (P1) every ``RANGE_STEP`` from θ_a to θ_b (rows as :meth:`pose`)."""
         n = max(2, int(math.ceil(abs(theta_b - theta_a) / RANGE_STEP)) + 1)
         thetas = np.linspace(theta_a, theta_b, n)
-        return [self.pose(th, knee_offset - knee_rate * th) for th in thetas]
+        return self.line_pose_array(thetas, knee_offset - knee_rate * thetas)
+
+    def line_pose_array(self, thetas, knees) -> np.ndarray:
+        """:meth:`pose` (turn 1, the swing line's twist) for arrays of θ and k at once."""
+        thetas = np.asarray(thetas, float)
+        q = np.tile(self.leg.q_stance, (len(thetas), 1))
+        q[:, self.i_hip] += thetas / self.hip_sign
+        if self.i_knee is not None:
+            q[:, self.i_knee] += knees
+        if self.turned:
+            q += self.turn + (thetas - self.theta_ref)[:, None] * self.twist
+        return q
 
     def sole_height(self, q):
         self.pin.framesForwardKinematics(self.model, self.data, self.C @ q)
@@ -789,6 +809,32 @@ class _Leg:
         self.pin.framesForwardKinematics(self.model, self.data, self.C @ q)
         toe = self.data.oMf[self.leg.contact_id]
         return scenario.contact_point(toe.translation, toe.rotation[:, 1])
+
+    def ball_gap_on_line(self, scenario, knee_offset, knee_rate):
+        """θ ↦ |c − p(θ)| − r_b on the swing line (P1): the ball's gap to the striking edge's point
+        nearest to it (:meth:`Scenario.contact_point`), as :meth:`contact` of :meth:`pose` computes it,
+        with the contact frame alone placed (the first-contact search calls it ~200 000 times)."""
+        pin, model, data, C = self.pin, self.model, self.data, self.C
+        fid = self.leg.contact_id
+        q_stance, i_hip, i_knee, hip_sign = self.leg.q_stance, self.i_hip, self.i_knee, self.hip_sign
+        turned, turn, twist, theta_ref = self.turned, self.turn, self.twist, self.theta_ref
+        c, r, half = scenario.ball_centre, scenario.ball.radius, scenario.half_width
+
+        def gap(theta):
+            q = q_stance.copy()
+            q[i_hip] += theta / hip_sign
+            if i_knee is not None:
+                q[i_knee] += knee_offset - knee_rate * theta
+            if turned:
+                q += turn + (theta - theta_ref) * twist
+            pin.forwardKinematics(model, data, C @ q)
+            toe = pin.updateFramePlacement(model, data, fid)
+            p, e_y = toe.translation, toe.rotation[:, 1]
+            s = min(max(float(np.dot(c - p, e_y)), -half), half)
+            d = c - (p + s * e_y)
+            return math.sqrt(float(d.dot(d))) - r
+
+        return gap
 
     @property
     def floor(self):
@@ -928,12 +974,7 @@ class _Candidate:
 
 def _first_contact(legx: _Leg, scenario, knee_offset, knee_rate):
     """θ_k: the first θ in (0, θ_hi] at which the striking edge touches the ball on line (P1)."""
-    c, r = scenario.ball_centre, scenario.ball.radius
-
-    def gap(th):
-        p = legx.contact(legx.pose(th, knee_offset - knee_rate * th), scenario)
-        return float(np.linalg.norm(c - p)) - r
-
+    gap = legx.ball_gap_on_line(scenario, knee_offset, knee_rate)
     if gap(0.0) <= 0.0:
         return None
     lo = 0.0
@@ -983,13 +1024,14 @@ def _check_line(legx: _Leg, knee_offset, knee_rate, theta_a, theta_b, scenario=N
     n = max(2, int(math.ceil((theta_b - theta_a) / 0.01)) + 1)
     for th in np.linspace(theta_a, theta_b, n):
         q = legx.pose(th, knee_offset - knee_rate * th)
-        if legx.sole_height(q) < SOLE_CLEARANCE:
+        sole = legx.sole_pose(q)
+        if float(sole[0][2] - legx.floor) < SOLE_CLEARANCE:
             return f"sole below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {th:.3f} rad"
         if legx.turned:
             out = (q < legx.leg.lower + TURN_RANGE_MARGIN) | (q > legx.leg.upper - TURN_RANGE_MARGIN)
             if out.any():
                 return f"{legx.leg.joint_names[int(np.argmax(out))]} out of range at theta = {th:.3f} rad"
-            floor, feet, ball = legx.clearances(q, scenario)
+            floor, feet, ball = legx.clearances(q, scenario, sole)
             if floor < SOLE_CLEARANCE:
                 return f"a corner of the turned foot below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {th:.3f} rad"
             if feet < FEET_MARGIN:
@@ -1329,10 +1371,11 @@ def _move_acceleration(legx: _Leg, start, end, scenario=None, ball=True) -> floa
     poses = [legx.pose(th0 + u * (th1 - th0), k0 + u * (k1 - k0), s0 + u * (s1 - s0), w0 + u * (w1 - w0)) for u in us]
     for u, q in zip(us[1:-1], poses[1:-1]):
         k = k0 + u * (k1 - k0)
-        if legx.sole_height(q) < -1e-6 or not legx.knee_lo - KNEE_RANGE_MARGIN <= k <= legx.knee_hi + KNEE_RANGE_MARGIN:
+        sole = legx.sole_pose(q)
+        if float(sole[0][2] - legx.floor) < -1e-6 or not legx.knee_lo - KNEE_RANGE_MARGIN <= k <= legx.knee_hi + KNEE_RANGE_MARGIN:
             raise _BelowFloor
         if legx.turned:
-            floor, feet, gap = legx.clearances(q, scenario)
+            floor, feet, gap = legx.clearances(q, scenario, sole)
             if floor < -1e-6 or feet < FEET_MARGIN or (ball and gap < 0.0):
                 raise _BelowFloor
     if legx.turned and any(((q < legx.leg.lower) | (q > legx.leg.upper)).any() for q in poses):
