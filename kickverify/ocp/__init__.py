@@ -23,7 +23,7 @@ def figure_of(solution, objective) -> float:
 
 def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, progress=None, warm=None,
           starts=STARTS, known=None, solver="ipopt", compiled=None, mode="fixed-trunk", envelope_margin=None,
-          ball=None, reuse=False, plane="auto", max_cpu_s=None):
+          ball=None, reuse=False, plane="auto", max_cpu_s=None, workers=None):
     """Solve the kick OCP (see :mod:`kickverify.ocp.problem`) from several starts and keep the best.
 
     ``starts``: names from :data:`STARTS`, tried in that order; each is solved to convergence
@@ -53,6 +53,12 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
     ``max_cpu_s``: IPOPT's CPU-time limit per problem (None: 120 s per 100 intervals, so a refinement
     to 200 gets 240 s). In standing mode a None ``envelope_margin`` or ``max_cpu_s`` takes the robot
     file's ``[standing]`` default (``robot.standing``) when it sets one.
+
+    ``workers``: child processes the starts run in beside this one (:mod:`kickverify.ocp.forked`:
+    forked once the NLP is built, each inheriting it; a costly start, the improved design aimed or
+    the foot-speed optimum, made in a child while the NLP is built); 0: one after another here;
+    None: ``$KICKVERIFY_SOLVE_WORKERS`` or one per CPU but one. Every start's optimum is the same
+    either way.
 
     Returns the best :class:`~kickverify.ocp.problem.OcpSolution`; its ``starts`` lists every
     start as dict(start, status, figure, iterations, solve_time_s, agreed). Raises
@@ -157,26 +163,38 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
             if progress:
                 progress(f"OCP {objective}: the optimum of an identical earlier solve (kickverify.ocp.optima)")
             return hit
-    for name, make in plan:
-        t0 = time.perf_counter()
-        try:
-            guess = make()
-        except (SpecError, InfeasibleKickError) as exc:
-            records.append(dict(start=name, status=f"no start: {exc}", figure=None, iterations=None,
-                                solve_time_s=time.perf_counter() - t0, agreed=False))
-            continue
-        if progress:
-            progress(f"OCP {objective} from the {name} start")
-        try:
-            sol = solve_refined(robot, spec, objective, knots=knots, warm=guess, progress=progress, problems=problems,
-                                solver=solver, compiled=compiled, **refine)
-        except InfeasibleKickError as exc:
-            records.append(dict(start=name, status=str(exc), figure=None, iterations=None,
-                                solve_time_s=time.perf_counter() - t0, agreed=False))
-            continue
-        solutions.append(sol)
-        records.append(dict(start=name, status=sol.stats.status, figure=figure_of(sol, objective),
-                            iterations=sol.stats.iterations, solve_time_s=time.perf_counter() - t0, agreed=False))
+    def solve_from(name, guess):
+        return solve_refined(robot, spec, objective, knots=knots, warm=guess, progress=progress, problems=problems,
+                             solver=solver, compiled=compiled, **refine)
+
+    from kickverify.ocp import forked
+
+    n_workers = forked.default_workers() if workers is None else int(workers)
+    if n_workers > 0 and len(plan) > 1:
+        outcomes = _side_by_side(plan, solve_from, problems[knots], n_workers, objective, progress)
+    else:
+        outcomes = []
+        for name, make in plan:
+            t0 = time.perf_counter()
+            try:
+                guess = make()
+            except (SpecError, InfeasibleKickError) as exc:
+                outcomes.append((name, "no start", exc, time.perf_counter() - t0))
+                continue
+            if progress:
+                progress(f"OCP {objective} from the {name} start")
+            try:
+                outcomes.append((name, "solved", solve_from(name, guess), time.perf_counter() - t0))
+            except InfeasibleKickError as exc:
+                outcomes.append((name, "failed", exc, time.perf_counter() - t0))
+    for name, kind, value, seconds in outcomes:
+        if kind == "solved":
+            solutions.append(value)
+            records.append(dict(start=name, status=value.stats.status, figure=figure_of(value, objective),
+                                iterations=value.stats.iterations, solve_time_s=seconds, agreed=False))
+        else:
+            records.append(dict(start=name, status=f"no start: {value}" if kind == "no start" else str(value),
+                                figure=None, iterations=None, solve_time_s=seconds, agreed=False))
     if not solutions:
         why = "; ".join(f"{r['start']}: {r['status']}" for r in records)
         raise InfeasibleKickError(f"the kick OCP ({objective}) converged from no start ({why})")
@@ -189,3 +207,73 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
     if store_key is not None:
         optima.store(store_key, best)
     return best
+
+
+COSTLY_STARTS = ("analytic", "foot-speed")
+"""Starts whose guess takes time to make (the improved design aimed: seconds; the foot-speed optimum:
+a solve): made in a child process while the NLP is built (:func:`_side_by_side`)."""
+
+
+def _side_by_side(plan, solve_from, problem, workers, objective, progress):
+    """The starts of ``plan`` ([(name, make)]) solved in forked children (:mod:`kickverify.ocp.forked`),
+    at most ``workers`` + 1 at once: the costly guesses made in children while this process builds
+    ``problem``'s solver, then each start solved in a child forked once its guess is there (so that
+    it inherits the built solver). Returns [(name, kind, value, seconds)] in plan order, kind
+    "solved" (value an OcpSolution), "no start" or "failed" (value the exception), as the serial
+    loop of :func:`solve` records them."""
+    import time
+
+    from kickverify.errors import InfeasibleKickError, SpecError
+    from kickverify.ocp import forked
+
+    t_start = time.perf_counter()
+    guesses, making, solving, outcomes = {}, {}, {}, {}
+    try:
+        for name, make in plan:
+            if name in COSTLY_STARTS and name not in guesses:
+                making[name] = forked.Forked(make)
+        problem.ready()  # built here, beside the guesses being made
+        queue = [name for name, _ in plan]
+        makers = dict(plan)
+        while queue or solving:
+            for name, job in list(making.items()):
+                if job.done():
+                    del making[name]
+                    try:
+                        guesses[name] = (job.result(), job.seconds)
+                    except (SpecError, InfeasibleKickError, forked.WorkerLost) as exc:
+                        outcomes[name] = (name, "no start", exc, job.seconds)
+                        queue.remove(name)
+            for name in list(queue):
+                if len(solving) + len(making) > workers:
+                    break
+                if name in making:
+                    continue
+                if name not in guesses:  # a start cheap to make (rest, a trajectory given)
+                    t0 = time.perf_counter()
+                    try:
+                        guesses[name] = (makers[name](), time.perf_counter() - t0)
+                    except (SpecError, InfeasibleKickError) as exc:
+                        outcomes[name] = (name, "no start", exc, time.perf_counter() - t0)
+                        queue.remove(name)
+                        continue
+                if progress:
+                    progress(f"OCP {objective} from the {name} start")
+                guess = guesses[name][0]
+                solving[name] = forked.Forked(lambda name=name, guess=guess: solve_from(name, guess))
+                queue.remove(name)
+            for name, job in list(solving.items()):
+                if job.done():
+                    del solving[name]
+                    try:
+                        outcomes[name] = (name, "solved", job.result(), guesses[name][1] + job.seconds)
+                    except (InfeasibleKickError, forked.WorkerLost) as exc:
+                        outcomes[name] = (name, "failed", InfeasibleKickError(f"{exc}"), guesses[name][1] + job.seconds)
+            if queue or solving:
+                forked.wait_any([*making.values(), *solving.values()], timeout=1.0)
+    finally:
+        for job in [*making.values(), *solving.values()]:
+            job.stop()
+    if progress:
+        progress(f"OCP {objective}: {len(plan)} starts side by side in {time.perf_counter() - t_start:.1f} s")
+    return [outcomes[name] for name, _ in plan]

@@ -90,6 +90,13 @@ FOOT_LIFT_3D = 0.005        #: m, a 3-D kick's foot box above the floor away fro
 BALL_FREE_KNOTS = 1         #: 3-D kicks keep the ball outside the foot at the knots up to this many before the impact
 SUPERELLIPSE = 8            #: exponent of the smooth box (foot box grown by the ball's radius) the ball stays outside
 THREE_D_TOL = 1e-6          #: IPOPT tol of 3-D kicks (1e-8: the same optimum to 1e-4, 30 % more iterations)
+#: IPOPT's ``fast_step_computation`` for the fixed-trunk kick: no residual check and iterative refinement
+#: of each KKT solve. Measured (2026-12-24, scratch script, 28 sagittal problems: 25 random OP2X balls,
+#: the G1, Romeo, TALOS): the same optima (largest relative difference 2.6e-8), 2717 against 2737 IPOPT
+#: iterations, 12.8 against 13.8 s; OP2X default spec compiled 0.20 -> 0.165 s (56 iterations against 55),
+#: 3-D +20/+45 deg 6-7 % faster; the G1 alone takes more (90 -> 122 iterations). The standing OCP keeps
+#: IPOPT's default (its replayed figures are sensitive to the optimum's last digits: not re-measured).
+FAST_STEP = True
 ENVELOPE_POINTS_3D = (0.25, 0.75)  #: 3-D kicks: interval fractions where the envelope is held besides the midpoint
 #: MUMPS's fill-reducing ordering for 3-D kicks: approximate minimum degree. MUMPS's automatic choice
 #: (METIS here) spent 92-110 ms per IPOPT iteration on the 3-D OP2X problem against 33-37 ms with AMD,
@@ -166,6 +173,9 @@ class KickOCP:
     speed_margin = 1.0
     """The envelope's no-load speeds are taken as this fraction of the actuators' (1: the model);
     below 1 the plan keeps speed head-room, where a tracker still has torque to correct with."""
+
+    fast_step = FAST_STEP
+    """IPOPT's fast_step_computation (see FAST_STEP); a derived problem may turn it off."""
 
     def __init__(self, robot, spec, objective="foot-speed", knots=100, impact_fraction=0.5,
                  t_bounds=(0.05, 1.0), sagittal=None, ipopt_options=None, solver="ipopt", compiled=None,
@@ -728,6 +738,7 @@ class KickOCP:
         t0 = time.perf_counter()
         if getattr(self, "_solver", None) is None:
             self._solver = self._make_solver()
+        built_before = self.__dict__.pop("_build_unreported", 0.0)  # by ready(): the first solve reports it
         solver = self._solver
         dual = None
         if isinstance(warm, str):
@@ -737,8 +748,18 @@ class KickOCP:
             if dual is None:
                 raise InfeasibleKickError("no cached optimum for this problem (solve it once with compiled=True)")
             solver = self._warm_solver()
-        build_time = time.perf_counter() - t0
+        build_time = time.perf_counter() - t0 + built_before
         return self._run(solver, warm, progress, build_time, dual)
+
+    def ready(self) -> "KickOCP":
+        """Build the NLP and its solver now, if they are not yet (the first :meth:`solve` does it
+        otherwise, and reports the time either way): ``ocp.solve`` builds before it forks the
+        processes that solve its starts, so that each inherits the built solver."""
+        if getattr(self, "_solver", None) is None:
+            t0 = time.perf_counter()
+            self._solver = self._make_solver()
+            self._build_unreported = time.perf_counter() - t0
+        return self
 
     def cached_solution(self) -> dict | None:
         """The optimum stored in this problem's compile-cache entry (x, lam_g, lam_x in the
@@ -800,6 +821,8 @@ class KickOCP:
                     # adaptive barrier update: on the kick it needs 3-7x fewer iterations than the
                     # monotone default where the sole grazes the floor (563 -> 83 on one spec), same optimum
                     "ipopt.mu_strategy": "adaptive"}
+            if self.fast_step:
+                opts["ipopt.fast_step_computation"] = "yes"
             if not self.sagittal:  # 3-D: the last 0.01 % of the optimum took 30 % of the iterations (+20 deg: 373 -> 263)
                 opts["ipopt.tol"] = THREE_D_TOL
                 opts["ipopt.mumps_pivot_order"] = THREE_D_MUMPS_ORDER

@@ -188,6 +188,8 @@ def _scene_friction(robot) -> float:
 class StandingKickOCP(KickOCP):
     """The kick OCP standing on the support leg (module docstring)."""
 
+    fast_step = False  # IPOPT's default KKT solves, as the standing goldens were measured with
+
     def __init__(self, robot, spec, objective="foot-speed", knots=100, **kw):
         psi = float(getattr(spec, "kick_direction_deg", 0.0))
         if abs(psi) > 1e-9 or kw.get("sagittal") is False:

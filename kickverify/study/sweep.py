@@ -440,9 +440,11 @@ def _parquet_bytes(rows: list[dict]) -> bytes:
 
 
 # ------------------------------------------------------------------------------------ Ray
-WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MUJOCO_GL": "disable"}
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MUJOCO_GL": "disable",
+              "KICKVERIFY_SOLVE_WORKERS": "0"}
 """Every worker single-threaded: a worker is one CPU's share (num_cpus=1), and a BLAS thread pool
-in each would oversubscribe the cores. Workers render nothing (the figures are the driver's): with
+in each would oversubscribe the cores, as would an OCP's starts forked side by side
+(``KICKVERIFY_SOLVE_WORKERS``, :mod:`kickverify.ocp.forked`). Workers render nothing (the figures are the driver's): with
 MuJoCo's GL backends off, ``import mujoco`` does not load GLFW (60 of the worker's 250 ms of imports)."""
 
 QUIET_RAY_ENV = {
