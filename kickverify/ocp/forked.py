@@ -34,15 +34,27 @@ def default_workers() -> int:
 
     if "fork" not in multiprocessing.get_all_start_methods():
         return 0
-    text = os.environ.get(WORKERS_ENV, "").strip()
-    if text:
-        try:
-            n = int(text)
-        except ValueError:
-            raise SpecError(f"{WORKERS_ENV}={text!r}: give a whole number of worker processes (0: none)") from None
-        if not 0 <= n <= 64:
-            raise SpecError(f"{WORKERS_ENV}={n}: give 0 to 64 worker processes")
-        return n
+    n = workers_from_env(WORKERS_ENV)
+    return cpus_but_one() if n is None else n
+
+
+def workers_from_env(name: str) -> int | None:
+    """The number of worker processes ``$name`` asks for (0 to 64), None if it is unset or empty;
+    SpecError naming the variable when it is not a whole number in that range."""
+    text = os.environ.get(name, "").strip()
+    if not text:
+        return None
+    try:
+        n = int(text)
+    except ValueError:
+        raise SpecError(f"{name}={text!r}: give a whole number of worker processes (0: none)") from None
+    if not 0 <= n <= 64:
+        raise SpecError(f"{name}={n}: give 0 to 64 worker processes")
+    return n
+
+
+def cpus_but_one() -> int:
+    """One worker per CPU this process may run on but one (this process), at most 8."""
     try:
         cpus = len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux

@@ -15,12 +15,10 @@ from __future__ import annotations
 import base64
 import html
 import json
-import os
 import sys
 import time
 from pathlib import Path
 
-from kickverify.errors import SpecError
 from kickverify.io import check_writable_dir, staged_dir
 from kickverify.reports.tables import html_table, markdown_table  # noqa: F401 (part of this module's API)
 from kickverify.study.compare import (DIRECTED_KICKS, KICKS, MODES, OBJECTIVES, SCHEMA_VERSION, STANDING, Chain, findings,  # noqa: F401
@@ -225,20 +223,10 @@ _WORKER_ROBOT = None  # the robot a forked worker inherits (a RobotModel does no
 
 
 def default_workers() -> int:
-    text = os.environ.get(WORKERS_ENV, "").strip()
-    if text:
-        try:
-            n = int(text)
-        except ValueError:
-            raise SpecError(f"{WORKERS_ENV}={text!r}: give a whole number of worker processes (0: none)") from None
-        if not 0 <= n <= 64:
-            raise SpecError(f"{WORKERS_ENV}={n}: give 0 to 64 worker processes")
-        return n
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        cpus = os.cpu_count() or 1
-    return min(cpus - 1, 8)
+    from kickverify.ocp.forked import cpus_but_one, workers_from_env
+
+    n = workers_from_env(WORKERS_ENV)
+    return cpus_but_one() if n is None else n
 
 
 class Workers:
