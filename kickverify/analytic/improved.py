@@ -712,6 +712,19 @@ class _Leg:
         ball = math.sqrt(float(outside.dot(outside))) - scenario.ball.radius
         return floor, feet, ball
 
+    def clearances_along(self, P, R, scenario):
+        """:meth:`clearances` for many sole poses at once (positions (n, 3), rotations (n, 3, 3)):
+        arrays of the floor clearance, the feet rule's distance and the ball's gap."""
+        corners = np.einsum("nij,kj->nki", R, scenario.kick_foot) + P[:, None, :]
+        floor = corners[:, :, 2].min(axis=1) - self.floor
+        n, c = scenario.feet_plane[:3], scenario.feet_plane[3]
+        feet = (corners @ n).min(axis=1) - c
+        lo, hi = scenario.kick_foot.min(axis=0), scenario.kick_foot.max(axis=0)
+        local = np.einsum("nji,nj->ni", R, scenario.ball_centre - P)
+        outside = local - np.minimum(np.maximum(local, lo), hi)
+        ball = np.sqrt(np.einsum("ni,ni->n", outside, outside)) - scenario.ball.radius
+        return floor, feet, ball
+
     def solve_turn(self, scenario, theta, knee, edge_offset=0.0):
         """The turn (§5): leg-coordinate offsets of the hip yaw, hip roll and ankle roll that
         point the foot along d, keep the sole level about its forward axis, and bring the striking
@@ -1022,23 +1035,40 @@ def _check_line(legx: _Leg, knee_offset, knee_rate, theta_a, theta_b, scenario=N
         if not legx.knee_lo <= k <= legx.knee_hi:
             return f"knee offset {k:.3f} rad at theta = {th:.3f} rad outside its range"
     n = max(2, int(math.ceil((theta_b - theta_a) / 0.01)) + 1)
-    for th in np.linspace(theta_a, theta_b, n):
-        q = legx.pose(th, knee_offset - knee_rate * th)
-        sole = legx.sole_pose(q)
-        if float(sole[0][2] - legx.floor) < SOLE_CLEARANCE:
-            return f"sole below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {th:.3f} rad"
-        if legx.turned:
-            out = (q < legx.leg.lower + TURN_RANGE_MARGIN) | (q > legx.leg.upper - TURN_RANGE_MARGIN)
-            if out.any():
-                return f"{legx.leg.joint_names[int(np.argmax(out))]} out of range at theta = {th:.3f} rad"
-            floor, feet, ball = legx.clearances(q, scenario, sole)
-            if floor < SOLE_CLEARANCE:
-                return f"a corner of the turned foot below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {th:.3f} rad"
-            if feet < FEET_MARGIN:
-                return f"the turned foot reaches the support foot at theta = {th:.3f} rad"
-            if theta_kick is not None and th < theta_kick - BALL_FREE_SWING and ball < 0.0:
-                return f"the turned foot's box meets the ball before the edge does (theta = {th:.3f} rad)"
-    return ""
+    thetas = np.linspace(theta_a, theta_b, n)
+    poses = legx.line_pose_array(thetas, knee_offset - knee_rate * thetas)
+    # the sole's pose sample by sample, up to the first one below the clearance (nothing past it counts)
+    P, R = np.empty((n, 3)), np.empty((n, 3, 3))
+    low = None
+    for i in range(n):
+        P[i], R[i] = legx.sole_pose(poses[i])
+        if float(P[i, 2] - legx.floor) < SOLE_CLEARANCE:
+            low = i
+            break
+    m = n if low is None else low + 1
+    if not legx.turned:
+        return "" if low is None else f"sole below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {thetas[low]:.3f} rad"
+    # a turned kick: the box's checks at every sample so far, then the first sample that fails any,
+    # reported as the checks come (the sole, a joint's range, the floor, the support foot, the ball)
+    q, P, R, th = poses[:m], P[:m], R[:m], thetas[:m]
+    out = (q < legx.leg.lower + TURN_RANGE_MARGIN) | (q > legx.leg.upper - TURN_RANGE_MARGIN)
+    floor, feet, ball = legx.clearances_along(P, R, scenario)
+    early = th < theta_kick - BALL_FREE_SWING if theta_kick is not None else np.zeros(m, bool)
+    bad = out.any(axis=1) | (floor < SOLE_CLEARANCE) | (feet < FEET_MARGIN) | (early & (ball < 0.0))
+    if low is not None:
+        bad[low] = True
+    if not bad.any():
+        return ""
+    i = int(np.argmax(bad))
+    if i == low:
+        return f"sole below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {th[i]:.3f} rad"
+    if out[i].any():
+        return f"{legx.leg.joint_names[int(np.argmax(out[i]))]} out of range at theta = {th[i]:.3f} rad"
+    if floor[i] < SOLE_CLEARANCE:
+        return f"a corner of the turned foot below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {th[i]:.3f} rad"
+    if feet[i] < FEET_MARGIN:
+        return f"the turned foot reaches the support foot at theta = {th[i]:.3f} rad"
+    return f"the turned foot's box meets the ball before the edge does (theta = {th[i]:.3f} rad)"
 
 
 def _evaluate(legx: _Leg, scenario, spec, knee_offset, knee_rate, yaw_rate=0.0) -> _Candidate:
