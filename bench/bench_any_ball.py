@@ -28,14 +28,40 @@ BOX = dict(ball_distance=(0.14, 0.35), ball_radius=(0.07, 0.12), ball_lateral=(-
            ball_mass=(0.3, 0.6), restitution=(0.6, 0.9), theta_ext=(0.05, 0.2))
 
 
-def draw_specs(n: int, seed: int) -> list[dict]:
+def draw_specs(n: int, seed: int, box: dict | None = None) -> list[dict]:
+    """``n`` spec values drawn uniformly from ``box`` (default BOX), field by field in its order."""
     import numpy as np
 
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
-        out.append({k: float(rng.uniform(*lim)) for k, lim in BOX.items()})
+        out.append({k: float(rng.uniform(*lim)) for k, lim in (box or BOX).items()})
     return out
+
+
+def run_resumable(items: list[dict], run, path: Path | None, say) -> list[dict]:
+    """``run(values)`` for every item, the rows appended to the JSON-lines file ``path`` as they
+    come; an item whose ``spec`` the file already holds is not run again (an interrupted run
+    loses nothing). ``say(i, row)`` reports each new row."""
+    done = {}
+    if path and path.exists():
+        for line in path.read_text().splitlines():
+            if line.strip():
+                r = json.loads(line)
+                done[json.dumps(r["spec"], sort_keys=True)] = r
+    rows = []
+    for i, values in enumerate(items):
+        key = json.dumps(values, sort_keys=True)
+        if key in done:
+            rows.append(done[key])
+            continue
+        r = run(values)
+        rows.append(r)
+        if path:
+            with path.open("a") as f:
+                f.write(json.dumps(r) + "\n")
+        say(i, r)
+    return rows
 
 
 def run_one(robot, values: dict) -> dict:
@@ -97,26 +123,13 @@ def main() -> None:
 
     robot = load_robot("op2x")
     specs = draw_specs(args.n, args.seed)
-    done = {}
     path = Path(args.results) if args.results else None
-    if path and path.exists():
-        for line in path.read_text().splitlines():
-            if line.strip():
-                r = json.loads(line)
-                done[json.dumps(r["spec"], sort_keys=True)] = r
-    rows = []
-    for i, values in enumerate(specs):
-        key = json.dumps(values, sort_keys=True)
-        if key in done:
-            rows.append(done[key])
-            continue
-        r = run_one(robot, values)
-        rows.append(r)
-        if path:
-            with path.open("a") as f:
-                f.write(json.dumps(r) + "\n")
+
+    def say(i, r):
         print(f"[{i + 1}/{len(specs)}] {'ok ' if r['converged'] else 'INF'} {r['time_s']:5.1f} s "
               f"analytic {'builds' if r['analytic'] == 'builds' else 'no'}", file=sys.stderr, flush=True)
+
+    rows = run_resumable(specs, lambda values: run_one(robot, values), path, say)
     s = summarise(rows)
     if args.json:
         print(json.dumps(s, indent=2))
