@@ -333,3 +333,31 @@ def test_cli_direction(tmp_path):
                         (("--design", "improved", "--direction", "60"), "kick_direction_deg")):
         run = subprocess.run([sys.executable, "-m", "kickverify.cli", "analytic", *args], capture_output=True, text=True)
         assert run.returncode == 2 and words in run.stderr and len(run.stderr.strip().splitlines()) == 1, run.stderr
+
+
+def test_the_vectorised_line_helpers_agree_with_the_pose_by_pose_ones(robot):
+    """The search's batched forms (line_pose_array, clearances_along, ball_gap_on_line) against
+    pose, clearances and contact, one pose at a time, on a turned and twisted line."""
+    from kickverify.analytic.improved import _Leg
+
+    spec = KickSpec(kick_direction_deg=20.0)
+    sc = Scenario.of(robot, spec)
+    legx = _Leg(robot)
+    legx.theta_ref = legx.turn_pose_angle = 0.1
+    legx.turn = legx.solve_turn(sc, 0.1, -0.1)
+    legx.set_twist(sc, 0.4, -0.1, 0.1)
+    thetas = np.linspace(-0.8, 0.3, 23)
+    knees = -0.1 - 0.1 * thetas
+    poses = legx.line_pose_array(thetas, knees)
+    P, R = np.empty((len(thetas), 3)), np.empty((len(thetas), 3, 3))
+    gap = legx.ball_gap_on_line(sc, -0.1, 0.1)
+    for i, (th, k) in enumerate(zip(thetas, knees)):
+        q = legx.pose(th, k)
+        assert np.array_equal(poses[i], q)
+        P[i], R[i] = legx.sole_pose(q)
+        p = legx.contact(q, sc)
+        assert gap(th) == pytest.approx(float(np.linalg.norm(sc.ball_centre - p)) - sc.ball.radius, abs=1e-15)
+    floor, feet, ball = legx.clearances_along(P, R, sc)
+    for i in range(len(thetas)):
+        assert (floor[i], feet[i], ball[i]) == pytest.approx(legx.clearances(poses[i], sc), abs=1e-14)
+    assert (feet < 0).any() and (feet > 0).any()  # the line crosses the feet rule: both signs compared
