@@ -171,7 +171,8 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
 
     n_workers = forked.default_workers() if workers is None else int(workers)
     if n_workers > 0 and len(plan) > 1:
-        outcomes = _side_by_side(plan, solve_from, problems[knots], n_workers, objective, progress)
+        costly = {name for name, _ in plan if name in COSTLY_STARTS and name not in (known or {})}
+        outcomes = _side_by_side(plan, solve_from, problems[knots], n_workers, objective, progress, costly)
     else:
         outcomes = []
         for name, make in plan:
@@ -214,9 +215,9 @@ COSTLY_STARTS = ("analytic", "foot-speed")
 a solve): made in a child process while the NLP is built (:func:`_side_by_side`)."""
 
 
-def _side_by_side(plan, solve_from, problem, workers, objective, progress):
+def _side_by_side(plan, solve_from, problem, workers, objective, progress, costly=COSTLY_STARTS):
     """The starts of ``plan`` ([(name, make)]) solved in forked children (:mod:`kickverify.ocp.forked`),
-    at most ``workers`` + 1 at once: the costly guesses made in children while this process builds
+    at most ``workers`` + 1 at once: the ``costly`` guesses made in children while this process builds
     ``problem``'s solver, then each start solved in a child forked once its guess is there (so that
     it inherits the built solver). Returns [(name, kind, value, seconds)] in plan order, kind
     "solved" (value an OcpSolution), "no start" or "failed" (value the exception), as the serial
@@ -230,7 +231,7 @@ def _side_by_side(plan, solve_from, problem, workers, objective, progress):
     guesses, making, solving, outcomes = {}, {}, {}, {}
     try:
         for name, make in plan:
-            if name in COSTLY_STARTS and name not in guesses:
+            if name in costly:
                 making[name] = forked.Forked(make)
         problem.ready()  # built here, beside the guesses being made
         queue = [name for name, _ in plan]
