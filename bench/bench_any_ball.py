@@ -111,13 +111,18 @@ def summarise(rows: list[dict]) -> dict:
     )
 
 
-def main() -> None:
+def random_specs_parser(n: int) -> argparse.ArgumentParser:
+    """The options of a benchmark over random specs: --n, --seed, --json, --results (resumable)."""
     p = argparse.ArgumentParser()
-    p.add_argument("--n", type=int, default=100)
+    p.add_argument("--n", type=int, default=n)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true")
     p.add_argument("--results", default=None, help="JSON-lines file of per-spec results (resumable)")
-    args = p.parse_args()
+    return p
+
+
+def main() -> None:
+    args = random_specs_parser(100).parse_args()
 
     from kickverify.robot import load_robot
 

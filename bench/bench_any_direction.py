@@ -17,7 +17,6 @@ the specs already there).
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import statistics
@@ -25,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-from bench_any_ball import draw_specs, run_resumable
+from bench_any_ball import draw_specs, random_specs_parser, run_resumable
 
 BOX = dict(kick_direction_deg=(-45.0, 45.0), ball_distance=(0.14, 0.30), ball_radius=(0.07, 0.12),
            ball_lateral=(-0.03, 0.03))
@@ -74,12 +73,7 @@ def summarise(rows: list[dict]) -> dict:
 
 
 def main() -> None:
-    p = argparse.ArgumentParser()
-    p.add_argument("--n", type=int, default=24)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--results", default=None, help="JSON-lines file of per-spec results (resumable)")
-    args = p.parse_args()
+    args = random_specs_parser(24).parse_args()
 
     from kickverify.robot import load_robot
 
