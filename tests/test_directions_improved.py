@@ -337,7 +337,7 @@ def test_cli_direction(tmp_path):
 
 def test_the_vectorised_line_helpers_agree_with_the_pose_by_pose_ones(robot):
     """The search's batched forms (line_pose_array, clearances_along, ball_gap_on_line) against
-    pose, clearances and contact, one pose at a time, on a turned and twisted line."""
+    pose, the box's corners one by one and contact, on a turned and twisted line."""
     from kickverify.analytic.improved import _Leg
 
     spec = KickSpec(kick_direction_deg=20.0)
@@ -358,6 +358,14 @@ def test_the_vectorised_line_helpers_agree_with_the_pose_by_pose_ones(robot):
         p = legx.contact(q, sc)
         assert gap(th) == pytest.approx(float(np.linalg.norm(sc.ball_centre - p)) - sc.ball.radius, abs=1e-15)
     floor, feet, ball = legx.clearances_along(P, R, sc)
+    lo, hi = sc.kick_foot.min(axis=0), sc.kick_foot.max(axis=0)
     for i in range(len(thetas)):
-        assert (floor[i], feet[i], ball[i]) == pytest.approx(legx.clearances(poses[i], sc), abs=1e-14)
+        corners = np.array([P[i] + R[i] @ c for c in sc.kick_foot])  # the box, corner by corner
+        assert floor[i] == pytest.approx(corners[:, 2].min() - legx.floor, abs=1e-14)
+        assert feet[i] == pytest.approx(sc.feet_side(corners), abs=1e-14)
+        # the ball's gap to the box: the distance from its centre to the nearest point of the box
+        local = R[i].T @ (sc.ball_centre - P[i])
+        nearest = np.array([min(max(x, a), b) for x, a, b in zip(local, lo, hi)])
+        assert ball[i] == pytest.approx(float(np.linalg.norm(local - nearest)) - sc.ball.radius, abs=1e-14)
+        assert legx.clearances(poses[i], sc) == pytest.approx((floor[i], feet[i], ball[i]), abs=1e-15)
     assert (feet < 0).any() and (feet > 0).any()  # the line crosses the feet rule: both signs compared

@@ -701,20 +701,13 @@ class _Leg:
         """(lowest corner of the kicking foot's box above the floor, how far the box lies on its
         own side of the plane between the feet (:meth:`~kickverify.task.scenario.Scenario.feet_side`,
         the 3-D OCP's feet rule), the ball's distance outside the box less its radius), m.
-        ``pose``: the sole's (p, R) at ``q`` if the caller has it."""
+        ``pose``: the sole's (p, R) at ``q`` if the caller has it. One pose of :meth:`clearances_along`."""
         p, R = self.sole_pose(q) if pose is None else pose
-        corners = (R @ scenario.kick_foot.T).T + p
-        floor = float(corners[:, 2].min() - self.floor)
-        feet = scenario.feet_side(corners)
-        lo, hi = scenario.kick_foot.min(axis=0), scenario.kick_foot.max(axis=0)
-        local = R.T @ (scenario.ball_centre - p)
-        outside = local - np.minimum(np.maximum(local, lo), hi)
-        ball = math.sqrt(float(outside.dot(outside))) - scenario.ball.radius
-        return floor, feet, ball
+        return tuple(float(x[0]) for x in self.clearances_along(p[None, :], R[None, :, :], scenario))
 
     def clearances_along(self, P, R, scenario):
-        """:meth:`clearances` for many sole poses at once (positions (n, 3), rotations (n, 3, 3)):
-        arrays of the floor clearance, the feet rule's distance and the ball's gap."""
+        """The three clearances of :meth:`clearances` for many sole poses at once (positions (n, 3),
+        rotations (n, 3, 3)): arrays of the floor clearance, the feet rule's distance and the ball's gap."""
         corners = np.einsum("nij,kj->nki", R, scenario.kick_foot) + P[:, None, :]
         floor = corners[:, :, 2].min(axis=1) - self.floor
         n, c = scenario.feet_plane[:3], scenario.feet_plane[3]
@@ -814,8 +807,7 @@ class _Leg:
         return q
 
     def sole_height(self, q):
-        self.pin.framesForwardKinematics(self.model, self.data, self.C @ q)
-        return float(self.data.oMf[self.leg.sole_id].translation[2] - self.floor)
+        return float(self.sole_pose(q)[0][2] - self.floor)
 
     def contact(self, q, scenario):
         """(edge point, toe rotation) of ``q``."""
