@@ -30,7 +30,7 @@ def test_starts_side_by_side_find_what_one_after_another_finds(op2x):
 class _Problem:
     built = False
 
-    def ready(self):
+    def ready(self, progress=None):
         self.built = True
         return self
 

@@ -233,7 +233,7 @@ def _side_by_side(plan, solve_from, problem, workers, objective, progress, costl
         for name, make in plan:
             if name in costly:
                 making[name] = forked.Forked(make)
-        problem.ready()  # built here, beside the guesses being made
+        problem.ready(progress)  # built here, beside the guesses being made
         queue = [name for name, _ in plan]
         makers = dict(plan)
         while queue or solving:

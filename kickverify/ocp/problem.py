@@ -109,7 +109,7 @@ SOLVERS = ("ipopt", "fatrop")  #: NLP solvers (kickverify.ocp.fatrop: the stage 
 #: (linsol_lu_fact_tol 1e-12: at its default the recursion mis-ranks the stage constraints and
 #: regularises the Hessian by 1e-2 at every iteration; 500 iterations do not converge)
 FATROP_OPTIONS = {"print_level": 0, "tol": 1e-8, "max_iter": 3000, "mu_init": 1e-3, "linsol_lu_fact_tol": 1e-12}
-COMPILE_ENV = "KICKVERIFY_COMPILE"  #: "1": compiled NLP functions by default (kickverify.ocp.cache)
+COMPILE_ENV = "KICKVERIFY_COMPILE"  #: "1": compiled NLP functions by default (kickverify.ocp.cache); "0": not even a 3-D kick's templates
 
 
 def compile_default() -> bool:
@@ -117,6 +117,13 @@ def compile_default() -> bool:
     import os
 
     return os.environ.get(COMPILE_ENV, "").strip().lower() in ("1", "yes", "true", "on")
+
+
+def compile_refused() -> bool:
+    """``$KICKVERIFY_COMPILE`` set to 0 / no / false / off: nothing compiled unless asked for."""
+    import os
+
+    return os.environ.get(COMPILE_ENV, "").strip().lower() in ("0", "no", "false", "off")
 
 
 def shutil_rmtree(path):
@@ -209,7 +216,7 @@ class KickOCP:
         self.t_bounds = t_bounds
         self.ipopt_options = ipopt_options or {}
         self.solver = solver
-        self.compiled = compile_default() if compiled is None else bool(compiled)
+        self.compiled = bool(compiled)  # resolved below, once the problem's plane is known
         self.A_BIG = A_BIG
         self.cache_info = None        #: kickverify.ocp.cache.CacheInfo of the last build (compiled only)
         self.t_impact_bounds = t_bounds
@@ -232,6 +239,9 @@ class KickOCP:
         self.frozen = self._frozen_coordinates(sagittal)
         self.free = [i for i in range(self.leg.nq) if i not in self.frozen]
         self.shapes = dict(n=self.leg.nq, na=len(self.leg.actuators), stall=self.scenario.actuators.stall)
+        if compiled is None:  # a 3-D kick's knot templates compile once per leg: on unless switched off
+            compiled = compile_default() or (self._templated() and not compile_refused())
+        self.compiled = bool(compiled)
         self._geometry()
 
     @property
@@ -450,11 +460,15 @@ class KickOCP:
         box_mid, box_reach = (lo_f + hi_f) / 2, (hi_f - lo_f) / 2 + spec.ball_radius  # foot box grown by r_b
         g, lbg, ubg = [], [], []
 
-        def add(expr, lo, hi):
-            g.append(ca.vec(expr))
-            size = g[-1].shape[0]
-            lbg.extend(np.broadcast_to(lo, size).tolist() if np.ndim(lo) else [lo] * size)
-            ubg.extend(np.broadcast_to(hi, size).tolist() if np.ndim(hi) else [hi] * size)
+        def collector(g, lbg, ubg):
+            def add(expr, lo, hi):
+                g.append(ca.vec(expr))
+                size = g[-1].shape[0]
+                lbg.extend(np.broadcast_to(lo, size).tolist() if np.ndim(lo) else [lo] * size)
+                ubg.extend(np.broadcast_to(hi, size).tolist() if np.ndim(hi) else [hi] * size)
+            return add
+
+        add = collector(g, lbg, ubg)
 
         def edge_point(qt, k_offset=S):
             """The striking point (toe + s e_y), its linear Jacobian and the foot's rotation."""
@@ -464,14 +478,15 @@ class KickOCP:
             J = J6[:3, :] - ca.skew(r) @ J6[3:, :]  # v_p = v_toe + ω × r
             return p + r, J, R
 
-        def ramp_at(t):
+        def ramp_at(t, T1, T2):
             """0 at the rest poses, rising quadratically to 1 over RAMP_TIME (CasADi)."""
             return ca.fmin(1.0, (ca.fmin(t, T1 + self.t_contact + T2 - t) / RAMP_TIME) ** 2)
 
-        def foot_rows(qt, ball, lift=0.0):
+        def foot_rows(add, qt, ball, lift=0.0, centre=None):
             """3-D kicks: the kicking foot's box on its own side of the plane between the feet, its
-            corners above the floor (a tilted foot), and (``ball``) the ball where it lies outside
-            the box grown by the ball's radius (a smooth box, exponent SUPERELLIPSE)."""
+            corners above the floor (a tilted foot), and (``ball``) the ball where it lies (``centre``:
+            the ball's centre, a template's parameter; the problem's ball by default) outside the
+            box grown by the ball's radius (a smooth box, exponent SUPERELLIPSE)."""
             ps, R_s = place_sole(qt)
             # a linear function's least value over the box lies on the face its sign along the
             # face's axis picks; that sign is held (the foot turned less than 90 deg from the
@@ -484,51 +499,70 @@ class KickOCP:
             add(low_c[2, :] - self.floor - lift, -1e-9, ca.inf)
             add(ca.vertcat(sg_side * ca.dot(R_s[:, j_side], n_pl), sg_low * R_s[2, j_low]), 0.0, ca.inf)
             if ball:
-                rel_f = R_s.T @ (ca.DM(self.ball_centre) - ps) - ca.DM(box_mid)
+                rel_f = R_s.T @ ((ca.DM(self.ball_centre) if centre is None else centre) - ps) - ca.DM(box_mid)
                 add(ca.sum1((rel_f / ca.DM(box_reach)) ** SUPERELLIPSE), 1.0, ca.inf)
 
         tau_scale = np.maximum(np.abs(A.T) @ stall, 1.0)
         m = self.envelope_margin
-        for k in range(N + 1):
-            qt, vt, at = C @ Q[:, k], C @ V[:, k], C @ Aacc[:, k]
+
+        def knot_rows(add, q, v, a, u, t, T1, T2, ball, centre=None):
+            """One knot's rows (full coordinates q, v, a; actuator torques u; its time t)."""
+            qt, vt, at = C @ q, C @ v, C @ a
             tau = C.T @ rnea(qt, vt, at)
-            tau_act = stall * U[:, k]
+            tau_act = stall * u
             self._dynamics_rows(add, tau, tau_act, tau_scale)  # implicit dynamics, scaled
-            w = ca.DM(A) @ V[:, k] / no_load                          # actuator speed / no-load
-            add(*act.casadi_rows(U[:, k], w, m))                      # the torque-speed envelope
+            w = ca.DM(A) @ v / no_load                                 # actuator speed / no-load
+            add(*act.casadi_rows(u, w, m))                            # the torque-speed envelope
             p, _ = place(qt)
             ps, _ = place_sole(qt)
             # above the floor; the sole clears it by FOOT_CLEARANCE away from the rest poses (a foot
             # planned to skim the floor would scrape it in the replay), ramped over RAMP_TIME
-            ramp = ramp_at(self._knot_time(k, T1, T2))
+            ramp = ramp_at(t, T1, T2)
             add(ca.vertcat(p[2], ps[2] - FOOT_CLEARANCE * ramp) - self.floor, 0.0, ca.inf)
             if self.feet_apart:
-                foot_rows(qt, ball=k <= self.N1 - BALL_FREE_KNOTS, lift=FOOT_LIFT_3D * ramp)
-            self._knot_rows(add, k, qt)
-        for k in range(N):
-            h = self._knot_time(k + 1, T1, T2) - self._knot_time(k, T1, T2)
+                foot_rows(add, qt, ball=ball, lift=FOOT_LIFT_3D * ramp, centre=centre)
+            return qt
+
+        def interval_rows(add, k0, k1, h, t_mid, T1, T2, feet, centre=None):
+            """One interval's rows between knots k0 = (q, v, a, u) and k1."""
+            (q0, v0, a0, u0), (q1, v1, a1, u1) = k0, k1
             # envelope at the interval midpoint too, on the collocation interpolants (v quadratic,
             # τ linear), so the resampled motion stays inside between the knots
             # (= interval_speed(..., 0.5) where the trapezoid rows hold; written on V[:, k + 1] as
             # it always was, so the sagittal NLP and its iterates stay the same)
-            v_mid = (V[:, k] + V[:, k + 1]) / 2 + h * (Aacc[:, k] - Aacc[:, k + 1]) / 8
+            v_mid = (v0 + v1) / 2 + h * (a0 - a1) / 8
             w_mid = ca.DM(A) @ v_mid / no_load
-            u_mid = (U[:, k] + U[:, k + 1]) / 2
+            u_mid = (u0 + u1) / 2
             add(*act.casadi_rows(u_mid, w_mid, m))
             if not self.sagittal:
                 # 3-D kicks: at the quarter points as well (v quadratic, τ linear: a row's excess
                 # between checked points falls with the square of their spacing), so the 1 kHz
                 # motion keeps the envelope to ENVELOPE_TOL without doubling the knots
                 for sigma in ENVELOPE_POINTS_3D:
-                    v_s = interval_speed(V[:, k], Aacc[:, k], Aacc[:, k + 1], h, sigma)
-                    u_s = U[:, k] + sigma * (U[:, k + 1] - U[:, k])
+                    v_s = interval_speed(v0, a0, a1, h, sigma)
+                    u_s = u0 + sigma * (u1 - u0)
                     add(*act.casadi_rows(u_s, ca.DM(A) @ v_s / no_load, m))
-            if self.feet_apart and k < self.N1 - BALL_FREE_KNOTS:  # the same between the knots (q quadratic)
-                q_mid = (Q[:, k] + Q[:, k + 1]) / 2 + h * (V[:, k] - V[:, k + 1]) / 8
+            if feet:  # the same between the knots (q quadratic)
+                q_mid = (q0 + q1) / 2 + h * (v0 - v1) / 8
+                foot_rows(add, C @ q_mid, ball=True, lift=FOOT_LIFT_3D * ramp_at(t_mid, T1, T2), centre=centre)
+            add(q1[free] - q0[free] - h / 2 * (v0[free] + v1[free]), 0.0, 0.0)
+            add(v1[free] - v0[free] - h / 2 * (a0[free] + a1[free]), 0.0, 0.0)
+
+        last_ball = self.N1 - BALL_FREE_KNOTS  # the ball rows up to this knot (and interval before it)
+        templated = self._templated()
+        if templated:
+            tn = self._knot_templates(knot_rows, interval_rows, collector, last_ball, nf, na)
+        else:
+            for k in range(N + 1):
+                qt = knot_rows(add, Q[:, k], V[:, k], Aacc[:, k], U[:, k], self._knot_time(k, T1, T2), T1, T2,
+                               ball=k <= last_ball)
+                self._knot_rows(add, k, qt)
+            for k in range(N):
+                h = self._knot_time(k + 1, T1, T2) - self._knot_time(k, T1, T2)
                 t_mid = (self._knot_time(k, T1, T2) + self._knot_time(k + 1, T1, T2)) / 2
-                foot_rows(C @ q_mid, ball=True, lift=FOOT_LIFT_3D * ramp_at(t_mid))
-            add(Qf[:, k + 1] - Qf[:, k] - h / 2 * (Vf[:, k] + Vf[:, k + 1]), 0.0, 0.0)
-            add(Vf[:, k + 1] - Vf[:, k] - h / 2 * (Af[:, k] + Af[:, k + 1]), 0.0, 0.0)
+                interval_rows(add, (Q[:, k], V[:, k], Aacc[:, k], U[:, k]),
+                              (Q[:, k + 1], V[:, k + 1], Aacc[:, k + 1], U[:, k + 1]), h, t_mid, T1, T2,
+                              feet=self.feet_apart and k < last_ball)
         # impact: the striking edge meets the ball's surface, the normal is the real one on the sphere
         ki = self.N1
         qi = C @ Q[:, ki]
@@ -603,10 +637,103 @@ class KickOCP:
                               [-m] * na * (N + 1)])
         ubx = np.concatenate([[self.t_bounds[1]] * 2, [hw], ubq.ravel("F"), ubv.ravel("F"), [a_big] * nf * (N + 1),
                               [m] * na * (N + 1)])
-        self.nlp = dict(x=x, f=f, g=ca.vertcat(*g))
+        if templated:  # the rows that join distant knots, and the objective: one function of all of x
+            tn.add_global(x, ca.vertcat(*g), np.array(lbg), np.array(ubg), f=f)
+            if self.compiled:  # the templates compiled once per leg (not per direction or ball)
+                self.cache_info = tn.compile(getattr(self, "_progress", None))
+            self.nlp, self.derivatives = tn.functions()
+            lbg, ubg = tn.bounds()
+        else:
+            self.nlp, self.derivatives = dict(x=x, f=f, g=ca.vertcat(*g)), {}
         self.bounds = dict(lbx=lbx, ubx=ubx, lbg=np.array(lbg), ubg=np.array(ubg))
         self.outputs = ca.Function("outputs", [x], [v_dir, v_ball, m_eff, v_n, distance, launch, S])
         self.shapes = dict(n=n, na=na, stall=stall)
+
+    def _templated(self) -> bool:
+        """Build the rows of every knot and interval as template functions mapped over them
+        (kickverify.ocp.templates) rather than one flat graph: the 3-D kick of this problem class
+        (its NLP differentiated whole took 4-5 s; compiled, its 145 MB of C did not finish). With
+        ``compiled``, the templates' derivatives come from the compile cache, compiled once per
+        leg. The sagittal NLP stays flat (its compiled functions and its iterates are pinned), and
+        so do derived problems (their hooks take k)."""
+        return not self.sagittal and not self.changed_hooks() and self.solver == "ipopt"
+
+    def _knot_time_coefficients(self, k: int) -> tuple[float, float, float]:
+        """(α, β, γ): knot k's time is α T1 + β T2 + γ (_knot_time)."""
+        if k <= self.N1:
+            return k / self.N1, 0.0, 0.0
+        if k <= self.N1 + self.Nc:
+            return 1.0, 0.0, (k - self.N1) * self.t_contact / self.Nc
+        return 1.0, (k - self.N1 - self.Nc) / self.N2, self.t_contact
+
+    def _knot_templates(self, knot_rows, interval_rows, collector, last_ball, nf, na):
+        """The knots' and intervals' rows as templates (build()'s own row functions on one
+        knot's symbols), mapped over them in the flat NLP's row order: the knots up to
+        ``last_ball`` (ball rows), the later ones, the intervals before it (feet rows between
+        the knots), the later ones."""
+        import casadi as ca
+
+        from kickverify.ocp.templates import TemplatedNLP
+
+        leg, N, free = self.leg, self.N, self.free
+        n = leg.nq
+        # the NLP's layout: T1, T2, s, then q, v, a (free coordinates, knot by knot), then u
+        nx = 3 + 3 * nf * (N + 1) + na * (N + 1)
+        tn = TemplatedNLP(nx)
+
+        def knot_index(k):
+            base = 3 + k * nf
+            return ([base + i for i in range(nf)] + [base + nf * (N + 1) + i for i in range(nf)]
+                    + [base + 2 * nf * (N + 1) + i for i in range(nf)]
+                    + [3 + 3 * nf * (N + 1) + k * na + j for j in range(na)])
+
+        def knot_symbols(tag):
+            qf, vf, af = (ca.SX.sym(f"{c}{tag}", nf) for c in "qva")
+            u = ca.SX.sym(f"u{tag}", na)
+
+            def full(xf, const):
+                out, fi = [], 0
+                for i in range(n):
+                    if i in free:
+                        out.append(xf[fi])
+                        fi += 1
+                    else:
+                        out.append(ca.SX(float(const[i])))
+                return ca.vertcat(*out)
+
+            zs = ca.vertcat(qf, vf, af, u)
+            return zs, (full(qf, leg.q_stance), full(vf, np.zeros(n)), full(af, np.zeros(n)), u)
+
+        T = ca.SX.sym("T", 2)
+        coeff = ca.SX.sym("c", 6)  # the knot's time as α T1 + β T2 + γ, then the ball's centre
+        ball = np.asarray(self.ball_centre, float)
+        z0, k0 = knot_symbols("0")
+        for ks in (range(0, last_ball + 1), range(last_ball + 1, N + 1)):
+            if not len(ks):
+                continue
+            rows, lo, hi = [], [], []
+            t = coeff[0] * T[0] + coeff[1] * T[1] + coeff[2]
+            knot_rows(collector(rows, lo, hi), *k0, t, T[0], T[1], ball=ks[0] <= last_ball, centre=coeff[3:])
+            idx = np.array([knot_index(k) + [0, 1] for k in ks]).T
+            par = np.array([np.concatenate([self._knot_time_coefficients(k), ball]) for k in ks]).T
+            tn.add_mapped(ca.vertcat(z0, T), coeff, ca.vertcat(*rows), lo, hi, idx, par)
+        z1, k1 = knot_symbols("1")
+        hc = ca.SX.sym("h", 9)  # the interval's length and its midpoint's time as α T1 + β T2 + γ; the ball
+        for ks in (range(0, last_ball), range(last_ball, N)):
+            if not len(ks):
+                continue
+            rows, lo, hi = [], [], []
+            h = hc[0] * T[0] + hc[1] * T[1] + hc[2]
+            t_mid = hc[3] * T[0] + hc[4] * T[1] + hc[5]
+            interval_rows(collector(rows, lo, hi), k0, k1, h, t_mid, T[0], T[1],
+                          feet=self.feet_apart and ks[0] < last_ball, centre=hc[6:])
+            idx = np.array([knot_index(k) + knot_index(k + 1) + [0, 1] for k in ks]).T
+            par = []
+            for k in ks:
+                a0, a1 = np.array(self._knot_time_coefficients(k)), np.array(self._knot_time_coefficients(k + 1))
+                par.append(np.concatenate([a1 - a0, (a0 + a1) / 2, ball]))
+            tn.add_mapped(ca.vertcat(z0, z1, T), hc, ca.vertcat(*rows), lo, hi, idx, np.array(par).T)
+        return tn
 
     def _box(self):
         """Joint position bounds (RANGE_MARGIN inside the limits, the stance always inside) and
@@ -731,12 +858,13 @@ class KickOCP:
     # ------------------------------------------------------------------------------ solve
     def solve(self, warm=None, progress=None) -> OcpSolution:
         """Solve from ``warm``: a KickTrajectory, None (rest) or ``"cached"`` (the optimum the
-        compile cache holds for this exact problem, primal and dual: ``compiled`` only; raises
+        compile cache holds for this exact problem, primal and dual: ``compiled`` sagittal kicks only; raises
         InfeasibleKickError when there is none). The NLP and the solver instance are built on
         the first call and reused by later ones (other starts of the same problem: building
         costs more than a solve)."""
         t0 = time.perf_counter()
         if getattr(self, "_solver", None) is None:
+            self._progress = progress
             self._solver = self._make_solver()
         built_before = self.__dict__.pop("_build_unreported", 0.0)  # by ready(): the first solve reports it
         solver = self._solver
@@ -751,11 +879,12 @@ class KickOCP:
         build_time = time.perf_counter() - t0 + built_before
         return self._run(solver, warm, progress, build_time, dual)
 
-    def ready(self) -> "KickOCP":
+    def ready(self, progress=None) -> "KickOCP":
         """Build the NLP and its solver now, if they are not yet (the first :meth:`solve` does it
         otherwise, and reports the time either way): ``ocp.solve`` builds before it forks the
         processes that solve its starts, so that each inherits the built solver."""
         if getattr(self, "_solver", None) is None:
+            self._progress = progress
             t0 = time.perf_counter()
             self._solver = self._make_solver()
             self._build_unreported = time.perf_counter() - t0
@@ -764,8 +893,8 @@ class KickOCP:
     def cached_solution(self) -> dict | None:
         """The optimum stored in this problem's compile-cache entry (x, lam_g, lam_x in the
         solver's own layout, and its objective), or None."""
-        if not self.compiled or self.cache_info is None or not self.cache_info.compiled:
-            return None
+        if not self.compiled or self._templated() or self.cache_info is None or not self.cache_info.compiled:
+            return None  # a template entry is shared by many problems: it keeps no optimum
         from pathlib import Path
 
         from kickverify.ocp import cache
@@ -800,7 +929,7 @@ class KickOCP:
 
     def _remember(self, z, lam_g, lam_x, f) -> None:
         """Keep the best optimum found for this problem in its cache entry (warm="cached")."""
-        if not self.compiled or self.cache_info is None or not self.cache_info.compiled:
+        if not self.compiled or self._templated() or self.cache_info is None or not self.cache_info.compiled:
             return
         from kickverify.ocp import cache
 
@@ -839,7 +968,7 @@ class KickOCP:
         return opts
 
     def _make_solver(self):
-        if self.compiled:
+        if self.compiled and not self._templated():
             return self._make_compiled()
         if self.solver == "fatrop":
             from kickverify.ocp.fatrop import build_staged
@@ -852,7 +981,7 @@ class KickOCP:
         self.build()
         self._lift, self._select, self._bounds = (lambda x: x), (lambda z: z), self.bounds
         self._dims = (self.nlp["x"].shape[0], self.nlp["g"].shape[0])
-        return self.ca.nlpsol("kick", "ipopt", self.nlp, self._solver_options())
+        return self.ca.nlpsol("kick", "ipopt", self.nlp, dict(self._solver_options(), **self.derivatives))
 
     def _make_compiled(self):
         """The solver on compiled functions from the compile cache (kickverify.ocp.cache): built,
