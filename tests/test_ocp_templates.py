@@ -135,7 +135,7 @@ def test_a_knots_time_is_the_affine_form_the_templates_use(three_d_pair):
             assert al * T1 + be * T2 + ga == pytest.approx(a._knot_time(k, T1, T2), abs=1e-15)
 
 
-def test_compiled_templates_are_the_vm_ones_and_serve_every_direction_and_ball(op2x, monkeypatch):
+def test_compiled_templates_are_the_vm_ones_and_serve_every_direction_and_ball(op2x):
     """One library per leg: another direction, ball and knot count find the same entry."""
     from kickverify.ocp import cache
     from kickverify.ocp.problem import KickOCP
@@ -143,7 +143,6 @@ def test_compiled_templates_are_the_vm_ones_and_serve_every_direction_and_ball(o
 
     if cache.compiler() is None:
         pytest.skip("no C compiler")
-    monkeypatch.setenv(cache.FLAGS_ENV, "-O0")  # the quickest compile; its own entry
     first = KickOCP(op2x, KickSpec(kick_direction_deg=20.0), "foot-speed", knots=20, sagittal=False, compiled=True)
     first.build()
     assert first.cache_info.compiled and not first.cache_info.hit

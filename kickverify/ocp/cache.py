@@ -219,8 +219,9 @@ def load_payload(path: Path) -> dict:
         return {}
 
 
-def store(key: str, parts, functions, payload: dict | None = None) -> tuple[Path, float, float]:
-    """Generate C for ``functions`` (casadi.Function), compile it and write the entry; returns
+def store(key: str, parts, functions, payload: dict | None = None, cflags=None) -> tuple[Path, float, float]:
+    """Generate C for ``functions`` (casadi.Function), compile it (``cflags``: other flags than
+    :func:`flags`; the caller's key must name them) and write the entry; returns
     (path, generate seconds, compile seconds). Raises OSError / subprocess errors on failure
     (nothing is left behind), and OSError without starting the compiler when the generated C is
     too large for the memory available (:func:`compile_memory`: the 3-D kick's 145 MB would need
@@ -245,7 +246,8 @@ def store(key: str, parts, functions, payload: dict | None = None) -> tuple[Path
         if have is not None and need > CC_MEMORY_SHARE * have:  # not started: gcc would be killed for memory
             raise OSError(f"the generated C is {size / 1e6:.0f} MB, for which gcc needs about {need / 2**30:.1f} GiB, "
                           f"more than {CC_MEMORY_SHARE:.0%} of the {have / 2**30:.1f} GiB available")
-        subprocess.run([cc[0], *flags(), "-shared", "-fPIC", "lib.c", "-o", "lib.so", "-lm"], cwd=tmp, check=True,
+        subprocess.run([cc[0], *(flags() if cflags is None else cflags), "-shared", "-fPIC", "lib.c", "-o", "lib.so",
+                        "-lm"], cwd=tmp, check=True,
                        capture_output=True)
         t2 = time.perf_counter()
         (tmp / "lib.c").unlink()

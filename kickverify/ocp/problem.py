@@ -50,7 +50,10 @@ constraints, solver, checks.
   (``solver="fatrop"``, :mod:`kickverify.ocp.fatrop`: the same optimum); either on CasADi's
   virtual machine or on compiled functions from the compile cache (``compiled=True``,
   :mod:`kickverify.ocp.cache`), which can also start from the problem's cached optimum
-  (``solve("cached")``).
+  (``solve("cached")``). A 3-D kick's NLP is built from knot templates
+  (:mod:`kickverify.ocp.templates`: each knot's and interval's rows one function, differentiated
+  once and mapped; :meth:`KickOCP._templated`), whose derivatives are compiled once per leg by
+  default.
 - **Checks after the solve**: the dynamics residual recomputed with numeric Pinocchio at every
   knot (not the CasADi functions), and a forward simulation of every interval with numeric ABA and
   the collocated (linear) torque (RK4) against the next knot.

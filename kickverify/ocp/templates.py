@@ -25,6 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: gcc flags of the templates' library unless ``$KICKVERIFY_CFLAGS`` says otherwise. -O0 compiles
+#: the OP2X's 2.2 MB of C in 1.9-2.3 s, -O1 in 8.4-8.5 s; -O1's code is twice as fast (the knots'
+#: Hessian 1.1 against 2.2 ms per evaluation), 0.3-0.8 s per 3-D solve. The compile runs while the
+#: improved design aimed is made for the analytic start (4-5 s), so at -O0 a leg's first 3-D
+#: solve takes no longer than its later ones (bench/README.md, "The 3-D OCP from knot templates").
+TEMPLATE_FLAGS = ("-O0",)
+
 
 @dataclass
 class _Piece:
@@ -104,6 +111,7 @@ class TemplatedNLP:
         knot count with the same leg reuses it. Returns the entry's CacheInfo; without a compiler
         (or when the compile fails) the templates stay on CasADi's VM (``compiled`` False)."""
         import hashlib
+        import os
         import subprocess
 
         import casadi as ca
@@ -118,7 +126,8 @@ class TemplatedNLP:
         h = hashlib.sha256()
         for f in functions:
             h.update(f.serialize().encode())
-        parts = dict(kind="knot templates", functions=h.hexdigest())
+        cflags = cache.flags() if os.environ.get(cache.FLAGS_ENV, "").strip() else list(TEMPLATE_FLAGS)
+        parts = dict(kind="knot templates", functions=h.hexdigest(), cflags=cflags)
         key = cache.digest(parts)
         info = cache.CacheInfo(key=key, path=str(cache.entry_dir(key)), hit=False)
         path, why = cache.lookup(key)
@@ -128,7 +137,7 @@ class TemplatedNLP:
                 progress("compiling the knot templates of this leg (once: the compile cache keeps them for every "
                          "direction, ball and knot count; KICKVERIFY_COMPILE=0 skips it)")
             try:
-                path, info.generate_s, info.compile_s = cache.store(key, parts, functions)
+                path, info.generate_s, info.compile_s = cache.store(key, parts, functions, cflags=cflags)
             except (OSError, subprocess.CalledProcessError) as exc:
                 info.compiled, info.reason = False, f"not compiled: {exc}"
                 return info
