@@ -71,7 +71,8 @@ def main() -> None:
         res = replay(robot, sol.trajectory, "fixed-trunk", spec=spec)
         row.update(wall_s=wall, iterations=sol.stats.iterations, knots=sol.stats.knots,
                    refinements=sol.stats.refinements, solve_s=sol.stats.solve_time_s,
-                   build_s=sol.stats.build_time_s, starts=[(s["start"], s["figure"]) for s in sol.starts],
+                   build_s=sol.stats.build_time_s, compiled=sol.stats.compiled, cache_hit=sol.stats.cache_hit,
+                   starts=[(s["start"], s["figure"]) for s in sol.starts],
                    plan_foot_speed=sol.impact_foot_speed, plan_ball_speed=sol.ball_exit_speed,
                    plan_distance=sol.distance, ball_gap_before_impact_m=sol.stats.ball_gap_before_impact_m, plan_launch_deg=math.degrees(math.atan2(lv[1], lv[0])),
                    replay_foot_speed=res.impact_foot_speed, replay_launch_deg=res.ball_launch_direction_deg,
