@@ -5,14 +5,16 @@ Medians (min, max) over runs of the solver's own time, of building the problem (
 ``--compiled``, the look-up and load of the compiled library), and of the whole ``solve()``
 (build, solve, the numeric checks and the 1 kHz resampling), with the process's peak memory.
 
-``--compiled``: the NLP's functions from the compile cache (``kickverify.ocp.cache``). The first
-run of a new problem generates and compiles them (reported apart as ``compile_s`` and not in the
-medians); every later run only loads them. ``--from-cache``: the later runs start from the
-optimum the cache holds for this problem (primal and dual) instead of the analytic kick.
+Default: the solve's default, the NLP from knot templates whose derivatives are compiled once per
+leg (``kickverify.ocp.templates``). ``--vm``: nothing compiled (CasADi's virtual machine).
+``--compiled``: the whole NLP's functions from the compile cache (``kickverify.ocp.cache``). The
+first run of a new problem (or leg) generates and compiles them (reported apart as ``compile_s``
+and not in the medians); every later run only loads them. ``--from-cache``: the later runs start
+from the optimum the cache holds for this problem (primal and dual) instead of the analytic kick.
 ``--json`` prints one JSON object (keys below) instead of the table.
 
     .venv/bin/python bench/bench_ocp.py [--runs 5] [--knots 100] [--objective foot-speed]
-        [--solver ipopt|fatrop] [--compiled [--from-cache]] [--json]
+        [--solver ipopt|fatrop] [--compiled [--from-cache] | --vm] [--json]
 """
 
 from __future__ import annotations
@@ -35,7 +37,8 @@ def main() -> None:
     p.add_argument("--knots", type=int, default=100)
     p.add_argument("--objective", default="foot-speed")
     p.add_argument("--solver", choices=("ipopt", "fatrop"), default="ipopt")
-    p.add_argument("--compiled", action="store_true", help="compiled NLP functions from the compile cache")
+    p.add_argument("--compiled", action="store_true", help="the whole NLP's functions compiled, from the compile cache")
+    p.add_argument("--vm", action="store_true", help="nothing compiled: CasADi's virtual machine")
     p.add_argument("--from-cache", action="store_true", help="with --compiled: later runs start from the cached optimum")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     args = p.parse_args()
@@ -51,18 +54,21 @@ def main() -> None:
     warm = generate(robot, spec).trajectory
     solve_t, build_t, iters, total, compile_runs = [], [], [], [], []
     first = None
-    for run in range(args.runs + (1 if args.compiled else 0)):
+    compiled = True if args.compiled else (False if args.vm else None)
+    warm_up = compiled is not False
+    for run in range(args.runs + (1 if warm_up else 0)):
         t0 = time.perf_counter()
-        ocp = KickOCP(robot, spec, args.objective, knots=args.knots, solver=args.solver, compiled=args.compiled)
+        ocp = KickOCP(robot, spec, args.objective, knots=args.knots, solver=args.solver, compiled=compiled)
         t_init = time.perf_counter() - t0
         start = "cached" if args.from_cache and run > 0 else warm
         sol = ocp.solve(start)
         elapsed = time.perf_counter() - t0
         info = ocp.cache_info
-        if args.compiled and run == 0:
+        if warm_up and run == 0:
             # the first run of the compiled bench builds (or finds) the entry: reported apart
-            first = dict(total_s=elapsed, hit=info.hit, generate_s=info.generate_s, compile_s=info.compile_s,
-                         iterations=sol.stats.iterations, solve_s=sol.stats.solve_time_s)
+            first = dict(total_s=elapsed, hit=bool(info and info.hit), generate_s=info.generate_s if info else 0.0,
+                         compile_s=info.compile_s if info else 0.0, iterations=sol.stats.iterations,
+                         solve_s=sol.stats.solve_time_s)
             continue
         total.append(elapsed)
         solve_t.append(sol.stats.solve_time_s)
@@ -73,7 +79,9 @@ def main() -> None:
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     figure = {"foot-speed": sol.impact_foot_speed, "ball-speed": sol.ball_exit_speed, "distance": sol.distance,
               "min-time": -sol.t_impact}[args.objective]
-    out = dict(solver=args.solver, compiled=args.compiled, from_cache=args.from_cache, objective=args.objective,
+    mode = "whole NLP compiled" if args.compiled else ("VM" if args.vm else "templates compiled")
+    out = dict(solver=args.solver, compiled=args.compiled, mode=mode, templated=ocp._templated(),
+               from_cache=args.from_cache, objective=args.objective,
                knots=args.knots, runs=args.runs,
                solve_median_s=statistics.median(solve_t), solve_min_s=min(solve_t), solve_max_s=max(solve_t),
                build_median_s=statistics.median(build_t), build_min_s=min(build_t), build_max_s=max(build_t),
@@ -84,7 +92,7 @@ def main() -> None:
     if args.json:
         print(json.dumps(out))
         return
-    tag = f"{args.solver}{', compiled' if args.compiled else ''}{', from the cached optimum' if args.from_cache else ''}"
+    tag = f"{args.solver}, {mode}{', from the cached optimum' if args.from_cache else ''}"
     print(f"OP2X {args.objective} OCP, {args.knots} knots, {tag}, {args.runs} runs "
           f"(load average {out['load_average'][0]:.2f})")
     print(f"  solve            median {out['solve_median_s']:.3f} s  (min {out['solve_min_s']:.3f}, max {out['solve_max_s']:.3f})"

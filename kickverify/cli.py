@@ -604,8 +604,9 @@ def build_parser() -> argparse.ArgumentParser:
     sol.add_argument("--solver", default="ipopt", choices=["ipopt", "fatrop"],
                      help="NLP solver (default ipopt; fatrop: the structure-exploiting stage form, same optimum)")
     sol.add_argument("--compiled", action="store_true",
-                     help="compile the NLP's functions once and reuse them (compile cache; README); a 3-D kick "
-                          "compiles its knot templates once per leg without it (KICKVERIFY_COMPILE=0: not even those)")
+                     help="compile the whole NLP once and reuse it (compile cache, keyed by the exact problem; "
+                          "README); without it the knot templates are compiled once per leg (KICKVERIFY_COMPILE=0: "
+                          "nothing compiled)")
     sol.add_argument("--mode", default="fixed-trunk", choices=["fixed-trunk", "standing"],
                      help="fixed-trunk: the kicking leg with the trunk fixed (default); standing: the whole robot on its "
                           "support foot (floor wrench in friction and CoP limits, starts and ends balanced)")

@@ -24,7 +24,7 @@ def test_starts_side_by_side_find_what_one_after_another_finds(op2x):
         assert (a["start"], a["status"], a["figure"], a["iterations"], a["agreed"]) == \
             (b["start"], b["status"], b["figure"], b["iterations"], b["agreed"])
     # the build is reported once per process that solved: by the best start either way
-    assert forked.stats.build_time_s > 0.1 and serial.stats.build_time_s > 0.1
+    assert forked.stats.build_time_s > 0.01 and serial.stats.build_time_s > 0.01
 
 
 class _Problem:

@@ -1,6 +1,6 @@
 """The NLP assembled from knot templates (kickverify.ocp.templates) against the flat one.
 
-The templated NLP is the 3-D kick's default build; the flat SX graph it replaces (CasADi's own
+The templated NLP is the fixed-trunk kick's default build (3-D and sagittal); the flat SX graph it replaces (CasADi's own
 derivatives of the whole problem) is the independent reference here: the same rows in the same
 order, the same bounds, and the same Jacobian, gradient and Hessian of the Lagrangian at random
 points, on a hand-made toy problem and on the OP2X 3-D kick."""
@@ -84,24 +84,26 @@ def test_a_template_input_must_be_one_nlp_variable():
         tn.add_mapped(z, p, z[0] * z[1], 0, 0, [[0, 1], [1, 1]], np.zeros((0, 2)))
 
 
-@pytest.fixture(scope="module")
-def three_d_pair(op2x):
-    """The OP2X 3-D kick at +20 deg (20 intervals: the flat derivatives in a second): templated
-    and flat."""
+@pytest.fixture(scope="module", params=["3d", "sagittal"])
+def three_d_pair(op2x, request):
+    """The OP2X 3-D kick at +20 deg, and the sagittal kick (its out-of-plane joints constants in
+    the templates), 20 intervals (the flat derivatives in a second): templated and flat."""
     from kickverify.ocp.problem import KickOCP
     from kickverify.spec import KickSpec
 
-    spec = KickSpec(kick_direction_deg=20.0)
-    a = KickOCP(op2x, spec, "foot-speed", knots=20, sagittal=False, compiled=False)
-    b = KickOCP(op2x, spec, "foot-speed", knots=20, sagittal=False, compiled=False)
-    assert a._templated()
+    three_d = request.param == "3d"
+    spec = KickSpec(kick_direction_deg=20.0 if three_d else 0.0)
+    objective = "foot-speed" if three_d else "distance"  # the sagittal one: the objective's m_eff and flight too
+    a = KickOCP(op2x, spec, objective, knots=20, sagittal=not three_d, compiled=False)
+    b = KickOCP(op2x, spec, objective, knots=20, sagittal=not three_d, compiled=False)
+    assert a._templated() and (a.frozen == []) == three_d
     b._templated = lambda: False
     a.build()
     b.build()
     return a, b
 
 
-def test_the_3d_kicks_templated_nlp_is_the_flat_one_row_for_row(three_d_pair):
+def test_the_templated_nlp_is_the_flat_one_row_for_row(three_d_pair):
     a, b = three_d_pair
     assert a.derivatives and not b.derivatives
     for k in ("lbx", "ubx", "lbg", "ubg"):

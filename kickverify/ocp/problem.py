@@ -50,10 +50,10 @@ constraints, solver, checks.
   (``solver="fatrop"``, :mod:`kickverify.ocp.fatrop`: the same optimum); either on CasADi's
   virtual machine or on compiled functions from the compile cache (``compiled=True``,
   :mod:`kickverify.ocp.cache`), which can also start from the problem's cached optimum
-  (``solve("cached")``). A 3-D kick's NLP is built from knot templates
+  (``solve("cached")``). By default the NLP is built from knot templates
   (:mod:`kickverify.ocp.templates`: each knot's and interval's rows one function, differentiated
-  once and mapped; :meth:`KickOCP._templated`), whose derivatives are compiled once per leg by
-  default.
+  once and mapped; :meth:`KickOCP._templated`), whose derivatives are compiled once per leg and
+  plane.
 - **Checks after the solve**: the dynamics residual recomputed with numeric Pinocchio at every
   knot (not the CasADi functions), and a forward simulation of every interval with numeric ABA and
   the collocated (linear) torque (RK4) against the next knot.
@@ -112,7 +112,7 @@ SOLVERS = ("ipopt", "fatrop")  #: NLP solvers (kickverify.ocp.fatrop: the stage 
 #: (linsol_lu_fact_tol 1e-12: at its default the recursion mis-ranks the stage constraints and
 #: regularises the Hessian by 1e-2 at every iteration; 500 iterations do not converge)
 FATROP_OPTIONS = {"print_level": 0, "tol": 1e-8, "max_iter": 3000, "mu_init": 1e-3, "linsol_lu_fact_tol": 1e-12}
-COMPILE_ENV = "KICKVERIFY_COMPILE"  #: "1": compiled NLP functions by default (kickverify.ocp.cache); "0": not even a 3-D kick's templates
+COMPILE_ENV = "KICKVERIFY_COMPILE"  #: "1": compiled NLP functions by default (kickverify.ocp.cache); "0": not even the knot templates
 
 
 def compile_default() -> bool:
@@ -150,8 +150,8 @@ class SolverStats:
     knots: int
     refinements: int = 0              #: times the knots were doubled (relative defect above REFINE_TOL)
     solver: str = "ipopt"             #: the NLP solver (SOLVERS)
-    compiled: bool = False            #: the NLP's functions came from the compile cache
-    cache_hit: bool = False           #: ... and were found there (nothing was built)
+    compiled: bool = False            #: the NLP's functions (or its knot templates' derivatives) came from the compile cache
+    cache_hit: bool = False           #: the whole NLP was found there (nothing was built), or the optimum in ocp.optima
     ball_gap_before_impact_m: float = float("nan")  #: m, nearest the kicking foot's box came to the ball's
     #: surface before the impact (1 kHz, up to 5 ms before it; < 0: it went through the ball first)
     refinement_failed: str = ""       #: why the refined problem did not converge (this is the coarser optimum)
@@ -219,7 +219,7 @@ class KickOCP:
         self.t_bounds = t_bounds
         self.ipopt_options = ipopt_options or {}
         self.solver = solver
-        self.compiled = bool(compiled)  # resolved below, once the problem's plane is known
+        self.compiled = self._whole_compile = False  # resolved below, once the problem's plane is known
         self.A_BIG = A_BIG
         self.cache_info = None        #: kickverify.ocp.cache.CacheInfo of the last build (compiled only)
         self.t_impact_bounds = t_bounds
@@ -242,9 +242,12 @@ class KickOCP:
         self.frozen = self._frozen_coordinates(sagittal)
         self.free = [i for i in range(self.leg.nq) if i not in self.frozen]
         self.shapes = dict(n=self.leg.nq, na=len(self.leg.actuators), stall=self.scenario.actuators.stall)
-        if compiled is None:  # a 3-D kick's knot templates compile once per leg: on unless switched off
-            compiled = compile_default() or (self._templated() and not compile_refused())
-        self.compiled = bool(compiled)
+        # compiled: asked for (True, or $KICKVERIFY_COMPILE=1) a sagittal kick compiles its whole NLP
+        # (the exact problem's entry, which keeps its optimum); otherwise the knot templates compile once
+        # per leg, unless compiled=False or $KICKVERIFY_COMPILE=0
+        asked = bool(compiled) if compiled is not None else compile_default()
+        self._whole_compile = asked and self.sagittal
+        self.compiled = asked or (compiled is None and self._templated() and not compile_refused())
         self._geometry()
 
     @property
@@ -654,12 +657,13 @@ class KickOCP:
 
     def _templated(self) -> bool:
         """Build the rows of every knot and interval as template functions mapped over them
-        (kickverify.ocp.templates) rather than one flat graph: the 3-D kick of this problem class
-        (its NLP differentiated whole took 4-5 s; compiled, its 145 MB of C did not finish). With
-        ``compiled``, the templates' derivatives come from the compile cache, compiled once per
-        leg. The sagittal NLP stays flat (its compiled functions and its iterates are pinned), and
-        so do derived problems (their hooks take k)."""
-        return not self.sagittal and not self.changed_hooks() and self.solver == "ipopt"
+        (kickverify.ocp.templates) rather than one flat graph: every IPOPT problem of this class
+        (the 3-D NLP differentiated whole took 4-5 s and its 145 MB of C did not compile; the
+        sagittal one 0.6 s). With ``compiled``, the templates' derivatives come from the compile
+        cache, compiled once per leg and plane. Flat: a sagittal kick asked to compile (the whole
+        exact problem compiled, its optimum kept for ``solve("cached")``), Fatrop's stage form,
+        and derived problems (their hooks take k)."""
+        return not self.changed_hooks() and self.solver == "ipopt" and not self._whole_compile
 
     def _knot_time_coefficients(self, k: int) -> tuple[float, float, float]:
         """(α, β, γ): knot k's time is α T1 + β T2 + γ (_knot_time)."""
@@ -711,18 +715,22 @@ class KickOCP:
         coeff = ca.SX.sym("c", 6)  # the knot's time as α T1 + β T2 + γ, then the ball's centre
         ball = np.asarray(self.ball_centre, float)
         z0, k0 = knot_symbols("0")
-        for ks in (range(0, last_ball + 1), range(last_ball + 1, N + 1)):
+        # the ball rows (3-D kicks only) up to last_ball: two templates; a sagittal kick's knots are alike
+        knot_groups = (range(0, last_ball + 1), range(last_ball + 1, N + 1)) if self.feet_apart else (range(N + 1),)
+        interval_groups = (range(0, last_ball), range(last_ball, N)) if self.feet_apart else (range(N),)
+        for ks in knot_groups:
             if not len(ks):
                 continue
             rows, lo, hi = [], [], []
             t = coeff[0] * T[0] + coeff[1] * T[1] + coeff[2]
-            knot_rows(collector(rows, lo, hi), *k0, t, T[0], T[1], ball=ks[0] <= last_ball, centre=coeff[3:])
+            knot_rows(collector(rows, lo, hi), *k0, t, T[0], T[1], ball=self.feet_apart and ks[0] <= last_ball,
+                      centre=coeff[3:])
             idx = np.array([knot_index(k) + [0, 1] for k in ks]).T
             par = np.array([np.concatenate([self._knot_time_coefficients(k), ball]) for k in ks]).T
             tn.add_mapped(ca.vertcat(z0, T), coeff, ca.vertcat(*rows), lo, hi, idx, par)
         z1, k1 = knot_symbols("1")
         hc = ca.SX.sym("h", 9)  # the interval's length and its midpoint's time as α T1 + β T2 + γ; the ball
-        for ks in (range(0, last_ball), range(last_ball, N)):
+        for ks in interval_groups:
             if not len(ks):
                 continue
             rows, lo, hi = [], [], []
@@ -1143,7 +1151,7 @@ class KickOCP:
                             objective=fval, max_dynamics_defect=dyn_defect, max_integration_defect=int_defect,
                             relative_integration_defect=rel_defect, knots=self.N, solver=self.solver,
                             compiled=bool(self.cache_info and self.cache_info.compiled),
-                            cache_hit=bool(self.cache_info and self.cache_info.hit))
+                            cache_hit=bool(self.cache_info and self.cache_info.hit and not self._templated()))
         self._edge_offset = edge_offset
         traj = self._resample(t, Q, V, Acc, tau_joint, T1, v_dir)
         if not self.changed_hooks():  # the fixed-trunk leg: its frame is the ball's
