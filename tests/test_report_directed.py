@@ -1,10 +1,9 @@
 """The report for a kick aimed away from straight ahead (`kickverify report --direction DEG`).
 
-The directed report's optimum is a 3-D solve of minutes (bench/README.md, "Kick directions"), so
-the suite runs the directed chain with the two closed-form designs only (``DIRECTED_KICKS``
-without the optimum): the leg `solve --leg auto` picks, both designs aimed and replayed in both
-modes, no in-walk section and no standing optimum, results.json valid against its schema. The
-optimum's part of the chain is the straight report's (tests/test_reports.py).
+The chain with the two closed-form designs only (``DIRECTED_KICKS`` without the optima) at -20 deg:
+the leg `solve --leg auto` picks, both designs aimed and replayed in both modes, no in-walk
+section and no standing optimum, results.json valid against its schema; and the whole directed
+chain at +20 deg with the three 3-D optima (about 30 s on the knot templates).
 """
 
 import json
@@ -20,7 +19,7 @@ pytestmark = pytest.mark.slow
 
 
 def test_directed_chain_without_the_optimum(tmp_path, monkeypatch):
-    assert compare.DIRECTED_KICKS == (compare.ANALYTIC, compare.IMPROVED, "foot-speed")
+    assert compare.DIRECTED_KICKS == (compare.ANALYTIC, compare.IMPROVED, "foot-speed", "ball-speed", "distance")
     monkeypatch.setattr(report_mod, "DIRECTED_KICKS", (compare.ANALYTIC, compare.IMPROVED))
     out = tmp_path / "rep"
     data = report_mod.run_report(out=out, progress=False, render=False, direction=-20.0)
@@ -49,3 +48,27 @@ def test_directed_chain_without_the_optimum(tmp_path, monkeypatch):
     # (README "The feet rule")
     feet = [f for f in data["findings"] if f.startswith("**Feet rule")]
     assert len(feet) == 1 and "not a bound" in feet[0] and "(paper design)" in feet[0] and "3.0 cm" in feet[0], feet
+
+
+def test_directed_report_with_the_three_3d_optima(tmp_path):
+    """The whole directed chain at +20 deg (the right foot; no figures): both designs and the 3-D
+    optima of every objective, each optimum's replay launched along the aim, no design beating an
+    optimum, and the README's figures ("Kick directions": paper 2.377 m, improved 3.441 m, the
+    distance optimum 6.07 m replayed with the trunk fixed)."""
+    out = tmp_path / "rep"
+    data = report_mod.run_report(out=out, progress=False, render=False, direction=20.0, reuse=False)
+    jsonschema.validate(data, json.loads(SCHEMA_FILE.read_text()))
+    assert set(data["trajectories"]) == {"analytic", "improved", "foot-speed", "ball-speed", "distance"}
+    for objective in compare.OBJECTIVES:
+        assert data["audits"][objective]["feasible"], objective
+        fixed = data["replays"][f"{objective}/fixed-trunk"]
+        assert fixed["foot_touched_ball"] and abs(fixed["launch_direction_error_deg"]) < 5.0, objective
+    for objective, m in data["upper_bound"].items():
+        assert m["margin_over_plan"] < 0.01 and m["margin_over_replayed_optimum"] < 0.01, (objective, m)
+    replays = data["replays"]
+    assert replays["analytic/fixed-trunk"]["kick_distance_m"] == pytest.approx(2.377, rel=0.02)
+    assert replays["improved/fixed-trunk"]["kick_distance_m"] == pytest.approx(3.441, rel=0.02)
+    assert replays["distance/fixed-trunk"]["kick_distance_m"] == pytest.approx(6.07, rel=0.02)
+    row = next(r for r in data["summary"] if r["key"] == "kick_distance_fixed-trunk")
+    assert row["values"]["improved"] / row["values"]["distance"] == pytest.approx(0.567, abs=0.015)
+    assert "3-D optima of that direction" in (out / "report.md").read_text()

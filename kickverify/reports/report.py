@@ -102,7 +102,7 @@ def write_documents(tmp: Path, chain: Chain, data: dict, figures: list[tuple[str
                  f"restitution {spec.restitution}")
     if abs(spec.kick_direction_deg) > 1e-9:
         spec_line += (f"; kick aimed at {spec.kick_direction_deg:+g} deg (positive to the left), kicked by "
-                      f"{chain.robot.kick.contact}: both designs aimed and the 3-D optimum of that direction, "
+                      f"{chain.robot.kick.contact}: both designs aimed and the 3-D optima of that direction, "
                       "every figure along the kick direction")
     ver = ", ".join(f"{k} {v}" for k, v in data["versions"].items())
     md = [f"# kickverify report: {s['name']}", "",
@@ -385,7 +385,7 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
     solve stored are used (:mod:`kickverify.ocp.optima`; a warm report solves nothing again).
     ``starts``: the fixed-trunk optima's initial guesses (ocp.STARTS; None: all of them).
     ``direction``: the spec's ``kick_direction_deg`` overridden. A directed spec (not 0) gets the
-    kicks of ``study.compare.DIRECTED_KICKS`` (both designs aimed and the 3-D foot-speed optimum),
+    kicks of ``study.compare.DIRECTED_KICKS`` (both designs aimed and the three 3-D optima),
     kicked by the leg ``solve --leg auto`` picks, and neither the in-walk section (the gait kicks
     straight ahead) nor the standing optimum (planned in the sagittal plane)."""
     from kickverify.robot import load_robot

@@ -33,10 +33,11 @@ KICKS = (ANALYTIC, IMPROVED) + OBJECTIVES
 """The kicks of the report, in the order they are made (a later optimum may start from an earlier one):
 the paper's design, the improved design (analytic.improved) and the optima."""
 MODES = ("fixed-trunk", "standing")
-DIRECTED_KICKS = (ANALYTIC, IMPROVED, "foot-speed")
+DIRECTED_KICKS = (ANALYTIC, IMPROVED) + OBJECTIVES
 """The kicks of a report for a spec aimed away from straight ahead (``kick_direction_deg`` not 0):
-both closed-form designs aimed, and the 3-D optimum of that direction (ocp.solve plans a directed
-spec in 3-D; one objective: each 3-D solve takes minutes, bench/README.md "Kick directions")."""
+both closed-form designs aimed, and the 3-D optima of that direction, every objective (ocp.solve
+plans a directed spec in 3-D: 4-8 s a solve on the knot templates, bench/README.md "The 3-D OCP
+from knot templates"; the foot-speed optimum is the later ones' third start)."""
 BOUND_OBJECTIVES = ("foot-speed", "ball-speed", "distance")
 """Objectives whose figure a replay also measures (evaluate.bound), so the analytic kick can be
 held against the optimum."""
