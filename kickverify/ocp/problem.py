@@ -365,7 +365,7 @@ class KickOCP:
         if spec.t_ext is not None:
             theta_ext = 0.0 if spec.omega_kick is None else spec.omega_kick * spec.t_ext
         self.follow_through = max(0.0, (z_h - spec.ball_radius) * theta_ext)
-        if not (self.compiled and self._cached_entry() is not None):
+        if not (self._whole_compile and self._cached_entry() is not None):
             self._check_reach()  # a compiled entry exists only for a problem that passed it
 
     def _cached_entry(self):
@@ -387,8 +387,10 @@ class KickOCP:
                              leg.upper[i] if np.isfinite(leg.upper[i]) else np.pi, n)
                  for i, n in zip(idx, (121, 61))]
         mesh = np.meshgrid(*grids, indexing="ij")
-        closest, reach = np.inf, 0.0
         hip, c = sc.hip_pivot, sc.ball_centre
+        # the grid's poses placed one by one, the distances over all of them at once
+        # (Scenario.contact_point: the toe + s e_y, s the ball's offset along the edge, clipped to it)
+        toes, axes = [], []
         for values in zip(*(m.ravel() for m in mesh)):
             q = leg.q_stance.copy()
             q[idx] = values
@@ -396,9 +398,15 @@ class KickOCP:
             if data.oMf[leg.sole_id].translation[2] < self.floor - 1e-9:
                 continue
             toe = data.oMf[leg.contact_id]
-            p = sc.contact_point(toe.translation, toe.rotation[:, 1])
-            reach = max(reach, float(np.linalg.norm(toe.translation - hip)))
-            closest = min(closest, float(np.linalg.norm(p - c)) - r)
+            toes.append(toe.translation.copy())
+            axes.append(toe.rotation[:, 1].copy())
+        closest, reach = np.inf, 0.0
+        if toes:
+            toes, axes = np.array(toes), np.array(axes)
+            s_edge = np.clip(np.einsum("ij,ij->i", c - toes, axes), -sc.half_width, sc.half_width)
+            points = toes + s_edge[:, None] * axes
+            reach = float(np.linalg.norm(toes - hip, axis=1).max())
+            closest = float(np.linalg.norm(points - c, axis=1).min()) - r
         # grid resolution: the toe moves at most (reach) x (angle step) between neighbours
         step = reach * max(float(np.diff(g).max()) for g in grids if len(g) > 1)
         if sc.needs_out_of_plane() or not self.sagittal:
