@@ -315,8 +315,29 @@ def solve_crocoddyl(prob: Problem, th_stop=TH_STOP, maxiter=MAXITER) -> dict:
 
 
 # ------------------------------------------------------------------ kickverify (CasADi + IPOPT)
+def casadi_functions(prob: Problem, dyn=None):
+    """(rnea, toe placement, toe velocity, running cost ℓ(x, u), terminal cost ℓ_T(x)) of the
+    bench problem as CasADi functions through kickverify's Pinocchio bridge."""
+    import casadi as ca
+
+    from kickverify.ocp.bridge import CasadiDynamics
+
+    model, dt, w = prob.model, prob.dt, prob.w
+    nq, nv = model.nq, model.nv
+    dyn = dyn or CasadiDynamics(model)
+    rnea = dyn.rnea()
+    place = dyn.frame_placement(prob.contact)
+    vel = dyn.frame_velocity(prob.contact, "LOCAL_WORLD_ALIGNED")
+    x, u = ca.SX.sym("x", nq + nv), ca.SX.sym("u", nv)
+    ell = ca.Function("ell", [x, u], [dt * (0.5 * w["x"] * ca.sumsqr(x - prob.x_stance) + 0.5 * w["u"] * ca.sumsqr(u))])
+    p, _ = place(x[:nq])
+    vlin, _ = vel(x[:nq], x[nq:])
+    ell_T = ca.Function("ell_T", [x], [0.5 * w["p"] * ca.sumsqr(p - prob.p_ball) + 0.5 * w["v"] * ca.sumsqr(vlin - prob.v_ref)])
+    return rnea, place, vel, ell, ell_T
+
+
 def solve_casadi(prob: Problem, tol=1e-8, variant="sx", linear_solver="mumps", extra=None, jit=False,
-                 hessian="exact") -> dict:
+                 hessian="exact", jacobian="templates") -> dict:
     """Multiple shooting with the Euler step, IPOPT exact Hessian.
 
     variant ``sx``: every expression in SX (the bridge's ``aba`` inlined at each knot);
@@ -337,21 +358,16 @@ def solve_casadi(prob: Problem, tol=1e-8, variant="sx", linear_solver="mumps", e
     nx, nu = nq + nv, nv
     dyn = CasadiDynamics(model)
     aba = dyn.aba()
-    rnea = dyn.rnea()
-    place = dyn.frame_placement(prob.contact)
-    vel = dyn.frame_velocity(prob.contact, "LOCAL_WORLD_ALIGNED")
+    rnea, place, vel, ell, ell_T = casadi_functions(prob, dyn)
     x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
     if variant != "fatrop":
         a = aba(x[:nq], x[nq:], u)
         v1 = x[nq:] + dt * a
         F = ca.Function("F", [x, u], [ca.vertcat(x[:nq] + dt * v1, v1)])
-    ell = ca.Function("ell", [x, u], [dt * (0.5 * w["x"] * ca.sumsqr(x - prob.x_stance) + 0.5 * w["u"] * ca.sumsqr(u))])
-    p, _ = place(x[:nq])
-    vlin, _ = vel(x[:nq], x[nq:])
-    ell_T = ca.Function("ell_T", [x], [0.5 * w["p"] * ca.sumsqr(p - prob.p_ball) + 0.5 * w["v"] * ca.sumsqr(vlin - prob.v_ref)])
     # one decision vector, interleaved knot by knot (x_0, u_0, [a_0,] x_1, ..., x_N): a banded KKT matrix
     if variant == "fatrop":
-        return _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=extra, jit=jit, hessian=hessian)
+        return _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=extra, jit=jit, hessian=hessian,
+                             jacobian=jacobian)
     na = nv if variant == "rnea" else 0
     ns = nx + nu + na
     Sym = ca.SX if variant in ("sx", "rnea") else ca.MX
@@ -400,7 +416,38 @@ def solve_casadi(prob: Problem, tol=1e-8, variant="sx", linear_solver="mumps", e
                 timings=timings)
 
 
-def _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=None, jit=False, hessian="gn") -> dict:
+def fatrop_nlp(prob, rnea, ell, ell_T) -> dict:
+    """The ``fatrop`` variant's NLP (MX): one stage as an SX function, called at every stage; the
+    generated C holds the stage and its derivatives once (the SX-expanded NLP is 76 MB of C for 100
+    stages). Stage order z = (x_0, w_0, x_1, ..., x_N); rows per stage: the gap, at stage 0 the
+    initial state, then rnea(q, v, a) − u."""
+    import casadi as ca
+
+    model, N, dt = prob.model, prob.N, prob.dt
+    nq, nv = model.nq, model.nv
+    nx, nw = nq + nv, 2 * nv
+    ns = nx + nw
+    x, w, xn = ca.SX.sym("x", nx), ca.SX.sym("w", nw), ca.SX.sym("xn", nx)
+    q, v, u, a = x[:nq], x[nq:], w[:nv], w[nv:]
+    v1 = v + dt * a
+    stage = ca.Function("stage", [x, w, xn], [xn - ca.vertcat(q + dt * v1, v1), rnea(q, v, a) - u, ell(x, u)])
+    z = ca.MX.sym("z", N * ns + nx)
+    X = [z[k * ns:k * ns + nx] for k in range(N + 1)]
+    W = [z[k * ns + nx:(k + 1) * ns] for k in range(N)]
+    g, f = [], 0
+    for k in range(N):
+        gap, path, cost = stage(X[k], W[k], X[k + 1])
+        g += [gap]
+        if k == 0:
+            g += [X[0] - prob.x0]
+        g += [path]
+        f += cost
+    f += ell_T(X[N])
+    return dict(x=z, f=f, g=ca.vertcat(*g))
+
+
+def _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=None, jit=False, hessian="gn",
+                  jacobian="templates") -> dict:
     """Variant ``fatrop``: the ``rnea`` transcription in Fatrop's stage form, solved by Fatrop
     (``casadi.nlpsol(..., "fatrop")``, exact Hessian, Riccati-based interior point).
 
@@ -410,6 +457,10 @@ def _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=None, jit=F
     at stage 0, x_0 = x_0 given. The torque box stays a variable bound. ``jit``: the NLP functions
     compiled by kickverify's compile cache (``kickverify.ocp.cache``: generated C, gcc, a shared
     library reused by later runs; its first compile is part of the first build).
+
+    ``jacobian`` (with ``jit``): ``templates``, the constraint Jacobian assembled from one stage's
+    SX Jacobian mapped over the stages (``kickverify.ocp.templates``), or ``mx``: CasADi's MX
+    Jacobian of the stage calls.
 
     ``hessian``: ``exact`` (CasADi's AD of the Lagrangian) or ``gn``: Gauss-Newton, the cost's
     residual Jacobians Jᵣᵀ Jᵣ with the constraints' curvature left out (what FDDP uses too). The
@@ -426,25 +477,7 @@ def _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=None, jit=F
     ns = nx + nw
 
     def make_nlp():
-        # one stage as an SX function, called at every stage of an MX graph: the generated C holds
-        # the stage and its derivatives once (the SX-expanded NLP is 76 MB of C for 100 stages)
-        x, w, xn = ca.SX.sym("x", nx), ca.SX.sym("w", nw), ca.SX.sym("xn", nx)
-        q, v, u, a = x[:nq], x[nq:], w[:nv], w[nv:]
-        v1 = v + dt * a
-        stage = ca.Function("stage", [x, w, xn], [xn - ca.vertcat(q + dt * v1, v1), rnea(q, v, a) - u, ell(x, u)])
-        z = ca.MX.sym("z", N * ns + nx)
-        X = [z[k * ns:k * ns + nx] for k in range(N + 1)]
-        W = [z[k * ns + nx:(k + 1) * ns] for k in range(N)]
-        g, f = [], 0
-        for k in range(N):
-            gap, path, cost = stage(X[k], W[k], X[k + 1])
-            g += [gap]
-            if k == 0:
-                g += [X[0] - prob.x0]
-            g += [path]
-            f += cost
-        f += ell_T(X[N])
-        return dict(x=z, f=f, g=ca.vertcat(*g))
+        return fatrop_nlp(prob, rnea, ell, ell_T)
 
     n_g = N * (nx + nv) + nx
     ng = [nx + nv] + [nv] * (N - 1) + [0]
@@ -464,11 +497,13 @@ def _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=None, jit=F
 
         def build():  # only on a cache miss: a hit builds nothing
             nlp = make_nlp()
-            override = {"nlp_hess_l": _gauss_newton_hessian(prob, nlp, place, vel, ns)} if hessian == "gn" else None
-            return nlp, None, None, override
+            override = {"nlp_hess_l": _gauss_newton_hessian(prob, nlp, place, vel, ns)} if hessian == "gn" else {}
+            if jacobian == "templates":
+                override["nlp_jac_g"] = _template_jacobian(prob, rnea, nlp)
+            return nlp, None, None, override or None
 
         solver, info = compiled_nlpsol("croc_bench", "fatrop", build, opts,
-                                       key=("bench_crocoddyl", _problem_key(prob), hessian))
+                                       key=("bench_crocoddyl", _problem_key(prob), hessian, jacobian))
         cache_info = info.to_dict()
     else:
         solver = ca.nlpsol("croc_bench", "fatrop", make_nlp(), opts)
@@ -490,6 +525,44 @@ def _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=None, jit=F
                 converged=bool(st["success"]), solver_cost=float(sol["f"]),
                 status="Solve_Succeeded" if st["success"] else f"Fatrop return flag {st['return_status']}",
                 timings=timings, cache=cache_info)
+
+
+def _template_jacobian(prob, rnea, nlp):
+    """``nlp_jac_g`` for Fatrop from one stage's rows as a template (``kickverify.ocp.templates``):
+    the rows x_{k+1} − F(x_k, w_k) and rnea(q_k, v_k, a_k) − u_k of stage k, and at stage 0 the
+    initial state between them (make_nlp's order), differentiated once and mapped over the stages;
+    the same values as CasADi's Jacobian of the MX graph (checked when it is made)."""
+    import casadi as ca
+
+    from kickverify.ocp.templates import TemplatedNLP
+
+    model, N, dt = prob.model, prob.N, prob.dt
+    nq, nv = model.nq, model.nv
+    nx, nw = nq + nv, 2 * nv
+    ns = nx + nw
+    x, w, xn, par = ca.SX.sym("x", nx), ca.SX.sym("w", nw), ca.SX.sym("xn", nx), ca.SX.sym("p", 0)
+    q, v, u, a = x[:nq], x[nq:], w[:nv], w[nv:]
+    v1 = v + dt * a
+    gap, path = xn - ca.vertcat(q + dt * v1, v1), rnea(q, v, a) - u
+    z = ca.vertcat(x, w, xn)
+    tn = TemplatedNLP(N * ns + nx)
+    index = lambda k: list(range(k * ns, k * ns + ns + nx))  # noqa: E731  x_k, w_k, x_{k+1}
+    tn.add_mapped(z, par, ca.vertcat(gap, x - prob.x0, path), 0.0, 0.0, np.array([index(0)]).T, np.zeros((0, 1)))
+    tn.add_mapped(z, par, ca.vertcat(gap, path), 0.0, 0.0, np.array([index(k) for k in range(1, N)]).T,
+                  np.zeros((0, N - 1)))
+    tn.add_global(ca.SX.sym("zz", N * ns + nx), ca.SX(0, 1), [], [])
+    _, fns = tn.functions()
+    jac = fns["jac_g"]
+    zz = nlp["x"]
+    ref = ca.Function("ref", [zz], [nlp["g"], ca.jacobian(nlp["g"], zz)])
+    z0 = np.random.default_rng(0).normal(size=zz.shape[0]) * 0.3
+    (g1, J1), (g2, J2) = jac(z0, []), ref(z0)
+    err = max(float(ca.mmax(ca.fabs(g1 - g2))), float(ca.mmax(ca.fabs(ca.densify(J1) - ca.densify(J2)))))
+    if not err < 1e-9 * max(1.0, float(ca.mmax(ca.fabs(J2)))):
+        raise SystemExit(f"the template Jacobian differs from CasADi's by {err:g}: a bug in the bench")
+    xs, ps = ca.MX.sym("x", zz.shape[0]), ca.MX.sym("p", 0)
+    g, J = jac(xs, ps)
+    return ca.Function("nlp_jac_g", [xs, ps], [g, J], ["x", "p"], ["g", "jac_g_x"])
 
 
 def _gauss_newton_hessian(prob, nlp, place, vel, ns):
@@ -552,7 +625,7 @@ def _worker(args) -> None:
         else:
             extra = json.loads(args.ipopt) if args.ipopt else None
             r = solve_casadi(prob, tol=args.tol, variant=args.variant, linear_solver=args.linear_solver, extra=extra,
-                             jit=args.jit, hessian=args.hessian)
+                             jit=args.jit, hessian=args.hessian, jacobian=args.jacobian)
         runs.append(r)
     last = runs[-1]
     np.savez(args.out + ".npz", X=last["X"], U=last["U"])
@@ -577,7 +650,8 @@ def _run_worker(name, args, tmp, problem_file) -> tuple[dict, np.ndarray, np.nda
     python = args.crocoddyl_python if name == "crocoddyl" else sys.executable
     cmd = [python, os.path.abspath(__file__), "--worker", name, "--problem", problem_file, "--out", out,
            "--runs", str(args.runs), "--tol", repr(args.tol), "--th-stop", repr(args.th_stop),
-           "--variant", args.variant, "--linear-solver", args.linear_solver, "--hessian", args.hessian]
+           "--variant", args.variant, "--linear-solver", args.linear_solver, "--hessian", args.hessian,
+           "--jacobian", args.jacobian]
     if args.ipopt:
         cmd += ["--ipopt", args.ipopt]
     cmd += ["--jit"] if args.jit else ["--no-jit"]
@@ -608,6 +682,9 @@ def main() -> None:
     p.add_argument("--hessian", choices=("exact", "gn"), default=None,
                    help="fatrop variant: exact Hessian of the Lagrangian, or gn (Gauss-Newton, needs --jit; "
                         "the default for fatrop)")
+    p.add_argument("--jacobian", choices=("templates", "mx"), default="templates",
+                   help="fatrop variant with --jit: the constraint Jacobian from one stage's SX Jacobian mapped "
+                        "(kickverify.ocp.templates, default) or CasADi's MX Jacobian of the stage calls")
     p.add_argument("--v-target", type=float, default=V_TARGET, help="m/s")
     p.add_argument("--linear-solver", default="mumps")
     p.add_argument("--ipopt", default="", help='extra IPOPT/nlpsol options as JSON, e.g. \'{"ipopt.mu_strategy": "adaptive"}\'')

@@ -208,3 +208,33 @@ def test_fatrop_and_ipopt_same_optimum_on_the_shared_g1_problem(monkeypatch):
     e_ip, e_fa = bench.evaluate(prob, ip["X"], ip["U"]), bench.evaluate(prob, fa["X"], fa["U"])
     assert e_fa["cost"] == pytest.approx(e_ip["cost"], rel=1e-6)
     assert e_fa["max_defect"] < 1e-8 and e_fa["box_violation"] == 0.0
+
+
+def test_the_peer_benchmarks_template_jacobian_is_casadis(monkeypatch):
+    """bench/bench_crocoddyl.py's ``nlp_jac_g`` for Fatrop (one stage's SX Jacobian mapped over the
+    stages, kickverify.ocp.templates) against CasADi's Jacobian of the MX stage graph at random
+    points: the same rows, the same values."""
+    import importlib.util
+    from pathlib import Path
+
+    import casadi as ca
+    import numpy as np
+
+    root = Path(__file__).resolve().parents[1]
+    spec = importlib.util.spec_from_file_location("bench_crocoddyl", root / "bench" / "bench_crocoddyl.py")
+    bench = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, "bench_crocoddyl", bench)
+    spec.loader.exec_module(bench)
+    prob, _ = bench.pose(knots=12)
+    rnea, _, _, ell, ell_T = bench.casadi_functions(prob)
+    nlp = bench.fatrop_nlp(prob, rnea, ell, ell_T)
+    jac = bench._template_jacobian(prob, rnea, nlp)
+    assert jac.name() == "nlp_jac_g" and jac.name_out() == ["g", "jac_g_x"]
+    ref = ca.Function("ref", [nlp["x"]], [nlp["g"], ca.jacobian(nlp["g"], nlp["x"])])
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        z = rng.normal(size=nlp["x"].shape[0]) * 0.4
+        (g1, J1), (g2, J2) = jac(z, []), ref(z)
+        np.testing.assert_allclose(np.array(g1).ravel(), np.array(g2).ravel(), rtol=0, atol=1e-12)
+        J1, J2 = np.array(ca.densify(J1)), np.array(ca.densify(J2))
+        np.testing.assert_allclose(J1, J2, rtol=0, atol=1e-10 * np.abs(J2).max())
