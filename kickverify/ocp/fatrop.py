@@ -139,15 +139,10 @@ def build_staged(ocp) -> StagedNLP:
     X = [ca.SX.sym(f"x{k}", nX) for k in range(N + 1)]
     W = [ca.SX.sym(f"w{k}", nW) for k in range(N)]
 
+    from kickverify.ocp.templates import with_frozen
+
     def full(vf, const):
-        rows, fi = [], 0
-        for i in range(n):
-            if i in free:
-                rows.append(vf[fi])
-                fi += 1
-            else:
-                rows.append(ca.SX(float(const[i])))
-        return ca.vertcat(*rows)
+        return with_frozen(vf, const, free)
 
     def unpack(x):
         q, v, a = x[:nf], x[nf:2 * nf], x[2 * nf:3 * nf]

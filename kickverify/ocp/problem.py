@@ -272,6 +272,7 @@ class KickOCP:
 
         import kickverify.ocp.bridge as bridge_mod
         import kickverify.ocp.fatrop as fatrop_mod
+        import kickverify.ocp.templates as templates_mod
         import kickverify.task.actuator as actuator_mod
         import kickverify.task.ball as ball_mod
         import kickverify.task.scenario as scenario_mod
@@ -289,7 +290,7 @@ class KickOCP:
                     ball=repr(self.scenario.ball),
                     problem=f"{type(self).__module__}.{type(self).__qualname__}",  # a derived problem is another NLP
                     source=cache.source_digest(sys.modules[__name__], sys.modules[type(self).__module__], fatrop_mod,
-                                               bridge_mod, actuator_mod, ball_mod, scenario_mod))
+                                               templates_mod, bridge_mod, actuator_mod, ball_mod, scenario_mod))
 
     # ---- what a derived problem (ocp.standing) changes
     settings = dict(distance_scale=DISTANCE_SCALE, foot_clearance=FOOT_CLEARANCE, ramp_time=RAMP_TIME,
@@ -688,7 +689,7 @@ class KickOCP:
         the knots), the later ones."""
         import casadi as ca
 
-        from kickverify.ocp.templates import TemplatedNLP
+        from kickverify.ocp.templates import TemplatedNLP, with_frozen
 
         leg, N, free = self.leg, self.N, self.free
         n = leg.nq
@@ -706,18 +707,9 @@ class KickOCP:
             qf, vf, af = (ca.SX.sym(f"{c}{tag}", nf) for c in "qva")
             u = ca.SX.sym(f"u{tag}", na)
 
-            def full(xf, const):
-                out, fi = [], 0
-                for i in range(n):
-                    if i in free:
-                        out.append(xf[fi])
-                        fi += 1
-                    else:
-                        out.append(ca.SX(float(const[i])))
-                return ca.vertcat(*out)
-
             zs = ca.vertcat(qf, vf, af, u)
-            return zs, (full(qf, leg.q_stance), full(vf, np.zeros(n)), full(af, np.zeros(n)), u)
+            return zs, (with_frozen(qf, leg.q_stance, free), with_frozen(vf, np.zeros(n), free),
+                        with_frozen(af, np.zeros(n), free), u)
 
         T = ca.SX.sym("T", 2)
         coeff = ca.SX.sym("c", 6)  # the knot's time as α T1 + β T2 + γ, then the ball's centre

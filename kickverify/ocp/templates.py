@@ -207,6 +207,21 @@ class TemplatedNLP:
         return dict(x=x, f=f, g=g), opts
 
 
+def with_frozen(xf, const, free):
+    """The leg's whole coordinate vector (CasADi SX) from its free coordinates ``xf``: coordinate i
+    is the next of ``xf`` where i is in ``free``, else the number ``const[i]``."""
+    import casadi as ca
+
+    out, fi = [], 0
+    for i in range(len(const)):
+        if i in free:
+            out.append(xf[fi])
+            fi += 1
+        else:
+            out.append(ca.SX(float(const[i])))
+    return ca.vertcat(*out)
+
+
 def _nonzeros(M):
     """An MX matrix's nonzeros as a column (their column-major order)."""
     import casadi as ca
