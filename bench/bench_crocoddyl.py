@@ -476,9 +476,6 @@ def _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=None, jit=F
     nx, nw = nq + nv, 2 * nv
     ns = nx + nw
 
-    def make_nlp():
-        return fatrop_nlp(prob, rnea, ell, ell_T)
-
     n_g = N * (nx + nv) + nx
     ng = [nx + nv] + [nv] * (N - 1) + [0]
     opts = {"print_time": False, "structure_detection": "manual", "N": N, "nx": [nx] * (N + 1),
@@ -496,7 +493,7 @@ def _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=None, jit=F
         from kickverify.ocp.cache import compiled_nlpsol
 
         def build():  # only on a cache miss: a hit builds nothing
-            nlp = make_nlp()
+            nlp = fatrop_nlp(prob, rnea, ell, ell_T)
             override = {"nlp_hess_l": _gauss_newton_hessian(prob, nlp, place, vel, ns)} if hessian == "gn" else {}
             if jacobian == "templates":
                 override["nlp_jac_g"] = _template_jacobian(prob, rnea, nlp)
@@ -506,7 +503,7 @@ def _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=None, jit=F
                                        key=("bench_crocoddyl", _problem_key(prob), hessian, jacobian))
         cache_info = info.to_dict()
     else:
-        solver = ca.nlpsol("croc_bench", "fatrop", make_nlp(), opts)
+        solver = ca.nlpsol("croc_bench", "fatrop", fatrop_nlp(prob, rnea, ell, ell_T), opts)
     inf = np.full(nx, np.inf)
     lbz = np.concatenate([np.concatenate([-inf, prob.u_lb, np.full(nv, -np.inf)]) for _ in range(N)] + [-inf])
     ubz = np.concatenate([np.concatenate([inf, prob.u_ub, np.full(nv, np.inf)]) for _ in range(N)] + [inf])
@@ -530,8 +527,8 @@ def _solve_fatrop(prob, tol, rnea, place, vel, ell, ell_T, t0, extra=None, jit=F
 def _template_jacobian(prob, rnea, nlp):
     """``nlp_jac_g`` for Fatrop from one stage's rows as a template (``kickverify.ocp.templates``):
     the rows x_{k+1} − F(x_k, w_k) and rnea(q_k, v_k, a_k) − u_k of stage k, and at stage 0 the
-    initial state between them (make_nlp's order), differentiated once and mapped over the stages;
-    the same values as CasADi's Jacobian of the MX graph (checked when it is made)."""
+    initial state between them (fatrop_nlp's order), differentiated once and mapped over the stages;
+    the same values as CasADi's Jacobian of the MX graph (tests/test_ocp_fatrop.py)."""
     import casadi as ca
 
     from kickverify.ocp.templates import TemplatedNLP
@@ -553,14 +550,7 @@ def _template_jacobian(prob, rnea, nlp):
     tn.add_global(ca.SX.sym("zz", N * ns + nx), ca.SX(0, 1), [], [])
     _, fns = tn.functions()
     jac = fns["jac_g"]
-    zz = nlp["x"]
-    ref = ca.Function("ref", [zz], [nlp["g"], ca.jacobian(nlp["g"], zz)])
-    z0 = np.random.default_rng(0).normal(size=zz.shape[0]) * 0.3
-    (g1, J1), (g2, J2) = jac(z0, []), ref(z0)
-    err = max(float(ca.mmax(ca.fabs(g1 - g2))), float(ca.mmax(ca.fabs(ca.densify(J1) - ca.densify(J2)))))
-    if not err < 1e-9 * max(1.0, float(ca.mmax(ca.fabs(J2)))):
-        raise SystemExit(f"the template Jacobian differs from CasADi's by {err:g}: a bug in the bench")
-    xs, ps = ca.MX.sym("x", zz.shape[0]), ca.MX.sym("p", 0)
+    xs, ps = ca.MX.sym("x", nlp["x"].shape[0]), ca.MX.sym("p", 0)
     g, J = jac(xs, ps)
     return ca.Function("nlp_jac_g", [xs, ps], [g, J], ["x", "p"], ["g", "jac_g_x"])
 

@@ -1,8 +1,9 @@
 """The OCP's starts side by side: work run in a forked child process, its answer sent back.
 
 ``ocp.solve`` tries every start of a kick (the analytic kick, rest, ...) on the same NLP. Building
-that NLP costs as much as a solve (the 3-D kick: 7–11 s of CasADi's derivatives), and making a
-start can too (the improved design aimed: 1–8 s), so on a machine with more than one core the
+that NLP can cost as much as a solve (the standing OCP; the 3-D kick's took 7–11 s before it was
+built from knot templates, kickverify.ocp.templates), and making a start can too (the improved
+design aimed: 1–6 s), so on a machine with more than one core the
 starts run in child processes **forked after the NLP is built**: each inherits the built solver
 (copy-on-write memory, nothing serialised), solves its start and sends the optimum back pickled.
 A start whose guess is costly to make is made in a child forked before the build, beside it.

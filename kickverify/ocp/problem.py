@@ -436,6 +436,8 @@ class KickOCP:
 
     # ------------------------------------------------------------------------------ build
     def build(self):
+        from kickverify.ocp.templates import with_frozen
+
         ca, leg, spec, sc = self.ca, self.leg, self.spec, self.scenario
         n, na, N = leg.nq, len(leg.actuators), self.N
         C = ca.DM(leg.coupling)
@@ -457,15 +459,8 @@ class KickOCP:
         Vf = ca.SX.sym("v", nf, N + 1)
         Af = ca.SX.sym("a", nf, N + 1)
 
-        def full(Mf, const):
-            rows, fi = [], 0
-            for i in range(n):
-                if i in free:
-                    rows.append(Mf[fi, :])
-                    fi += 1
-                else:
-                    rows.append(ca.SX(ca.DM.ones(1, N + 1) * const[i]))
-            return ca.vertcat(*rows)
+        def full(Mf, const):  # the horizon's coordinates, the frozen ones held at const
+            return ca.horzcat(*[with_frozen(Mf[:, k], const, free) for k in range(N + 1)])
 
         Q, V, Aacc = full(Qf, leg.q_stance), full(Vf, np.zeros(n)), full(Af, np.zeros(n))
         U = ca.SX.sym("u", na, N + 1)

@@ -69,10 +69,11 @@ class TemplatedNLP:
                 raise ValueError(f"instance {k} binds one NLP variable to two template inputs")
         ng = g.shape[0]
         lam = ca.SX.sym("lam", ng)
+        name = f"kv_template{sum(pc.idx is not None for pc in self.pieces)}"  # its name in a compiled library
         self.pieces.append(_Piece(
-            g=ca.Function("tg", [z, p], [g]),
-            jac=ca.Function("tj", [z, p], [ca.jacobian(g, z)]),
-            hess=ca.Function("th", [z, p, lam], [ca.hessian(ca.dot(lam, g), z)[0]]),
+            g=ca.Function(f"{name}_g", [z, p], [g]),
+            jac=ca.Function(f"{name}_jac", [z, p], [ca.jacobian(g, z)]),
+            hess=ca.Function(f"{name}_hess", [z, p, lam], [ca.hessian(ca.dot(lam, g), z)[0]]),
             idx=idx, par=par, ng=ng, K=K,
             lbg=np.tile(np.broadcast_to(np.asarray(lbg, float), (ng,)), K),
             ubg=np.tile(np.broadcast_to(np.asarray(ubg, float), (ng,)), K)))
@@ -119,10 +120,7 @@ class TemplatedNLP:
         from kickverify.ocp import cache
 
         mapped = [pc for pc in self.pieces if pc.idx is not None]
-        functions = []
-        for i, pc in enumerate(mapped):
-            for kind, f in (("jac", pc.jac), ("hess", pc.hess)):
-                functions.append(ca.Function(f"kv_template{i}_{kind}", f.sx_in(), f.call(f.sx_in())))
+        functions = [f for pc in mapped for f in (pc.jac, pc.hess)]
         h = hashlib.sha256()
         for f in functions:
             h.update(f.serialize().encode())
@@ -144,9 +142,8 @@ class TemplatedNLP:
         else:
             info.hit = True
         lib = str(path / "lib.so")
-        for i, pc in enumerate(mapped):
-            pc.jac = ca.external(f"kv_template{i}_jac", lib)
-            pc.hess = ca.external(f"kv_template{i}_hess", lib)
+        for pc in mapped:
+            pc.jac, pc.hess = ca.external(pc.jac.name(), lib), ca.external(pc.hess.name(), lib)
         return info
 
     def functions(self):
