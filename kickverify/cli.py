@@ -302,21 +302,25 @@ def _launch_off_aim(s: dict):
 
 def _kicking_leg(robot, spec, leg: str, quiet: bool = False):
     """The robot kicking with the leg ``--leg`` asks for: ``robot`` (the robot file's), ``other``
-    (RobotModel.mirrored_kick) or ``auto`` (the other leg for a kick aimed to the kicking foot's
-    outside, task.scenario.kicks_outward), saying so on stderr when it switches."""
+    (RobotModel.mirrored_kick) or ``auto`` (the other leg for a kick with the toe aimed to the
+    kicking foot's outside, or a lateral kick to its inside: task.scenario.needs_other_leg), saying
+    so on stderr when it switches; striking with the side edge for a lateral kick
+    (task.scenario.striking_robot)."""
     from kickverify.errors import SpecError
-    from kickverify.task.scenario import kicks_outward
+    from kickverify.task.scenario import needs_other_leg, striking_robot
 
-    if leg == "robot" or (leg == "auto" and not kicks_outward(robot, spec)):
-        return robot
+    if leg == "robot" or (leg == "auto" and not needs_other_leg(robot, spec)):
+        return striking_robot(robot, spec)
     try:
         other = robot.mirrored_kick()
     except ValueError as exc:
         raise SpecError(f"{exc}; kick with the robot file's leg (--leg robot)") from None
     if leg == "auto" and not quiet:
-        print(f"kicking with {other.kick.foot} (--leg auto): a kick at {spec.kick_direction_deg:+g} deg is to the "
-              f"outside of {robot.kick.foot}, which would have to pass the support foot", file=sys.stderr)
-    return other
+        why = ("a lateral kick is struck with the outer edge of the foot on its side" if spec.lateral else
+               f"a kick at {spec.kick_direction_deg:+g} deg is to the outside of {robot.kick.foot}, which would have "
+               "to pass the support foot")
+        print(f"kicking with {other.kick.foot} (--leg auto): {why}", file=sys.stderr)
+    return striking_robot(other, spec)
 
 
 def cmd_solve(args) -> int:

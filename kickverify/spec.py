@@ -18,6 +18,9 @@ from kickverify.io import read_toml
 
 DIRECTION_MAX_DEG = 45.0
 """deg; the largest kick direction either side of straight ahead (the OP2X's hip yaw reaches 45.8 deg)."""
+LATERAL_DEG = 90.0
+"""deg; the lateral (side-foot) kick: the ball sent at ±90° with the outer edge of the foot on that
+side (``[kick] side_contact``, :meth:`kickverify.robot.model.RobotModel.lateral_kick`)."""
 RATE_MIN_HZ = 100.0
 """Hz; below this the 1 kHz replay would interpolate a kick from too few samples."""
 RATE_MAX_HZ = 10000.0
@@ -28,8 +31,8 @@ RATE_MAX_HZ = 10000.0
 class KickSpec:
     ball_radius: float = 0.11        #: r_b, m (FIFA size 5)
     ball_mass: float = 0.43          #: kg (FIFA size 5: 410-450 g)
-    ball_distance: float = 0.20      #: x_b, m: horizontal, from the toe's contact point to the ball centre
-    ball_lateral: float = 0.0        #: m: ball centre to the left (+) of the contact point
+    ball_distance: float = 0.20      #: x_b, m: horizontal, from the toe's contact point to the ball centre (lateral kick: from the side edge's, outward)
+    ball_lateral: float = 0.0        #: m: ball centre to the left (+) of the contact point (seen from the edge)
     hip_height: float | None = None  #: z_h, m: None = the robot's hip pitch axis height in the stance
     theta_ext: float | None = None   #: θ_ext, rad (eq 6); None and t_ext None: 0.1 rad
     t_ext: float | None = None       #: t_ext, s (eq 6), instead of θ_ext
@@ -72,12 +75,18 @@ class KickSpec:
             raise SpecError(f"envelope_fraction = {self.envelope_fraction:g} must lie strictly between 0 and 1")
         if not 0.0 <= self.restitution <= 1.0:
             raise SpecError(f"restitution = {self.restitution:g} must lie in [0, 1]")
-        if not -DIRECTION_MAX_DEG <= self.kick_direction_deg <= DIRECTION_MAX_DEG:
+        if not (-DIRECTION_MAX_DEG <= self.kick_direction_deg <= DIRECTION_MAX_DEG or self.lateral):
             raise SpecError(f"kick_direction_deg = {self.kick_direction_deg:g} is outside -{DIRECTION_MAX_DEG:g} to "
-                            f"{DIRECTION_MAX_DEG:g} deg; give a direction in that range (the lateral side-foot kick at "
-                            "+-90 deg is not built yet)")
+                            f"{DIRECTION_MAX_DEG:g} deg; give a direction in that range, or +-{LATERAL_DEG:g} for the "
+                            "lateral side-foot kick")
         if self.theta_ext is not None and self.t_ext is not None:
             raise SpecError("both theta_ext and t_ext are set; give the continue phase by angle or by time")
+
+    @property
+    def lateral(self) -> bool:
+        """True for the lateral side-foot kick (kick_direction_deg = ±LATERAL_DEG): the ball lies
+        ``ball_distance`` beside the foot's outer edge and is struck by it (Scenario)."""
+        return abs(abs(self.kick_direction_deg) - LATERAL_DEG) < 1e-9
 
     def with_overrides(self, **values) -> "KickSpec":
         return replace(self, **{k: v for k, v in values.items() if v is not None})

@@ -23,11 +23,13 @@ def robot():
 
 def test_direction_range():
     assert KickSpec(kick_direction_deg=-45.0).kick_direction_deg == -45.0
-    for bad in (45.5, -60.0, 90.0):
+    for bad in (45.5, -60.0, 89.0, 120.0):
         with pytest.raises(SpecError, match="kick_direction_deg"):
             KickSpec(kick_direction_deg=bad)
     with pytest.raises(SpecError, match="lateral"):
-        KickSpec(kick_direction_deg=90.0)
+        KickSpec(kick_direction_deg=60.0)
+    assert KickSpec(kick_direction_deg=90.0).lateral and KickSpec(kick_direction_deg=-90.0).lateral
+    assert not KickSpec(kick_direction_deg=45.0).lateral
     with pytest.raises(SpecError, match="not a number"):
         KickSpec(kick_direction_deg="left")
 

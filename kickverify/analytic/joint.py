@@ -758,6 +758,10 @@ def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:
     SpecError (one line) if the spec is invalid or the paper's design cannot be built on the robot:
     :func:`circle_within_reach` names the reach or joint limit, the swing angle and the fix."""
     spec = spec or KickSpec()
+    if spec.lateral:
+        raise SpecError(f"kick_direction_deg = {spec.kick_direction_deg:g}: the paper's design of the lateral kick is "
+                        "not built; make the improved design (--design improved) or solve the optimum "
+                        "(kickverify solve --direction DEG)")
     setup = _fitted_setup(robot, spec)
     plan = setup.plan
     traj = _joint_trajectory(robot, setup.leg, setup.kin, plan, spec, setup.sole_target, setup.length, setup)

@@ -126,7 +126,8 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
                         try:
                             return generate_improved(robot, spec).trajectory
                         except SpecError:
-                            pass
+                            if getattr(spec, "lateral", False):
+                                raise  # the straight kick strikes with the toe: no guess for the side edge
                     return generate(robot, replace(spec, kick_direction_deg=0.0)).trajectory
                 plan.append(("analytic", make))
             elif name == "rest":

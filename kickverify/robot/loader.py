@@ -520,9 +520,20 @@ def _build(path: Path, spec: dict) -> RobotModel:
     width = _number(kick.get("contact_width", 0.0), path, "kick.contact_width")
     if not width >= 0.0:
         raise RobotFileError(f"{path}: kick.contact_width = {width} m must be >= 0 (0: the contact frame is a point)")
+    side = kick.get("side_contact")
+    if side is not None:
+        side = str(side)
+        if not pm.existFrame(side):
+            raise RobotFileError(f"{path}: [kick] side_contact = {side} is not a frame (body or site) of {desc.name}")
+        if pm.frames[pm.getFrameId(side)].parentJoint != pm.frames[pm.getFrameId(frames["contact"])].parentJoint:
+            raise RobotFileError(f"{path}: [kick] side_contact = {side} is not on the kicking foot (the link of "
+                                 f"{frames['contact']}); name a frame on the foot's outer side")
+    side_width = _number(kick.get("side_contact_width", 0.0), path, "kick.side_contact_width")
+    if not side_width >= 0.0:
+        raise RobotFileError(f"{path}: kick.side_contact_width = {side_width} m must be >= 0 (0: the side frame is a point)")
     kick_leg = KickLeg(joints=tuple(leg), hip_pitch=hip, knee=None if knee is None else str(knee), hip_forward_sign=sign,
                        foot=frames["foot"], sole=frames["sole"], contact=frames["contact"], support=frames["support"],
-                       contact_width=float(width))
+                       contact_width=float(width), side_contact=side, side_contact_width=float(side_width))
 
     stance = np.zeros(len(names))
     for n, v in spec.get("stance", {}).items():

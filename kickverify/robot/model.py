@@ -97,6 +97,10 @@ class KickLeg:
     contact: str
     support: str
     contact_width: float = 0.0  #: m: the striking edge through ``contact`` along the foot's lateral axis
+    #: the lateral (side-foot) kick's striking edge: a frame on the foot's outer side, x outward, y
+    #: along the edge, z up (None: the robot has no lateral kick; :meth:`RobotModel.lateral_kick`)
+    side_contact: str | None = None
+    side_contact_width: float = 0.0  #: m: that edge's length along the frame's y axis
 
 
 @dataclass
@@ -149,13 +153,38 @@ class RobotModel:
 
         k = self.kick
         kick = _replace(k, joints=tuple(swap(j) for j in k.joints), hip_pitch=swap(k.hip_pitch), knee=swap(k.knee),
-                        foot=swap(k.foot), sole=swap(k.sole), contact=swap(k.contact), support=swap(k.support))
+                        foot=swap(k.foot), sole=swap(k.sole), contact=swap(k.contact), support=swap(k.support),
+                        side_contact=swap(k.side_contact))
         missing = [j for j in kick.joints if j not in self.joint_names]
-        frames = [f for f in (kick.sole, kick.contact, kick.support) if not self.pin_model.existFrame(f)]
+        frames = [f for f in (kick.sole, kick.contact, kick.support, kick.side_contact)
+                  if f is not None and not self.pin_model.existFrame(f)]
         if missing or frames:
             raise ValueError(f"{self.name}: the mirrored kick's {(missing + frames)[0]!r} does not exist; the kick "
                              "cannot be mirrored")
         return _replace(self, kick=kick)
+
+    def lateral_kick(self) -> "RobotModel":
+        """The same robot and leg striking with the side edge (``[kick] side_contact``) instead of
+        the toe: the lateral kick at ±90° (:data:`kickverify.spec.LATERAL_DEG`), which sends the ball
+        to the kicking foot's outside with the foot's outer edge. Everything that reads
+        ``kick.contact`` (the task's contact geometry, the OCP, the impact model, the replay) then
+        uses that edge. Idempotent. SpecError if the robot file names no side edge."""
+        from dataclasses import replace as _replace
+
+        from kickverify.errors import SpecError
+
+        k = self.kick
+        if k.side_contact is None:
+            raise SpecError(f"{self.name} has no side striking edge ([kick] side_contact in its robot file): "
+                            "the lateral kick at +-90 deg cannot be made; name a frame on the foot's outer edge")
+        if k.contact == k.side_contact:
+            return self
+        return _replace(self, kick=_replace(k, contact=k.side_contact, contact_width=k.side_contact_width))
+
+    @property
+    def strikes_with_side(self) -> bool:
+        """True when the striking edge is the side edge (:meth:`lateral_kick`)."""
+        return self.kick.side_contact is not None and self.kick.contact == self.kick.side_contact
 
     # ------------------------------------------------------------------ index maps
     def __post_init__(self):

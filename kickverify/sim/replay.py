@@ -652,6 +652,9 @@ def replay(robot, trajectory, mode: str = "fixed-trunk", *, spec: KickSpec | Non
     if mode == "standing" and not robot.floating:
         raise SpecError(f"standing mode needs a floating-base robot; {robot.name} has a fixed base")
     spec = _spec_of(trajectory, spec)
+    from kickverify.task.scenario import striking_robot
+
+    robot = striking_robot(robot, spec)  # a lateral kick strikes with the side edge
     if ball is None:
         ball = BallParams(radius=spec.ball_radius, mass=spec.ball_mass, restitution=spec.restitution)
     ball_pos = ball_start_position(robot, spec)

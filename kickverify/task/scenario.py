@@ -4,13 +4,15 @@
 
 - **the ball**: :class:`~kickverify.task.ball.BallParams` (radius, mass, restitution from the
   spec; contact time, turf friction and rolling deceleration from the ball model), its centre in
-  3-D: ``ball_distance`` ahead of the toe's contact point in the stance, ``ball_lateral`` to its
-  left, resting on the floor;
+  3-D: ``ball_distance`` ahead of the striking edge's contact point in the stance (along the
+  contact frame's x axis, level: the robot's forward axis for the toe, outward for the side edge),
+  ``ball_lateral`` to its left, resting on the floor;
 - **the kick direction** d = (cos ψ, sin ψ, 0), ψ = ``kick_direction_deg`` (0: +x, the robot's
   forward axis; positive to the left), where the ball is to go; the ball's place does not depend
   on it (a kick in another direction meets the same ball on another side), and **the floor** (the
   height of the kicking sole in the stance, where the support sole stands too);
-- **the contact geometry**: the striking edge of the foot, a segment of length ``contact_width``
+- **the contact geometry**: the striking edge of the foot (the toe's; for the lateral kick at ±90°
+  the side edge, ``[kick] side_contact``: :func:`striking_robot`), a segment of length ``contact_width``
   (robot file, ``[kick] contact_width``; 0 = a point) through the contact frame along the foot's
   lateral axis e_y. A ball meets the edge at the edge point closest to its centre,
   p = toe + s e_y with s = clip((c − toe)·e_y, ±w/2), and the contact normal is the real one on the
@@ -147,6 +149,14 @@ class Scenario:
     def of(cls, robot, spec) -> "Scenario":
         import pinocchio as pin
 
+        lateral = bool(getattr(spec, "lateral", False))
+        if lateral != bool(getattr(robot, "strikes_with_side", False)):
+            from kickverify.errors import SpecError
+
+            raise SpecError(f"kick_direction_deg = {spec.kick_direction_deg:g}: " + (
+                "a lateral kick is struck with the foot's side edge; make it with striking_robot(robot, spec) "
+                "(robot.lateral_kick())" if lateral else
+                "the robot strikes with its side edge, which kicks at +-90 deg only; use the robot file's toe"))
         leg = robot.leg_model()
         data = leg.pin_model.createData()
         q0 = leg.tree_q(leg.q_stance)
@@ -154,7 +164,13 @@ class Scenario:
         floor = float(data.oMf[leg.sole_id].translation[2])
         contact = data.oMf[leg.contact_id]
         c0 = np.array(contact.translation)
-        centre = np.array([c0[0] + spec.ball_distance, c0[1] + spec.ball_lateral, floor + spec.ball_radius])
+        # ahead of the striking edge: along the contact frame's x axis (the toe's: the robot's
+        # forward axis; the side edge's: outward), level; ball_lateral to its left
+        ahead = np.array([contact.rotation[0, 0], contact.rotation[1, 0], 0.0])
+        ahead /= np.linalg.norm(ahead)
+        left = np.array([-ahead[1], ahead[0], 0.0])
+        centre = c0 + spec.ball_distance * ahead + spec.ball_lateral * left
+        centre[2] = floor + spec.ball_radius
         ball = BallParams(radius=spec.ball_radius, mass=spec.ball_mass, restitution=spec.restitution)
         psi = float(getattr(spec, "kick_direction_deg", 0.0))
         # the support foot stands where the whole robot's stance puts it (the leg model's frame)
@@ -221,8 +237,26 @@ def kicks_outward(robot, spec) -> bool:
     the support foot: a right foot kicking to the right). With the toe as the striking edge and the
     soles side by side, such a kick would have the foot pass in front of or over the support foot;
     the other foot's inward kick (``robot.mirrored_kick()``) is the mirror image of it."""
-    sc = Scenario.of(robot, spec)
+    sc = Scenario.of(striking_robot(robot, spec), spec)
     if not sc.directed:
         return False
     side = float(sc.support_foot[:, 1].mean() - sc.contact_stance[1])  # support foot to the left: > 0
     return sc.direction_deg * side < 0
+
+
+def needs_other_leg(robot, spec) -> bool:
+    """True when ``spec``'s kick is kicked by the other foot (``robot.mirrored_kick()``): a kick
+    with the toe aimed to the kicking foot's outside (:func:`kicks_outward`), or a lateral kick
+    (±90°) to its inside: the side edge strikes to the outside only, since the foot cannot swing
+    through the support leg."""
+    outward = kicks_outward(robot, spec)
+    return (not outward) if getattr(spec, "lateral", False) else outward
+
+
+def striking_robot(robot, spec):
+    """``robot`` striking with the edge ``spec``'s kick uses: the side edge for the lateral kick
+    (``spec.lateral``: :meth:`~kickverify.robot.model.RobotModel.lateral_kick`), else the robot as
+    it is (its toe). SpecError if a lateral kick is asked of a robot without a side edge."""
+    if getattr(spec, "lateral", False):
+        return robot.lateral_kick()
+    return robot

@@ -148,6 +148,10 @@ SOLE = np.array([0.04562, -0.005, -0.055])  # sole frame from the ankle-roll (fo
 FOOT_SIZE = (0.30, 0.1685)  # length, width (FACTS)
 SOLE_THICKNESS = 0.02
 TOE_HEIGHT = 0.05  # height of the toe cap above the sole (estimate, README)
+SIDE_QUAT = {False: "0.707107 0 0 -0.707107", True: "0.707107 0 0 0.707107"}
+"""The side sites' frames (the lateral kick's striking edge, the sole plate's top outer edge behind
+the toe box, its middle 0.03 m behind the plate's): x outward (the side face's normal), y along the edge, z up, as the toe site's axes are for the toe's
+edge: the foot's frame turned -90 deg (right foot) or +90 deg (left) about its z axis."""
 
 
 def leg_geometry():
@@ -314,6 +318,7 @@ def leg_xml(side_name: str, side: float) -> str:
                     <geom name="{s}_toe_geom" class="collision" type="box" pos="{fmt(toe_center)}" size="0.03 {width / 2 - 0.01:g} {TOE_HEIGHT / 2:g}"/>
                     <site name="{s}_sole" pos="{fmt(sole)}"/>
                     <site name="{s}_toe" pos="{fmt([toe_x, sole[1], sole[2] + TOE_HEIGHT])}"/>
+                    <site name="{s}_side" pos="{fmt([sole[0] - 0.03, sole[1] + np.sign(side) * width / 2, sole[2] + SOLE_THICKNESS])}" quat="{SIDE_QUAT[side > 0]}"/>
                   </body>
                 </body>
               </body>

@@ -85,6 +85,7 @@
                     <geom name="right_toe_geom" class="collision" type="box" pos="0.16562 -0.005 -0.03" size="0.03 0.07425 0.025"/>
                     <site name="right_sole" pos="0.04562 -0.005 -0.055"/>
                     <site name="right_toe" pos="0.19562 -0.005 -0.005"/>
+                    <site name="right_side" pos="0.01562 -0.08925 -0.035" quat="0.707107 0 0 -0.707107"/>
                   </body>
                 </body>
               </body>
@@ -138,6 +139,7 @@
                     <geom name="left_toe_geom" class="collision" type="box" pos="0.16562 0.005 -0.03" size="0.03 0.07425 0.025"/>
                     <site name="left_sole" pos="0.04562 0.005 -0.055"/>
                     <site name="left_toe" pos="0.19562 0.005 -0.005"/>
+                    <site name="left_side" pos="0.01562 0.08925 -0.035" quat="0.707107 0 0 0.707107"/>
                   </body>
                 </body>
               </body>

@@ -1,0 +1,143 @@
+"""The lateral (side-foot) kick at +-90 deg (issue 14 part 2): the side edge in both engines, the
+task's ball and leg rule for it, the refusals, and the 3-D OCP's lateral optimum aimed and replayed."""
+
+import math
+import subprocess
+import sys
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from kickverify.errors import SpecError
+from kickverify.spec import KickSpec
+from kickverify.task.scenario import Scenario, needs_other_leg, striking_robot
+
+
+@pytest.fixture(scope="module")
+def robot():
+    from kickverify.robot import load_robot
+
+    return load_robot("op2x")
+
+
+def test_side_edge_frames_agree_in_both_engines_and_by_hand(robot):
+    """op2x.xml: right_side at (0.01562, -0.08925, -0.035) on right_foot, the sole plate's top outer
+    edge (plate centre x 0.04562 less 0.03, half width 0.08425 beyond its -0.005 offset, top at
+    -0.045 + 0.01), turned -90 deg about z (x outward = -y of the foot, y along the foot's +x);
+    left_side its mirror image. Pinocchio's frames and MuJoCo's sites agree at random poses."""
+    pm, pd = robot.pin_model, robot.pin_model.createData()
+    mm, md = robot.mj_model, mujoco.MjData(robot.mj_model)
+    for name, y, x_axis, y_axis in (("right_side", -0.08925, [0, -1, 0], [1, 0, 0]),
+                                    ("left_side", 0.08925, [0, 1, 0], [-1, 0, 0])):
+        sid = mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_SITE, name)
+        assert np.allclose(mm.site_pos[sid], [0.01562, y, -0.035], atol=1e-12)
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, mm.site_quat[sid])
+        R = R.reshape(3, 3)
+        assert np.allclose(R[:, 0], x_axis, atol=1e-6) and np.allclose(R[:, 1], y_axis, atol=1e-6)
+    rng = np.random.default_rng(3)
+    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    worst_p = worst_R = 0.0
+    for _ in range(10):
+        q = rng.uniform(lo, hi)
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        pos = rng.uniform(-0.5, 0.5, 3)
+        pin.framesForwardKinematics(pm, pd, robot.pin_configuration(q, pos, quat))
+        md.qpos[:] = robot.mj_qpos(q, pos, np.roll(quat, 1))
+        mujoco.mj_kinematics(mm, md)
+        for name in ("right_side", "left_side"):
+            sid = mujoco.mj_name2id(mm, mujoco.mjtObj.mjOBJ_SITE, name)
+            M = pd.oMf[pm.getFrameId(name)]
+            worst_p = max(worst_p, float(np.abs(M.translation - md.site_xpos[sid]).max()))
+            worst_R = max(worst_R, float(np.abs(M.rotation - md.site_xmat[sid].reshape(3, 3)).max()))
+    assert worst_p < 1e-9 and worst_R < 1e-6
+
+
+def test_lateral_scenario_by_hand(robot):
+    """-90 deg: the right foot's side edge; its contact point in the stance at the side site
+    (x 0.01562 in the foot = sole site x - 0.03; y: the hip 0.08 right, -0.005, -0.08425; z: 2 cm
+    above the floor), the ball 0.20 m outward of it (-y) at its radius above the floor."""
+    spec = KickSpec(kick_direction_deg=-90.0)
+    lat = striking_robot(robot, spec)
+    assert lat.kick.contact == "right_side" and lat.strikes_with_side and not robot.strikes_with_side
+    assert lat.lateral_kick() is lat  # idempotent
+    sc = Scenario.of(lat, spec)
+    straight = Scenario.of(robot, KickSpec())
+    sole_x = straight.contact_stance[0] - 0.15  # the toe site is 0.15 m ahead of the sole site
+    assert sc.contact_stance == pytest.approx([sole_x - 0.03, -0.08 - 0.005 - 0.08425, sc.floor + 0.02], abs=1e-9)
+    assert sc.ball_centre == pytest.approx(sc.contact_stance + [0.0, -0.20, 0.11 - 0.02], abs=1e-9)
+    assert sc.direction == pytest.approx([0.0, -1.0, 0.0], abs=1e-15)
+    assert sc.contact_width == pytest.approx(0.24)
+    assert np.allclose(sc.lateral_axis_stance, [1.0, 0.0, 0.0])  # the edge runs along the foot
+    # ball_lateral moves the ball along the edge, to its left seen from the edge (forward for the right foot)
+    sc2 = Scenario.of(lat, KickSpec(kick_direction_deg=-90.0, ball_lateral=0.05))
+    assert sc2.ball_centre - sc.ball_centre == pytest.approx([0.05, 0.0, 0.0], abs=1e-12)
+    # the straight kick's ball is where it always was: 0.20 m ahead of the toe
+    assert straight.ball_centre == pytest.approx(straight.contact_stance + [0.20, 0.0, 0.06], abs=1e-12)
+
+
+def test_lateral_kick_needs_the_side_edge_and_the_foot_on_its_side(robot):
+    with pytest.raises(SpecError, match="side edge"):
+        Scenario.of(robot, KickSpec(kick_direction_deg=90.0))
+    with pytest.raises(SpecError, match="side edge"):
+        Scenario.of(robot.lateral_kick(), KickSpec(kick_direction_deg=20.0))
+    # the right foot kicks to its outside (-90) laterally, to its inside (+20) with the toe
+    rule = {d: needs_other_leg(robot, KickSpec(kick_direction_deg=d)) for d in (-90, -20, 0, 20, 90)}
+    assert rule == {-90: False, -20: True, 0: False, 20: False, 90: True}
+    m = robot.mirrored_kick()
+    assert m.kick.side_contact == "left_side" and m.lateral_kick().kick.contact == "left_side"
+    assert robot.lateral_kick().mirrored_kick().kick == m.lateral_kick().kick
+    from dataclasses import replace
+
+    bare = replace(robot, kick=replace(robot.kick, side_contact=None))
+    with pytest.raises(SpecError, match="side_contact"):
+        striking_robot(bare, KickSpec(kick_direction_deg=-90.0))
+    from kickverify.analytic import generate
+
+    with pytest.raises(SpecError, match="not built"):
+        generate(robot.lateral_kick(), KickSpec(kick_direction_deg=-90.0))
+
+
+def test_cli_refuses_a_direction_between_the_ranges():
+    r = subprocess.run([sys.executable, "-m", "kickverify.cli", "solve", "--direction", "60"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "+-90" in lines[0] and "Traceback" not in r.stderr
+
+
+@pytest.mark.slow
+def test_lateral_ocp_aims_mirrors_and_replays(robot):
+    """The 3-D OCP of the lateral kick (100 intervals from rest, refined as solve does): the
+    right foot's kick to -90 deg and the left foot's to +90 deg are mirror images (the same
+    optimum), the planned ball leaves along the kick, and the replay sends it within 5 deg of it
+    with the foot's side edge, the feet kept apart (the rule checked by numeric Pinocchio)."""
+    from kickverify import ocp
+    from kickverify.sim.replay import replay
+
+    spec_r, spec_l = KickSpec(kick_direction_deg=-90.0), KickSpec(kick_direction_deg=90.0)
+    right = striking_robot(robot, spec_r)
+    left = striking_robot(robot.mirrored_kick(), spec_l)
+    a = ocp.solve(right, spec_r, "foot-speed", starts=("rest",))
+    b = ocp.solve(left, spec_l, "foot-speed", starts=("rest",))
+    assert a.stats.success and b.stats.success
+    assert b.impact_foot_speed == pytest.approx(a.impact_foot_speed, rel=1e-6)
+    assert math.degrees(math.atan2(a.launch_velocity[1], a.launch_velocity[0])) == pytest.approx(-90.0, abs=1e-3)
+    assert a.impact_foot_speed > 2.0  # 2.42 m/s measured (2026-12-24)
+    res = replay(robot, a.trajectory, "fixed-trunk")  # the replay picks the side edge from the spec
+    assert res.valid_kick and abs(res.launch_direction_error_deg) < 5.0
+    assert res.impact_foot_speed == pytest.approx(a.impact_foot_speed, rel=0.03)
+    # the feet rule at 1 kHz, recomputed
+    sc = Scenario.of(right, spec_r)
+    leg = right.leg_model()
+    data = leg.pin_model.createData()
+    worst = math.inf
+    for q in a.trajectory.q[::5]:
+        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(q))
+        sole = data.oMf[leg.sole_id]
+        worst = min(worst, sc.feet_side((np.asarray(sole.rotation) @ sc.kick_foot.T).T + np.asarray(sole.translation)))
+    assert worst > 0.0
