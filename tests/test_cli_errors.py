@@ -53,7 +53,7 @@ CASES = [
     (["solve", "--objective", "min-time", "--out", "{tmp}/o.npz"], "o.npz"),
     (["solve", "--spec", "{tmp}/far.toml", "--out", "{tmp}/o.npz"], "o.npz"),
     (["solve", "--spec", "{tmp}/zero_torque.toml", "--out", "{tmp}/o.npz"], "o.npz"),
-    (["solve", "--direction", "90", "--out", "{tmp}/o.npz"], "o.npz"),
+    (["solve", "--direction", "60", "--out", "{tmp}/o.npz"], "o.npz"),
     (["solve", "--max-cpu", "-1", "--out", "{tmp}/o.npz"], "o.npz"),
     (["solve", "--max-cpu", "nan", "--out", "{tmp}/o.npz"], "o.npz"),
     (["solve", "--max-cpu", "60", "--solver", "fatrop", "--out", "{tmp}/o.npz"], "o.npz"),

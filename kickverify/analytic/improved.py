@@ -208,6 +208,8 @@ HIP_RANGE_MARGIN = 0.02       #: rad kept from the hip pitch limits
 KNEE_RANGE_MARGIN = 0.02      #: rad kept from the knee limits
 KNEE_OFFSETS = tuple(np.round(np.arange(-0.2, 0.61, 0.1), 3))   #: k_c grid, rad
 KNEE_RATES = tuple(np.round(np.arange(-0.1, 0.51, 0.1), 3))     #: κ grid, rad/rad
+LATERAL_KNEE_OFFSETS = tuple(np.round(np.arange(0.0, 1.41, 0.1), 3))  #: the lateral kick's k_c grid (§6): the foot lifted
+LATERAL_KNEE_RATES = tuple(np.round(np.arange(-0.6, 0.61, 0.2), 3))   #: its κ grid (> 0: the leg lengthens as it swings out)
 REFINE_STEPS = 4              #: halvings of the local pattern search around the best grid line
 LOCAL_REFINE_STEPS = 1        #: the last of them, from the best line of the turn before (§5)
 IMPACT_CRITERIA = ("balanced", "ball-speed", "distance")  #: what the impact placement maximises (§3)
@@ -559,7 +561,7 @@ class _Terms:
 class _Leg:
     """The fixed-trunk leg and its actuator groups, with the poses of the design's lines."""
 
-    def __init__(self, robot):
+    def __init__(self, robot, lateral: bool = False):
         import pinocchio as pin
 
         self.pin = pin
@@ -575,38 +577,74 @@ class _Leg:
         self.to_act = np.linalg.pinv(leg.actuation.T)  # actuator torques = to_act @ leg torques (least squares)
         self.stall = np.array([a.stall_torque for a in leg.actuators], float)
         self.no_load = np.array([a.no_load_speed for a in leg.actuators], float)
-        lo, hi = swing_range(leg)
-        self.theta_lo, self.theta_hi = lo + HIP_RANGE_MARGIN, hi - HIP_RANGE_MARGIN
+        self.turn = np.zeros(leg.nq)     #: sets ``turned`` too
+        self.lateral = bool(lateral)     #: the lateral kick (§6): hip roll swings, the side edge strikes
+        #: d pose / dθ and d pose / dk: the hip pitch and the knee (§2); the lateral kick's (§6) below
+        self.e_swing = np.zeros(leg.nq)
+        self.e_swing[self.i_hip] = 1.0 / self.hip_sign
+        self.e_knee = np.zeros(leg.nq)
+        if self.i_knee is not None:
+            self.e_knee[self.i_knee] = 1.0
+        if self.lateral:
+            lo, hi = self._lateral_lines()
+        else:
+            lo, hi = swing_range(leg)
+            lo, hi = lo + HIP_RANGE_MARGIN, hi - HIP_RANGE_MARGIN
+        self.theta_lo, self.theta_hi = lo, hi
         if self.i_knee is not None:
             k = self.i_knee
             self.knee_lo = leg.lower[k] - leg.q_stance[k] + KNEE_RANGE_MARGIN
             self.knee_hi = leg.upper[k] - leg.q_stance[k] - KNEE_RANGE_MARGIN
         else:
             self.knee_lo = self.knee_hi = 0.0
-        self.turn = np.zeros(leg.nq)     #: sets ``turned`` too
         self.twist = np.zeros(leg.nq)    #: its swing line's turn per rad of swing (§5)
         self.theta_ref = 0.0             #: θ_r: where the swing line passes the turned pose
         self.turn_pose_angle = 0.0       #: θ of the pose the turn was solved at
         self.cancel_slip = True          #: the hip roll rate cancels the slide across the ball (§5)
 
+    def _lateral_lines(self):
+        """§6: the lateral kick's swing direction (hip roll outward, the ankle roll opposite: the
+        sole level) and knee direction (the knee with the hip pitch that keeps the sole's forward
+        position: the leg shortened straight up), from the Jacobians in the stance; the swing's
+        range (θ ≥ 0: an inward back-swing would cross the plane between the feet)."""
+        pin, leg = self.pin, self.leg
+        if self.i_knee is None:
+            raise SpecError(f"{self.robot.name}'s kicking leg has no knee: the lateral kick's design cannot lift the foot")
+        iy, ir, ia = self.turn_coordinates()
+        qt = self.C @ leg.q_stance
+        pin.computeJointJacobians(self.model, self.data, qt)
+        pin.framesForwardKinematics(self.model, self.data, qt)
+        out = np.array(self.data.oMf[leg.contact_id].rotation[:, 0])  # the side edge's outward normal
+        Jc = (pin.getFrameJacobian(self.model, self.data, leg.contact_id, pin.LOCAL_WORLD_ALIGNED) @ self.C)[:3]
+        Js = (pin.getFrameJacobian(self.model, self.data, leg.sole_id, pin.LOCAL_WORLD_ALIGNED) @ self.C)[:3]
+        sigma = 1.0 if float(out @ Jc[:, ir]) > 0 else -1.0   # the hip roll's outward sign
+        self.e_swing = np.zeros(leg.nq)
+        self.e_swing[ir], self.e_swing[ia] = sigma, -sigma
+        self.e_knee = np.zeros(leg.nq)
+        self.e_knee[self.i_knee] = 1.0
+        self.e_knee[self.i_hip] = -float(Js[0, self.i_knee]) / float(Js[0, self.i_hip])
+        hi = min((leg.upper[i] - leg.q_stance[i]) / e if e > 0 else (leg.lower[i] - leg.q_stance[i]) / e
+                 for i, e in enumerate(self.e_swing) if e != 0.0) - HIP_RANGE_MARGIN
+        return 0.0, float(hi)
+
+    @property
+    def boxed(self) -> bool:
+        """True when the foot's box is checked against the floor, the support foot and the ball
+        (a turned kick, §5, or the lateral one, §6): the foot leaves the sagittal plane."""
+        return self.turned or self.lateral
+
     def pose(self, theta, knee, turn=1.0, twist=None):
         """Leg coordinates at swing angle θ, knee offset k, turn fraction s and twist coefficient w
         (§5; default w = s (θ − θ_r), the swing line's; turn and twist are zero for a kick straight
         ahead)."""
-        q = self.leg.q_stance.copy()
-        q[self.i_hip] += theta / self.hip_sign
-        if self.i_knee is not None:
-            q[self.i_knee] += knee
+        q = self.leg.q_stance + theta * self.e_swing + knee * self.e_knee
         if self.turned:
             q += turn * self.turn + (turn * (theta - self.theta_ref) if twist is None else twist) * self.twist
         return q
 
     def direction(self, dtheta, dknee, dturn=0.0, dtwist=None):
         """d pose / dξ of a line (default dw = dθ, the swing line's)."""
-        e = np.zeros(self.leg.nq)
-        e[self.i_hip] = dtheta / self.hip_sign
-        if self.i_knee is not None:
-            e[self.i_knee] = dknee
+        e = dtheta * self.e_swing + dknee * self.e_knee
         if self.turned:
             e += dturn * self.turn + (dtheta if dtwist is None else dtwist) * self.twist
         return e
@@ -798,10 +836,7 @@ class _Leg:
     def line_pose_array(self, thetas, knees) -> np.ndarray:
         """:meth:`pose` (turn 1, the swing line's twist) for arrays of θ and k at once."""
         thetas = np.asarray(thetas, float)
-        q = np.tile(self.leg.q_stance, (len(thetas), 1))
-        q[:, self.i_hip] += thetas / self.hip_sign
-        if self.i_knee is not None:
-            q[:, self.i_knee] += knees
+        q = self.leg.q_stance + np.outer(thetas, self.e_swing) + np.outer(np.asarray(knees, float) * np.ones_like(thetas), self.e_knee)
         if self.turned:
             q += self.turn + (thetas - self.theta_ref)[:, None] * self.twist
         return q
@@ -821,15 +856,12 @@ class _Leg:
         with the contact frame alone placed (the first-contact search calls it ~200 000 times)."""
         pin, model, data, C = self.pin, self.model, self.data, self.C
         fid = self.leg.contact_id
-        q_stance, i_hip, i_knee, hip_sign = self.leg.q_stance, self.i_hip, self.i_knee, self.hip_sign
+        q_stance, e_swing, e_knee = self.leg.q_stance, self.e_swing, self.e_knee
         turned, turn, twist, theta_ref = self.turned, self.turn, self.twist, self.theta_ref
         c, r, half = scenario.ball_centre, scenario.ball.radius, scenario.half_width
 
         def gap(theta):
-            q = q_stance.copy()
-            q[i_hip] += theta / hip_sign
-            if i_knee is not None:
-                q[i_knee] += knee_offset - knee_rate * theta
+            q = q_stance + theta * e_swing + (knee_offset - knee_rate * theta) * e_knee
             if turned:
                 q += turn + (theta - theta_ref) * twist
             pin.forwardKinematics(model, data, C @ q)
@@ -1038,7 +1070,7 @@ def _check_line(legx: _Leg, knee_offset, knee_rate, theta_a, theta_b, scenario=N
             low = i
             break
     m = n if low is None else low + 1
-    if not legx.turned:
+    if not legx.boxed:
         return "" if low is None else f"sole below {SOLE_CLEARANCE * 1e3:g} mm clearance at theta = {thetas[low]:.3f} rad"
     # a turned kick: the box's checks at every sample so far, then the first sample that fails any,
     # reported as the checks come (the sole, a joint's range, the floor, the support foot, the ball)
@@ -1121,8 +1153,9 @@ def _search(legx: _Leg, scenario, spec, impact: str, around=None) -> tuple[list,
             cache[key] = _evaluate(legx, scenario, spec, k, r, y)
         return cache[key]
 
-    knee_rates = KNEE_RATES if legx.i_knee is not None else (0.0,)
-    knee_offsets = KNEE_OFFSETS if legx.i_knee is not None else (0.0,)
+    grid_offsets, grid_rates = (LATERAL_KNEE_OFFSETS, LATERAL_KNEE_RATES) if legx.lateral else (KNEE_OFFSETS, KNEE_RATES)
+    knee_rates = grid_rates if legx.i_knee is not None else (0.0,)
+    knee_offsets = grid_offsets if legx.i_knee is not None else (0.0,)
     yaw_rates = YAW_RATES if legx.turned else (0.0,)
     if around is not None:
         best = ev(*around)
@@ -1140,8 +1173,8 @@ def _search(legx: _Leg, scenario, spec, impact: str, around=None) -> tuple[list,
         raise SpecError(f"no swing line of the improved design meets the ball within the leg's limits "
                         f"({'; '.join(reasons[:3])}): move the ball closer or lower theta_ext")
     if legx.i_knee is not None:
-        dk = KNEE_OFFSETS[1] - KNEE_OFFSETS[0]
-        dr = KNEE_RATES[1] - KNEE_RATES[0]
+        dk = grid_offsets[1] - grid_offsets[0]
+        dr = grid_rates[1] - grid_rates[0]
         dy = YAW_RATES[1] - YAW_RATES[0] if legx.turned else 0.0
         # the 3 x 3 pattern in (k_c, κ), and (a directed kick) one step either way in κ_y
         pattern = [(i, j, 0) for i in (-1, 0, 1) for j in (-1, 0, 1) if (i, j) != (0, 0)]
@@ -1223,9 +1256,18 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) 
         raise SpecError(f"theta_ext = {spec.theta_ext:g} rad must be >= 0")
     if spec.t_ext is not None and spec.t_ext < 0.0:
         raise SpecError(f"t_ext = {spec.t_ext:g} s must be >= 0")
-    legx = _Leg(robot)
+    legx = _Leg(robot, lateral=spec.lateral)
     scenario = Scenario.of(robot, spec)
-    if scenario.directed:
+    if spec.lateral:  # §6: the side edge, the hip roll swinging out; the feet rule by the box checks
+        from kickverify.task.scenario import needs_other_leg
+
+        if needs_other_leg(robot, spec):
+            raise SpecError(f"kick_direction_deg = {spec.kick_direction_deg:g} is to the inside of {robot.kick.foot}: "
+                            "a lateral kick is struck with the outer edge of the foot on its side; kick with the other "
+                            "leg (robot.mirrored_kick(); on the command line --leg auto)")
+        candidates, n_lines = _search(legx, scenario, spec, impact)
+        plan = _first_plan(legx, spec, candidates, scenario)
+    elif scenario.directed:
         from kickverify.task.scenario import kicks_outward
 
         if kicks_outward(robot, spec):
@@ -1396,11 +1438,11 @@ def _move_acceleration(legx: _Leg, start, end, scenario=None, ball=True) -> floa
         sole = legx.sole_pose(q)
         if float(sole[0][2] - legx.floor) < -1e-6 or not legx.knee_lo - KNEE_RANGE_MARGIN <= k <= legx.knee_hi + KNEE_RANGE_MARGIN:
             raise _BelowFloor
-        if legx.turned:
+        if legx.boxed:
             floor, feet, gap = legx.clearances(q, scenario, sole)
             if floor < -1e-6 or feet < FEET_MARGIN or (ball and gap < 0.0):
                 raise _BelowFloor
-    if legx.turned and any(((q < legx.leg.lower) | (q > legx.leg.upper)).any() for q in poses):
+    if legx.boxed and any(((q < legx.leg.lower) | (q > legx.leg.upper)).any() for q in poses):
         raise _BelowFloor
     return rest_to_rest_acceleration(legx.terms(poses, legx.direction(th1 - th0, k1 - k0, s1 - s0, w1 - w0)),
                                      legx.stall, legx.no_load)
@@ -1417,13 +1459,9 @@ def _trajectory(legx: _Leg, plan: ImprovedPlan, spec) -> KickTrajectory:
     nq = leg.nq
     Q = np.tile(leg.q_stance, (len(t), 1))
     V, A, T = (np.zeros((len(t), nq)) for _ in range(3))
-    Q[:, legx.i_hip] += th / legx.hip_sign
-    V[:, legx.i_hip] = thd / legx.hip_sign
-    A[:, legx.i_hip] = thdd / legx.hip_sign
-    if legx.i_knee is not None:
-        Q[:, legx.i_knee] += k
-        V[:, legx.i_knee] = kd
-        A[:, legx.i_knee] = kdd
+    Q += np.outer(th, legx.e_swing) + np.outer(k, legx.e_knee)
+    V += np.outer(thd, legx.e_swing) + np.outer(kd, legx.e_knee)
+    A += np.outer(thdd, legx.e_swing) + np.outer(kdd, legx.e_knee)
     if legx.turned:  # §5: the turn fraction s(t) times the turn
         s, sd, sdd, w, wd, wdd = plan.sample_turn_array(t)
         Q += np.outer(s, legx.turn) + np.outer(w, legx.twist)
