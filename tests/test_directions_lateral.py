@@ -96,10 +96,73 @@ def test_lateral_kick_needs_the_side_edge_and_the_foot_on_its_side(robot):
     bare = replace(robot, kick=replace(robot.kick, side_contact=None))
     with pytest.raises(SpecError, match="side_contact"):
         striking_robot(bare, KickSpec(kick_direction_deg=-90.0))
-    from kickverify.analytic import generate
+    from kickverify.analytic import generate, generate_improved
 
     with pytest.raises(SpecError, match="not built"):
         generate(robot.lateral_kick(), KickSpec(kick_direction_deg=-90.0))
+    with pytest.raises(SpecError, match="other leg"):  # the right foot's side edge faces right
+        generate_improved(robot.lateral_kick(), KickSpec(kick_direction_deg=90.0))
+
+
+def test_lateral_lines_swing_out_level_and_lift_straight_up(robot):
+    """§6's directions, checked by finite differences of Pinocchio's kinematics: along e_r the
+    sole stays level and the side edge moves outward (-y for the right foot); along e_l the sole
+    rises without moving forward or sideways; e_r moves the hip roll and the ankle roll only."""
+    from kickverify.analytic.improved import _Leg
+
+    lat = robot.lateral_kick()
+    legx = _Leg(lat, lateral=True)
+    names = legx.leg.joint_names
+    moved = {names[i]: legx.e_swing[i] for i in np.flatnonzero(legx.e_swing)}
+    assert moved == {"right_hip_roll": -1.0, "right_ankle_roll": 1.0}  # +roll moves a right foot inward
+    assert legx.theta_lo == 0.0 and legx.theta_hi == pytest.approx(0.5 - 0.02)
+    h = 1e-6
+    for k in (0.0, 0.4):
+        q0 = legx.pose(0.1, k)
+        p0, R0 = legx.sole_pose(q0)
+        p1, R1 = legx.sole_pose(legx.pose(0.1 + h, k))
+        assert np.abs(R1 - R0).max() < 1e-9 and abs(R0[2, 1]) < 1e-12  # level, about the forward axis too
+        assert (p1 - p0)[1] / h < -0.3  # outward
+    p0, _ = legx.sole_pose(legx.pose(0.0, 0.0))
+    p1, _ = legx.sole_pose(legx.pose(0.0, h))
+    dp = (p1 - p0) / h
+    assert abs(dp[0]) < 1e-6 and abs(dp[1]) < 1e-9 and dp[2] > 0.05  # 0.077 m/rad: the leg nearly straight
+
+
+def test_lateral_improved_design_by_replay(robot):
+    """The improved design of the lateral kick (OP2X, default spec, -90 deg): within every limit
+    by construction (the audit), the feet rule at every sample, the ball off the edge's middle,
+    and, replayed with the trunk fixed, the ball within 5 deg of the kick; the left foot's +90 deg
+    kick is its mirror image. Golden figures (2026-12-24): 1.41 m, launch -0.5 deg off."""
+    from kickverify.analytic import generate_improved
+    from kickverify.evaluate.audit import audit
+    from kickverify.sim.replay import replay
+
+    spec = KickSpec(kick_direction_deg=-90.0)
+    lat = striking_robot(robot, spec)
+    k = generate_improved(lat, spec)
+    f = k.figures()
+    assert f["theta_pre"] == 0.0 and f["launch_direction_deg"] == pytest.approx(-90.0, abs=1e-6)
+    assert abs(k.trajectory.parameters["edge_offset"]) < 0.12 - 0.02
+    rep = audit(lat, k.trajectory)
+    assert rep.feasible, rep.failed()
+    sc = Scenario.of(lat, spec)
+    leg = lat.leg_model()
+    data = leg.pin_model.createData()
+    worst = math.inf
+    for q in k.trajectory.q[::5]:
+        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(q))
+        sole = data.oMf[leg.sole_id]
+        worst = min(worst, sc.feet_side((np.asarray(sole.rotation) @ sc.kick_foot.T).T + np.asarray(sole.translation)))
+    assert worst > 0.0
+    res = replay(robot, k.trajectory, "fixed-trunk")
+    assert res.valid_kick and abs(res.launch_direction_error_deg) < 5.0
+    assert res.kick_distance_m == pytest.approx(1.413, abs=0.02)
+    assert res.launch_direction_error_deg == pytest.approx(-0.51, abs=0.1)
+    left = generate_improved(striking_robot(robot.mirrored_kick(), KickSpec(kick_direction_deg=90.0)),
+                             KickSpec(kick_direction_deg=90.0))
+    assert left.exit_speed == pytest.approx(k.exit_speed, rel=1e-9)
+    assert left.trajectory.q[:, 1] == pytest.approx(-k.trajectory.q[:, 1], abs=1e-12)  # the hip roll mirrored
 
 
 def test_cli_refuses_a_direction_between_the_ranges():

@@ -165,6 +165,29 @@ swing line to its start and the prepare retraced (the first of the three that ke
 apart). Everything else (swing law, continue, braking, the envelope by construction) is §1–§4
 with the line direction e of (T1).
 
+6. The lateral kick (``kick_direction_deg`` ±90°)
+-------------------------------------------------
+The ball lies ``ball_distance`` beside the foot's outer side edge (``[kick] side_contact``: the
+OP2X's sole plate's top outer edge behind the toe box) and is sent outward along d = ±y, kicked
+by the foot on that side (the paper's "lateral plane", hip roll as the swing joint). The lines of
+§2 are written in two other directions,
+
+    q(θ, k) = q_stance + e_r θ + e_l k,   e_r = σ (e_hip roll − e_ankle roll),   e_l = e_knee + c e_hip pitch     (L1)
+
+e_r swings the leg out about the hip roll axis (σ the sign that moves the side edge outward) with
+the ankle roll opposite, so the sole stays level (the hip pitch chain keeps the foot parallel to
+the pelvis; its roll is the hip's plus the ankle's); e_l shortens the leg straight up: the hip
+pitch rate c = −(∂x_sole/∂q_knee)/(∂x_sole/∂q_hip) in the stance keeps the sole's forward
+position. Straight ahead, the edge stays along the foot's forward axis and perpendicular to d, so
+the contact normal's horizontal part is along d at any impact on the edge: the ball leaves along
+the kick without a turn. θ ≥ 0: a back-swing inward would take the foot across the plane between
+the feet (every line is checked on the 3-D OCP's feet rule, the floor and the ball as in §5), so
+the swing starts from rest at θ_pre = 0 and is timed by (S5). Everything else is §1–§4 over the
+grid ``LATERAL_KNEE_OFFSETS`` × ``LATERAL_KNEE_RATES``. OP2X, −90°: T = 0.131 s (two hip roll
+motors swing the whole leg), θ_k = 0.165 rad, ω_k = 2.20 of ω_∞ = 3.51 rad/s; the 3-D optimum
+instead winds the leg up forward and out and whips the heel outward with the hip yaw, which no
+line from the stance can do (README, "The lateral kick").
+
 Every bound is taken over samples of the line every ``RANGE_STEP`` rad of θ (or 1/``LINE_SAMPLES`` of
 u) plus ε τ_a; the trajectory (inverse dynamics at ``spec.rate_hz``) is checked against the envelope
 before it is returned, so a violation is a bug and raises :class:`~kickverify.errors.KickverifyError`.
@@ -1298,25 +1321,28 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) 
     traj.impact_foot_speed = float(imp.foot_speed_kick)
     traj.parameters["impact_foot_velocity"] = [float(x) for x in imp.foot_velocity]
     turn, twist, slip = {}, {}, 0.0
-    if legx.turned:
+    if legx.boxed:
         iy, ir, ia = legx.turn_coordinates()
         names = legx.leg.joint_names
-        turn = {names[i]: float(legx.turn[i]) for i in (iy, ir, ia)}
-        twist = {names[i]: float(legx.twist[i]) for i in (iy, ir, ia)}
+        if legx.turned:
+            turn = {names[i]: float(legx.turn[i]) for i in (iy, ir, ia)}
+            twist = {names[i]: float(legx.twist[i]) for i in (iy, ir, ia)}
         slip = float(scenario.lateral_direction @ legx.point_jacobian(legx.pose(plan.theta_kick, plan.knee_kick), scenario)
                      @ legx.direction(1.0, -plan.knee_rate)) * plan.omega_kick
         lateral = scenario.edge_offset(*_toe(legx, legx.pose(plan.theta_kick, plan.knee_kick)))
         if abs(lateral) > scenario.half_width - EDGE_MARGIN + 1e-9:
-            raise SpecError(f"the turned kick meets the ball {lateral * 1e3:+.1f} mm from the middle of the striking "
-                            f"edge, within {EDGE_MARGIN * 1e3:g} mm of its end: aim closer to straight ahead")
-        traj.parameters["turn"] = turn
-        traj.parameters["twist"] = twist
-        traj.parameters["theta_ref"] = float(legx.theta_ref)
+            raise SpecError(f"the {'lateral' if legx.lateral else 'turned'} kick meets the ball {lateral * 1e3:+.1f} mm from the middle of the striking "
+                            f"edge, within {EDGE_MARGIN * 1e3:g} mm of its end: "
+                            + ("move the ball along the edge (ball_lateral)" if legx.lateral else "aim closer to straight ahead"))
+        if legx.turned:
+            traj.parameters["turn"] = turn
+            traj.parameters["twist"] = twist
+            traj.parameters["theta_ref"] = float(legx.theta_ref)
         traj.parameters["edge_offset"] = float(lateral)
     return ImprovedKick(plan=plan, trajectory=traj, spec=spec, exit_speed=float(imp.ball_exit_speed),
                         distance=float(imp.distance), effective_mass=float(imp.effective_mass),
                         lines_evaluated=n_lines, impact=impact, ignored=ignored, turn=turn,
-                        twist=twist if legx.turned else {}, slip_speed=slip if legx.turned else 0.0,
+                        twist=twist if legx.turned else {}, slip_speed=slip if legx.boxed else 0.0,
                         kick_direction_deg=float(spec.kick_direction_deg),
                         launch_direction_deg=float(np.degrees(np.arctan2(imp.normal[1], imp.normal[0]))))
 
