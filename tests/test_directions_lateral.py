@@ -98,10 +98,56 @@ def test_lateral_kick_needs_the_side_edge_and_the_foot_on_its_side(robot):
         striking_robot(bare, KickSpec(kick_direction_deg=-90.0))
     from kickverify.analytic import generate, generate_improved
 
-    with pytest.raises(SpecError, match="not built"):
-        generate(robot.lateral_kick(), KickSpec(kick_direction_deg=-90.0))
-    with pytest.raises(SpecError, match="other leg"):  # the right foot's side edge faces right
-        generate_improved(robot.lateral_kick(), KickSpec(kick_direction_deg=90.0))
+    for make in (generate, generate_improved):
+        with pytest.raises(SpecError, match="other leg"):  # the right foot's side edge faces right
+            make(robot.lateral_kick(), KickSpec(kick_direction_deg=90.0))
+
+
+def test_paper_design_in_the_lateral_plane(robot):
+    """The paper's design with the hip roll as the swing joint (-90 deg, right foot): the circle
+    of eq (10) in the lateral plane through the stance sole, radius z_r - r_b with z_r the hip roll
+    axis's height, the sole level; no back-swing (theta_pre >= 0: inward the foot would cross the
+    support leg), so omega_k is lowered until the swing from the stance fits (eq 2:
+    theta_sw = I_l omega_k^2 / (2 tau_h) <= theta_k). Checked by hand from the plan's own numbers,
+    the IK's sole on the circle, the audit and the replay (golden, 2026-12-24: 0.69 m, a lob)."""
+    from kickverify.analytic import generate
+    from kickverify.analytic.joint import lateral_leg
+    from kickverify.evaluate.audit import audit
+    from kickverify.sim.replay import replay
+
+    spec = KickSpec(kick_direction_deg=-90.0)
+    lat = striking_robot(robot, spec)
+    leg = lateral_leg(lat, lat.leg_model())
+    assert (leg.hip_pitch, leg.hip_forward_sign) == ("right_hip_roll", -1.0)
+    k = generate(lat, spec)
+    p = k.plan
+    data = leg.pin_model.createData()
+    pin.forwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
+    pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(leg.q_stance))
+    z_roll = float(data.oMi[leg.hip_joint_id].translation[2] - data.oMf[leg.sole_id].translation[2])
+    assert p.hip_height == pytest.approx(z_roll, abs=1e-12) and z_roll == pytest.approx(0.6954, abs=1e-4)
+    assert p.theta_pre >= 0.0 and "LOWERED" in k.defaults_used["omega_kick"]
+    # eq (2) with the envelope's torque at omega_k: the swing from theta_pre to theta_k
+    theta_sw = p.inertia_leg * p.omega_kick ** 2 / (2 * p.torque_hip)
+    assert theta_sw <= p.theta_kick + 1e-9
+    assert p.torque_hip == pytest.approx(2 * 12.9 * (1 - p.omega_kick / 3.87), rel=1e-9)  # two hip roll motors
+    # the sole on the lateral circle: outward (-y) L sin(theta), up L (1 - cos(theta)), level
+    tr = k.trajectory
+    i = int(np.searchsorted(tr.t, tr.impact_time))
+    theta = float(p.sample_array(np.array([tr.t[i]]))[0][0])  # theta_l of that sample (the circle's angle)
+    sole0 = np.array(data.oMf[leg.sole_id].translation)
+    pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(tr.q[i]))
+    M = data.oMf[leg.sole_id]
+    L = z_roll - spec.ball_radius
+    assert np.asarray(M.translation) - sole0 == pytest.approx([0.0, -L * math.sin(theta), L * (1 - math.cos(theta))], abs=1e-6)
+    assert np.abs(np.asarray(M.rotation) - np.eye(3)).max() < 1e-6
+    a = audit(lat, tr)
+    assert a.feasible, a.failed()
+    res = replay(robot, tr, "fixed-trunk")
+    assert res.valid_kick and abs(res.launch_direction_error_deg) < 5.0
+    assert res.kick_distance_m == pytest.approx(0.687, abs=0.02)
+    left = generate(striking_robot(robot.mirrored_kick(), KickSpec(kick_direction_deg=90.0)), KickSpec(kick_direction_deg=90.0))
+    assert left.plan.omega_kick == pytest.approx(p.omega_kick, rel=1e-6)
 
 
 def test_lateral_lines_swing_out_level_and_lift_straight_up(robot):

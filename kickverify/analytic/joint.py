@@ -324,6 +324,29 @@ def hip_envelope(leg):
     return omega_max, torque
 
 
+def lateral_leg(robot, leg):
+    """The leg model of the paper's design in the lateral plane (the lateral kick, ±90°): the hip
+    roll as the swing joint in place of the hip pitch (``hip_pitch`` names it, ``hip_forward_sign``
+    is the sign that swings the foot outward, away from the support foot), so that the paper's
+    pendulum, its envelope (:func:`hip_envelope`), its inertia (I_l about the roll axis) and its
+    hip height (the roll axis's) are the lateral plane's. SpecError if the leg has no hip roll."""
+    import pinocchio as pin
+    from dataclasses import replace
+
+    data = leg.pin_model.createData()
+    qt = leg.tree_q(leg.q_stance)
+    pin.computeJointJacobians(leg.pin_model, data, qt)
+    pin.framesForwardKinematics(leg.pin_model, data, qt)
+    W = (pin.getFrameJacobian(leg.pin_model, data, leg.sole_id, pin.LOCAL_WORLD_ALIGNED) @ leg.coupling)
+    rolls = [i for i in range(leg.nq) if np.linalg.norm(W[3:, i]) > 1e-6 and abs(W[3, i]) > 0.9 * np.linalg.norm(W[3:, i])]
+    if not rolls:
+        raise SpecError(f"{robot.name}'s kicking leg has no hip roll: the paper's design cannot swing in the lateral plane")
+    i = rolls[0]  # the hip's roll is the first roll joint from the hip
+    out = np.array(data.oMf[leg.contact_id].rotation[:, 0])  # the side edge's outward normal
+    sign = 1.0 if float(out @ W[:3, i]) > 0 else -1.0
+    return replace(leg, hip_pitch=leg.joint_names[i], hip_forward_sign=sign)
+
+
 def swing_range(leg):
     """Swing angles θ_l the hip pitch range allows (θ_l > 0 swings the foot forward)."""
     i = leg.index(leg.hip_pitch)
@@ -371,6 +394,8 @@ def _setup(robot, spec: KickSpec, omega_default: float | None = None) -> _Setup:
     """Everything before the trajectory. ``omega_default``: the ω_k to use when the spec leaves it
     to the robot (None: ``envelope_fraction`` × ω_max)."""
     leg = robot.leg_model()
+    if spec.lateral:  # the paper's derivation in the lateral plane: the hip roll swings the leg out
+        leg = lateral_leg(robot, leg)
     kin = LegKinematics(leg)
     used = {}
     # geometry: heights above the floor (the support sole is on the floor at z = 0 in the stance)
@@ -384,7 +409,8 @@ def _setup(robot, spec: KickSpec, omega_default: float | None = None) -> _Setup:
     contact_height = float(kin.contact0[2] - floor)
     hip_height = spec.hip_height if spec.hip_height is not None else hip_axis_height
     if spec.hip_height is None:
-        used["hip_height"] = "hip pitch axis height in the stance"
+        used["hip_height"] = ("hip roll axis height in the stance (the lateral plane's pendulum)" if spec.lateral
+                              else "hip pitch axis height in the stance")
     omega_max, torque_env = hip_envelope(leg)
     if spec.omega_kick is not None:
         omega_k = spec.omega_kick
@@ -427,6 +453,8 @@ def _setup(robot, spec: KickSpec, omega_default: float | None = None) -> _Setup:
         inertia = inertia_full
         used["inertia_leg"] = "full model at the impact pose, with reflected rotor inertia"
     theta_range = swing_range(leg)
+    if spec.lateral:  # no back-swing inward: it would take the foot through the support leg
+        theta_range = (0.0, theta_range[1])
     try:
         plan = plan_phases(spec.ball_radius, spec.ball_distance, hip_height, omega_k, tau_h, inertia,
                            theta_ext=spec.theta_ext, t_ext=spec.t_ext, on_the_way=spec.on_the_way,
@@ -453,17 +481,23 @@ def _directed_frame(robot, spec: KickSpec, kin: LegKinematics):
     there is turned by ψ, and the pose reaching it is ``kin.q_start``. SpecError when the kick is
     aimed to the kicking foot's outside (the other leg kicks it) or the leg cannot reach the turned
     start."""
-    from kickverify.task.scenario import Scenario, kicks_outward
+    from kickverify.task.scenario import Scenario, kicks_outward, needs_other_leg
 
     sc = Scenario.of(robot, spec)
     if not sc.directed:
         return np.array(kin.sole0.translation), np.eye(3)
+    psi = math.radians(sc.direction_deg)
+    turn = np.array([[math.cos(psi), -math.sin(psi), 0.0], [math.sin(psi), math.cos(psi), 0.0], [0.0, 0.0, 1.0]])
+    if spec.lateral:  # the circle in the lateral plane through the stance sole; the foot is not turned
+        if needs_other_leg(robot, spec):
+            raise SpecError(f"kick_direction_deg = {spec.kick_direction_deg:g} is to the inside of {robot.kick.foot}: "
+                            "a lateral kick is struck with the outer edge of the foot on its side; kick with the "
+                            "other leg (robot.mirrored_kick(); on the command line --leg auto)")
+        return np.array(kin.sole0.translation), turn
     if kicks_outward(robot, spec):
         raise SpecError(f"kick_direction_deg = {spec.kick_direction_deg:g} is to the outside of {robot.kick.foot}: "
                         "its turned foot would pass through the support foot; kick with the other leg "
                         "(robot.mirrored_kick(); on the command line --leg auto)")
-    psi = math.radians(sc.direction_deg)
-    turn = np.array([[math.cos(psi), -math.sin(psi), 0.0], [math.sin(psi), math.cos(psi), 0.0], [0.0, 0.0, 1.0]])
     R0 = np.array(kin.sole0.rotation)
     contact_in_sole = R0.T @ (kin.contact0 - kin.sole0.translation)
     contact_height = float(kin.contact0[2] - sc.floor)
@@ -568,7 +602,7 @@ def _fitted_setup(robot, spec: KickSpec) -> _Setup:
         return setup
     if spec.omega_kick is not None or not reason.startswith("joint limit:"):
         raise SpecError(reason)  # explicit ω_k, or not a joint range (the reach, the ball): its own fix
-    omega_max, _ = hip_envelope(robot.leg_model())
+    omega_max, _ = hip_envelope(lateral_leg(robot, robot.leg_model()) if spec.lateral else robot.leg_model())
     top = spec.envelope_fraction * omega_max
     lo_setup, why = attempt(OMEGA_FIT_MIN * top)
     if why is not None:
@@ -758,10 +792,6 @@ def generate(robot, spec: KickSpec | None = None) -> AnalyticKick:
     SpecError (one line) if the spec is invalid or the paper's design cannot be built on the robot:
     :func:`circle_within_reach` names the reach or joint limit, the swing angle and the fix."""
     spec = spec or KickSpec()
-    if spec.lateral:
-        raise SpecError(f"kick_direction_deg = {spec.kick_direction_deg:g}: the paper's design of the lateral kick is "
-                        "not built; make the improved design (--design improved) or solve the optimum "
-                        "(kickverify solve --direction DEG)")
     setup = _fitted_setup(robot, spec)
     plan = setup.plan
     traj = _joint_trajectory(robot, setup.leg, setup.kin, plan, spec, setup.sole_target, setup.length, setup)
@@ -798,7 +828,7 @@ def _joint_trajectory(robot, leg, kin, plan, spec, sole_target, length, setup=No
     i_hip = leg.index(leg.hip_pitch)
     i_knee = leg.index(leg.knee) if leg.knee else None
     turn = np.eye(3) if setup is None or setup.turn is None else setup.turn
-    directed = not np.allclose(turn, np.eye(3))
+    directed = not np.allclose(turn, np.eye(3)) and not spec.lateral  # turned to the circle's start and back
     q = kin.q_start.copy()
     for k in range(len(t)):
         th, om, al = theta[k], omega[k], alpha[k]
@@ -835,6 +865,7 @@ def _joint_trajectory(robot, leg, kin, plan, spec, sole_target, length, setup=No
         labels = ["turn", *labels, "turn back"]
         boundaries = [0.0, *(TURN_TIME + b for b in boundaries), float(t[-1])]
         t_impact += TURN_TIME
+    if directed or spec.lateral:
         _check_feet(robot, leg, kin, Q, t)
     # limits
     for i, name in enumerate(leg.joint_names):
@@ -856,6 +887,8 @@ def _joint_trajectory(robot, leg, kin, plan, spec, sole_target, length, setup=No
                   prepare_case=plan.prepare_case, impact_foot_velocity=foot_v.tolist())
     if directed:
         params.update(kicking_foot=robot.kick.foot, turn_time=TURN_TIME)
+    if spec.lateral:
+        params.update(kicking_foot=robot.kick.foot, swing_joint=leg.hip_pitch)
     return KickTrajectory(t=t, joint_names=list(leg.joint_names), q=Q, v=V, a=A, tau=T, phase=phase,
                           phase_labels=labels, phase_boundaries=boundaries,
                           impact_time=t_impact, impact_foot_speed=float(foot_v @ turn[:, 0]),
