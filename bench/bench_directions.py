@@ -14,6 +14,7 @@ its replays with the trunk fixed and standing: launch azimuth error, foot speed,
 the ratio of the fixed-trunk distance to the optimum's replayed distance when the optimum ran.
 
     .venv/bin/python bench/bench_directions.py [--directions -45,-20,0,20,45] [--objective foot-speed]
+    (directions -90 and 90: the lateral kick, struck with the side edge)
         [--starts analytic,rest] [--max-cpu S] [--designs paper,improved] [--no-ocp] [--json]
 """
 
@@ -44,7 +45,10 @@ def main() -> None:
     from kickverify.sim.replay import replay
     from kickverify.spec import KickSpec
 
-    from kickverify.task.scenario import kicks_outward
+    from kickverify.task.scenario import needs_other_leg, striking_robot
+
+    def kicking(spec):  # as `solve --leg auto`: the other foot where needed, the side edge for +-90 deg
+        return striking_robot(right.mirrored_kick() if needs_other_leg(right, spec) else right, spec)
 
     right = load_robot("op2x")
     starts = tuple(s for s in args.starts.split(",") if s)
@@ -53,7 +57,7 @@ def main() -> None:
     optimum_distance = {}
     for psi, plane in ([] if args.no_ocp else cases):
         spec = KickSpec(kick_direction_deg=psi)
-        robot = right.mirrored_kick() if kicks_outward(right, spec) else right  # as `solve --leg auto`
+        robot = kicking(spec)
         load0 = os.getloadavg()[0]
         t0 = time.perf_counter()
         row = dict(direction_deg=psi, plane=plane, foot=robot.kick.foot, load_before=load0)
@@ -91,7 +95,7 @@ def main() -> None:
     designs = [d for d in args.designs.split(",") if d]
     for psi in [c[0] for c in cases if c[1] == "3d"]:
         spec = KickSpec(kick_direction_deg=psi)
-        robot = right.mirrored_kick() if kicks_outward(right, spec) else right
+        robot = kicking(spec)
         for design in designs:
             row = dict(direction_deg=psi, design=design, foot=robot.kick.foot, load_before=os.getloadavg()[0])
             t0 = time.perf_counter()

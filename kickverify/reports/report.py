@@ -98,12 +98,14 @@ def write_documents(tmp: Path, chain: Chain, data: dict, figures: list[tuple[str
                        f"{st['starts_agreed']} of {len(st['starts'])} "
                        f"({', '.join(x['start'] for x in st['starts'] if x['agreed'])})"])
     skipped = [f"{k}: {v}" for k, v in chain.skipped.items()]
-    spec_line = (f"ball r = {spec.ball_radius} m, m = {spec.ball_mass} kg, {spec.ball_distance} m ahead of the toe; "
+    where = "beside the foot's side edge" if spec.lateral else "ahead of the toe"
+    spec_line = (f"ball r = {spec.ball_radius} m, m = {spec.ball_mass} kg, {spec.ball_distance} m {where}; "
                  f"restitution {spec.restitution}")
     if abs(spec.kick_direction_deg) > 1e-9:
-        spec_line += (f"; kick aimed at {spec.kick_direction_deg:+g} deg (positive to the left), kicked by "
-                      f"{chain.robot.kick.contact}: both designs aimed and the 3-D optima of that direction, "
-                      "every figure along the kick direction")
+        spec_line += (f"; kick aimed at {spec.kick_direction_deg:+g} deg (positive to the left"
+                      f"{', the lateral side-foot kick' if spec.lateral else ''}), kicked by {chain.robot.kick.foot} "
+                      f"(striking edge {chain.robot.kick.contact}): both designs aimed and the 3-D optima of that "
+                      "direction, every figure along the kick direction")
     ver = ", ".join(f"{k} {v}" for k, v in data["versions"].items())
     md = [f"# kickverify report: {s['name']}", "",
           "How close is the analytic maximum-impulse kick (Ficht & Behnke 2024) to the optimum of the same kick "
