@@ -170,3 +170,21 @@ set_target_properties(_bridge PROPERTIES
   INSTALL_RPATH_USE_LINK_PATH OFF)
 
 install(TARGETS _bridge LIBRARY DESTINATION kickverify/ocp)
+
+# kickverify.ocp._ddp: box-constrained FDDP over Pinocchio's double-precision algorithms and
+# analytic derivatives (kickverify/ocp/ddp.py); no CasADi.
+pybind11_add_module(_ddp MODULE kickverify/ocp/bridge/ddp.cpp)
+target_include_directories(_ddp SYSTEM PRIVATE "${KV_PINOCCHIO_INCLUDE}" "${KV_EIGEN_INCLUDE}")
+target_compile_definitions(_ddp PRIVATE
+  BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS
+  BOOST_MPL_LIMIT_LIST_SIZE=30
+  BOOST_MPL_LIMIT_VECTOR_SIZE=30
+  BOOST_FUSION_INVOKE_MAX_ARITY=12
+  BOOST_FUSION_INVOKE_FUNCTION_OBJECT_MAX_ARITY=12
+  BOOST_FUSION_INVOKE_PROCEDURE_MAX_ARITY=12)
+target_compile_options(_ddp PRIVATE -O3 -g0)
+target_link_libraries(_ddp PRIVATE "${KV_PINOCCHIO_LIB}" "${KV_BOOST_SERIALIZATION_LIB}")
+set_target_properties(_ddp PROPERTIES
+  INSTALL_RPATH "$ORIGIN/../../cmeel.prefix/lib"
+  INSTALL_RPATH_USE_LINK_PATH OFF)
+install(TARGETS _ddp LIBRARY DESTINATION kickverify/ocp)

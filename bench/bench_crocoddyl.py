@@ -1,4 +1,4 @@
-"""Benchmark: kickverify's CasADi + IPOPT transcription against Crocoddyl's BoxFDDP on one kick.
+"""Benchmark: kickverify's solvers against Crocoddyl's BoxFDDP on one kick.
 
 Not a test. Crocoddyl (``pip install crocoddyl==3.2.1``, the ``bench`` extra) is needed only here.
 
@@ -52,6 +52,11 @@ Both solvers start from the same guess: the stance held by the gravity torque at
   one SX stage function called per stage (the generated C stays small), compiled once by
   ``kickverify.ocp.cache`` and a Gauss-Newton Hessian (``--hessian gn``, ``_gauss_newton_hessian``).
 
+Default kickverify solver since 2026-12-24: ``--variant ddp``, kickverify's own box-constrained
+FDDP (``kickverify.ocp.ddp``: C++ over Pinocchio's analytic derivatives, ``kickverify.ocp._ddp``),
+from the same guess and stopped by the same ``th_stop`` as Crocoddyl's. The CasADi transcriptions
+below stay as variants.
+
 The two solutions are compared with ONE numeric evaluation (NumPy + Pinocchio, neither solver's
 code): the cost J, the largest dynamics defect ‖x_{k+1} − F(x_k, u_k)‖_∞ with ``pinocchio.aba``,
 and the largest torque-box violation. Each solver runs in its own subprocess (so the peak
@@ -60,10 +65,11 @@ solve times are reported separately.
 
     python3 -m venv .venv-crocoddyl && .venv-crocoddyl/bin/pip install pin==4.0.0 crocoddyl==3.2.1
     .venv/bin/python bench/bench_crocoddyl.py --crocoddyl-python .venv-crocoddyl/bin/python \
-        [--runs 5] [--variant sx|map|rnea|fatrop] [--jit] [--hessian exact|gn] [--tol 1e-8]
+        [--runs 5] [--variant ddp|sx|map|rnea|fatrop] [--jit] [--hessian exact|gn] [--tol 1e-8]
 
-The fastest kickverify variant: ``--variant fatrop --jit --hessian gn`` (Fatrop on the stage
-form, functions compiled once by kickverify's compile cache, Gauss-Newton Hessian).
+The fastest kickverify variant: ``--variant ddp`` (the default). Of the NLP transcriptions,
+``--variant fatrop --jit --hessian gn`` (Fatrop on the stage form, functions compiled once by
+kickverify's compile cache, Gauss-Newton Hessian).
 """
 
 from __future__ import annotations
@@ -193,6 +199,44 @@ def from_numbers(d: dict) -> Problem:
     a = {k: np.array(d[k], float) for k in ("x0", "x_stance", "u_lb", "u_ub", "u_guess", "p_ball", "v_ref")}
     return Problem(model=model, contact=d["contact"], contact_id=int(model.getFrameId(d["contact"])), dt=float(d["dt"]),
                    N=int(d["N"]), w=dict(d["w"]), **a)
+
+
+def reach_problem(prob: Problem):
+    """The same problem as kickverify.ocp.ddp's ReachProblem (its box-constrained FDDP)."""
+    from kickverify.ocp.ddp import ReachProblem
+
+    return ReachProblem(model=prob.model, frame_id=prob.contact_id, dt=prob.dt, N=prob.N, x0=prob.x0,
+                        x_ref=prob.x_stance, u_lb=prob.u_lb, u_ub=prob.u_ub, w_x=prob.w["x"], w_u=prob.w["u"],
+                        w_p=prob.w["p"], w_v=prob.w["v"], p_target=prob.p_ball, v_target=prob.v_ref)
+
+
+def solve_ddp(prob: Problem, th_stop=TH_STOP, maxiter=MAXITER, python=False) -> dict:
+    """kickverify's box-constrained FDDP (kickverify.ocp.ddp: C++ over Pinocchio's analytic
+    derivatives), from the same guess as Crocoddyl's, stopped by the same threshold."""
+    from kickverify.ocp import ddp
+
+    t0 = time.perf_counter()
+    rp = reach_problem(prob)
+    xs = np.tile(prob.x0, (prob.N + 1, 1))
+    us = np.tile(prob.u_guess, (prob.N, 1))
+    if not python:
+        from kickverify.ocp import _ddp
+
+        solver = _ddp.BoxFDDP(rp.model.saveToString(), rp.frame_id, rp.dt, rp.N, rp.x0, rp.x_ref, rp.u_lb,
+                              rp.u_ub, rp.w_x, rp.w_u, rp.w_p, rp.w_v, rp.p_target, rp.v_target)
+        build = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        out = solver.solve(xs, us, maxiter, th_stop)
+        solve = time.perf_counter() - t1
+        X, U, cost, it, ok = out["xs"], out["us"], out["cost"], out["iterations"], out["converged"]
+    else:
+        build = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        r = ddp.solve(rp, xs, us, max_iter=maxiter, th_stop=th_stop, python=True)
+        solve = time.perf_counter() - t1
+        X, U, cost, it, ok = r.xs, r.us, r.cost, r.iterations, r.converged
+    return dict(X=np.asarray(X), U=np.asarray(U), build_s=build, solve_s=solve, iterations=int(it), converged=bool(ok),
+                solver_cost=float(cost), status="converged" if ok else "maxiter/stalled")
 
 
 def _states(model, count=5, seed=0):
@@ -612,6 +656,8 @@ def _worker(args) -> None:
     for _ in range(args.runs):
         if args.worker == "crocoddyl":
             r = solve_crocoddyl(prob, th_stop=args.th_stop)
+        elif args.variant == "ddp":
+            r = solve_ddp(prob, th_stop=args.th_stop)
         else:
             extra = json.loads(args.ipopt) if args.ipopt else None
             r = solve_casadi(prob, tol=args.tol, variant=args.variant, linear_solver=args.linear_solver, extra=extra,
@@ -659,13 +705,16 @@ def _run_worker(name, args, tmp, problem_file) -> tuple[dict, np.ndarray, np.nda
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--runs", type=int, default=5)
+    p.add_argument("--runs", type=int, default=5, help="solves per worker process")
+    p.add_argument("--rounds", type=int, default=3,
+                   help="worker processes per solver, alternating with the other's (the runs are pooled)")
     p.add_argument("--tol", type=float, default=None,
                    help="IPOPT/Fatrop tol (default 1e-8; fatrop 1e-6: the same cost to 1e-9, 18 instead of 26 iterations)")
     p.add_argument("--th-stop", type=float, default=TH_STOP, help="Crocoddyl th_stop")
-    p.add_argument("--variant", choices=("sx", "map", "rnea", "fatrop"), default="fatrop",
-                   help="kickverify transcription: sx (ABA inlined), map (ABA step mapped, MX), rnea (implicit), "
-                        "fatrop (rnea in stage form, Fatrop)")
+    p.add_argument("--variant", choices=("sx", "map", "rnea", "fatrop", "ddp"), default="ddp",
+                   help="kickverify solver: ddp (kickverify.ocp.ddp, box-constrained FDDP in C++ over Pinocchio's "
+                        "analytic derivatives, the default), or IPOPT/Fatrop on a CasADi transcription: sx (ABA "
+                        "inlined), map (ABA step mapped, MX), rnea (implicit), fatrop (rnea in stage form, Fatrop)")
     p.add_argument("--jit", action=argparse.BooleanOptionalAction, default=None,
                    help="compile the NLP functions with gcc (map: CasADi's jit; fatrop: kickverify's compile "
                         "cache); default: on for fatrop, off otherwise")
@@ -709,15 +758,31 @@ def main() -> None:
         problem_file = os.path.join(tmp, "problem.json")
         with open(problem_file, "w") as fh:
             json.dump(numbers, fh)
-        res = {name: _run_worker(name, args, tmp, problem_file) for name in ("crocoddyl", "kickverify")}
+        # the workers alternate, in turn first, for --rounds rounds: a shared machine's speed drifts
+        # over seconds, and each side gets the same share of it; the runs of all rounds are pooled
+        res = {}
+        for r in range(args.rounds):
+            for name in (("crocoddyl", "kickverify") if r % 2 == 0 else ("kickverify", "crocoddyl")):
+                summary, X, U = _run_worker(name, args, tmp, problem_file)
+                if name in res:
+                    pooled = res[name][0]
+                    for key in ("build_s", "solve_s", "iterations", "timings"):
+                        pooled[key] = pooled[key] + summary[key]
+                else:
+                    res[name] = (summary, X, U)
     ev = {name: evaluate(prob, X, U) for name, (_, X, U) in res.items()}
     s = {name: r[0] for name, r in res.items()}
     med = {name: (statistics.median(s[name]["build_s"]), statistics.median(s[name]["solve_s"])) for name in s}
     print(f"G1 right leg, fixed base, T = {HORIZON} s, N = {KNOTS} (dt = {1e3 * prob.dt:.0f} ms), symplectic Euler, "
-          f"|tau| <= stall, v_target = {args.v_target} m/s, weights {WEIGHTS}; {args.runs} runs each")
-    print(f"kickverify: CasADi {args.variant}{' + jit' if args.jit else ''}, "
-          f"{'Fatrop' if args.variant == 'fatrop' else 'IPOPT'} tol {args.tol:g}, linear solver {args.linear_solver}"
-          f"{', ' + args.ipopt if args.ipopt else ''}; Crocoddyl: BoxFDDP th_stop {args.th_stop:g}")
+          f"|tau| <= stall, v_target = {args.v_target} m/s, weights {WEIGHTS}; {args.runs} runs x {args.rounds} "
+          "alternating rounds each")
+    if args.variant == "ddp":
+        print(f"kickverify: box-constrained FDDP (kickverify.ocp.ddp, C++), th_stop {args.th_stop:g}; "
+              f"Crocoddyl: BoxFDDP th_stop {args.th_stop:g}")
+    else:
+        print(f"kickverify: CasADi {args.variant}{' + jit' if args.jit else ''}, "
+              f"{'Fatrop' if args.variant == 'fatrop' else 'IPOPT'} tol {args.tol:g}, linear solver {args.linear_solver}"
+              f"{', ' + args.ipopt if args.ipopt else ''}; Crocoddyl: BoxFDDP th_stop {args.th_stop:g}")
     rows = [
         ("solve time, median (s)", lambda n: f"{med[n][1]:.4f}"),
         ("solve time, min/max (s)", lambda n: f"{min(s[n]['solve_s']):.4f}/{max(s[n]['solve_s']):.4f}"),
@@ -735,7 +800,8 @@ def main() -> None:
         ("peak RSS (MiB)", lambda n: f"{s[n]['rss_peak_mib']:.0f} ({s[n]['rss_model_mib']:.0f} after loading the model)"),
     ]
     width = max(len(r[0]) for r in rows)
-    solver_name = "Fatrop" + (", Gauss-Newton" if args.hessian == "gn" else "") if args.variant == "fatrop" else "IPOPT"
+    solver_name = ("FDDP" if args.variant == "ddp" else
+                   "Fatrop" + (", Gauss-Newton" if args.hessian == "gn" else "") if args.variant == "fatrop" else "IPOPT")
     print(f"{'':{width}}  {'kickverify (' + solver_name + ')':>26}  {'Crocoddyl (BoxFDDP)':>26}")
     for label, cell in rows:
         print(f"{label:{width}}  {cell('kickverify'):>26}  {cell('crocoddyl'):>26}")
