@@ -22,6 +22,20 @@ def robot():
     return load_robot("op2x")
 
 
+def _worst_feet_side(robot, spec, trajectory) -> float:
+    """The least distance (m) by which the kicking foot's box stays on its side of the plane
+    between the feet (Scenario.feet_side) over every fifth sample, by numeric Pinocchio."""
+    sc = Scenario.of(robot, spec)
+    leg = robot.leg_model()
+    data = leg.pin_model.createData()
+    worst = math.inf
+    for q in trajectory.q[::5]:
+        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(q))
+        sole = data.oMf[leg.sole_id]
+        worst = min(worst, sc.feet_side((np.asarray(sole.rotation) @ sc.kick_foot.T).T + np.asarray(sole.translation)))
+    return worst
+
+
 def test_side_edge_frames_agree_in_both_engines_and_by_hand(robot):
     """op2x.xml: right_side at (0.01562, -0.08925, -0.035) on right_foot, the sole plate's top outer
     edge (plate centre x 0.04562 less 0.03, half width 0.08425 beyond its -0.005 offset, top at
@@ -192,15 +206,7 @@ def test_lateral_improved_design_by_replay(robot):
     assert abs(k.trajectory.parameters["edge_offset"]) < 0.12 - 0.02
     rep = audit(lat, k.trajectory)
     assert rep.feasible, rep.failed()
-    sc = Scenario.of(lat, spec)
-    leg = lat.leg_model()
-    data = leg.pin_model.createData()
-    worst = math.inf
-    for q in k.trajectory.q[::5]:
-        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(q))
-        sole = data.oMf[leg.sole_id]
-        worst = min(worst, sc.feet_side((np.asarray(sole.rotation) @ sc.kick_foot.T).T + np.asarray(sole.translation)))
-    assert worst > 0.0
+    assert _worst_feet_side(lat, spec, k.trajectory) > 0.0
     res = replay(robot, k.trajectory, "fixed-trunk")
     assert res.valid_kick and abs(res.launch_direction_error_deg) < 5.0
     assert res.kick_distance_m == pytest.approx(1.413, abs=0.02)
@@ -240,13 +246,4 @@ def test_lateral_ocp_aims_mirrors_and_replays(robot):
     res = replay(robot, a.trajectory, "fixed-trunk")  # the replay picks the side edge from the spec
     assert res.valid_kick and abs(res.launch_direction_error_deg) < 5.0
     assert res.impact_foot_speed == pytest.approx(a.impact_foot_speed, rel=0.03)
-    # the feet rule at 1 kHz, recomputed
-    sc = Scenario.of(right, spec_r)
-    leg = right.leg_model()
-    data = leg.pin_model.createData()
-    worst = math.inf
-    for q in a.trajectory.q[::5]:
-        pin.framesForwardKinematics(leg.pin_model, data, leg.tree_q(q))
-        sole = data.oMf[leg.sole_id]
-        worst = min(worst, sc.feet_side((np.asarray(sole.rotation) @ sc.kick_foot.T).T + np.asarray(sole.translation)))
-    assert worst > 0.0
+    assert _worst_feet_side(right, spec_r, a.trajectory) > 0.0  # the feet rule, recomputed
