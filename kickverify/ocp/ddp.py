@@ -23,8 +23,10 @@ is that method, over the same Pinocchio model the bridge uses:
 - **Backward pass** (gaps f̄_{k+1} = F(x_k, u_k) − x_{k+1} included, as FDDP does):
   V'_x ← V'_x + V'_xx f̄', Q_x = ℓ_x + F_xᵀ V'_x, Q_u = ℓ_u + F_uᵀ V'_x, Q_xx = ℓ_xx + F_xᵀ V'_xx F_x
   (+ μ I), Q_uu = ℓ_uu + F_uᵀ V'_xx F_u (+ μ I), Q_ux = F_uᵀ V'_xx F_x; the step of the controls is
-  the box-QP min ½ δuᵀ Q_uu δu + Q_uᵀ δu over lb − u ≤ δu ≤ ub − u (projected Newton, :func:`box_qp`)
-  with feedback K = −Q_uu,ff⁻¹ Q_ux,f on the free controls (zero on the clamped ones);
+  the box-QP min ½ δuᵀ Q_uu δu + Q_uᵀ δu over lb − u ≤ δu ≤ ub − u: the unconstrained step
+  k = −Q_uu⁻¹ Q_u with K = −Q_uu⁻¹ Q_ux where it lies inside the box (then it is the QP's solution),
+  else projected Newton (:func:`box_qp`) with feedback K = −Q_uu,ff⁻¹ Q_ux,f on the free controls
+  (zero on the clamped ones);
   V_x = Q_x + Kᵀ Q_uu k + Kᵀ Q_u + Q_uxᵀ k, V_xx = Q_xx + Kᵀ Q_uu K + Kᵀ Q_ux + Q_uxᵀ K.
   While the iterate is not yet a rollout (the guess, until a full step), the step is the
   unconstrained one, clamped in the forward pass, as Crocoddyl's BoxFDDP does: on the G1 problem
@@ -57,7 +59,6 @@ ACCEPT_RISE = 2.0     #: ... or, gaps still open, rises by less than this share 
 ALPHAS = tuple(0.5 ** i for i in range(11))  #: the line search's step lengths
 REG_INIT, REG_MIN, REG_MAX, REG_FACTOR = 1e-9, 1e-9, 1e9, 10.0
 STEP_LONG, STEP_SHORT = 0.5, 0.01  #: α above: μ shrinks; α at or below: μ grows
-GAP_FEASIBLE = 1e-12  #: largest gap (∞-norm) of an iterate counted as a rollout
 QP_MAX_ITER = 100
 
 
