@@ -217,6 +217,16 @@ def test_lateral_improved_design_by_replay(robot):
     assert left.trajectory.q[:, 1] == pytest.approx(-k.trajectory.q[:, 1], abs=1e-12)  # the hip roll mirrored
 
 
+def test_report_plots_the_lateral_kicks_swing_joint(robot):
+    from kickverify.reports.figures import swing_joint
+
+    _, i, sign, what = swing_joint(striking_robot(robot, KickSpec(kick_direction_deg=-90.0)))
+    leg = robot.leg_model()
+    assert (leg.joint_names[i], sign, what) == ("right_hip_roll", -1.0, "hip roll outward from stance")
+    _, i, sign, what = swing_joint(robot)
+    assert (leg.joint_names[i], sign) == ("right_hip_pitch", -1.0) and "pitch" in what
+
+
 def test_cli_refuses_a_direction_between_the_ranges():
     r = subprocess.run([sys.executable, "-m", "kickverify.cli", "solve", "--direction", "60"],
                        capture_output=True, text=True, timeout=120)

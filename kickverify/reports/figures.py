@@ -32,10 +32,23 @@ def _shade_phases(ax, trajectory):
                     ha="center", va="bottom", fontsize=9)
 
 
-def joint_trajectories(path, robot, kicks: dict):
-    """Hip (swing angle) and knee of every kick over time, analytic phases shaded (paper Fig. 3)."""
+def swing_joint(robot):
+    """(leg model, the swing joint's index, its sign, a label): the hip pitch (forward positive), or
+    for the lateral kick (the side edge striking) the hip roll, outward positive
+    (analytic.joint.lateral_leg)."""
     leg = robot.leg_model()
-    i_hip = leg.index(leg.hip_pitch)
+    if getattr(robot, "strikes_with_side", False):
+        from kickverify.analytic.joint import lateral_leg
+
+        leg = lateral_leg(robot, leg)
+        return leg, leg.index(leg.hip_pitch), leg.hip_forward_sign, "hip roll outward from stance"
+    return leg, leg.index(leg.hip_pitch), leg.hip_forward_sign, "hip pitch from stance"
+
+
+def joint_trajectories(path, robot, kicks: dict):
+    """Hip (swing angle, :func:`swing_joint`) and knee of every kick over time, analytic phases
+    shaded (paper Fig. 3)."""
+    leg, i_hip, sign, what = swing_joint(robot)
     i_knee = leg.index(leg.knee) if leg.knee else None
     rows = 2 if i_knee is not None else 1
     fig, axes = plt.subplots(rows, 1, figsize=(7.5, 2.6 * rows + 0.4), sharex=True, squeeze=False)
@@ -46,12 +59,12 @@ def joint_trajectories(path, robot, kicks: dict):
             _shade_phases(ax, analytic)
     for name, tr in kicks.items():
         style = KICK_STYLES.get(name, {})
-        swing = (tr.q[:, i_hip] - leg.q_stance[i_hip]) * leg.hip_forward_sign
+        swing = (tr.q[:, i_hip] - leg.q_stance[i_hip]) * sign
         axes[0].plot(tr.t, swing, label=name, **style)
         axes[0].axvline(tr.impact_time, color=style.get("color", "k"), lw=0.8, alpha=0.6)
         if i_knee is not None:
             axes[1].plot(tr.t, tr.q[:, i_knee], label=name, **style)
-    axes[0].set_ylabel("swing angle θ_l (rad)\n(hip pitch from stance)")
+    axes[0].set_ylabel(f"swing angle θ_l (rad)\n({what})")
     if i_knee is not None:
         axes[1].set_ylabel(f"{leg.knee} (rad)")
     axes[-1].set_xlabel("time (s)")
