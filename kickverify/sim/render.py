@@ -52,6 +52,9 @@ TRACK_BLEND_S = 0.12
 CAMERA = {"side": dict(azimuth=90.0, elevation=-12.0), "front-side": dict(azimuth=125.0, elevation=-20.0)}
 """MuJoCo free-camera angles (degrees): side = from the kicking side (−y) looking at +y;
 front-side = from ahead and to the kicking side."""
+LATERAL_SIDE_AZIMUTH = 180.0
+"""deg: the side view of a lateral kick (±90°) looks from ahead of the robot back at it, across the
+kick: from the kicking side the ball would hide the foot."""
 TRACE_RGBA = (1.0, 0.45, 0.0, 0.9)
 TRACE_WIDTH_PX = 3.0
 TRACE_SEGMENTS = 60
@@ -296,6 +299,7 @@ class Shots:
             self.scene, self.data, self.renderer = studio.scene(robot, result)
             self.framing = studio.framing(robot)
         self.t_hit = impact_time(result)
+        self.lateral = abs(abs(float(getattr(result, "kick_direction_deg", 0.0) or 0.0)) - 90.0) < 1e-6
         n = min(len(result.t), len(result.ball_xy), len(result.ball_z))
         self.ball_t = np.asarray(result.t[:n])
         self.ball_path = np.column_stack([result.ball_xy[:n], result.ball_z[:n]]) if n else np.zeros((0, 3))
@@ -361,7 +365,7 @@ class Shots:
         cam = self.camera
         cam.lookat[:] = self.framing.target(view, foot, ball, t - self.t_hit, trunk)
         cam.distance = self.framing.distance(view)
-        cam.azimuth = CAMERA[view]["azimuth"]
+        cam.azimuth = LATERAL_SIDE_AZIMUTH if view == "side" and self.lateral else CAMERA[view]["azimuth"]
         cam.elevation = CAMERA[view]["elevation"]
         r = self.renderer
         r.update_scene(d, camera=cam, scene_option=self.option)
