@@ -61,7 +61,7 @@ CASES = [
     (["solve", "--direction", "20", "--solver", "fatrop", "--out", "{tmp}/o.npz"], "o.npz"),
     (["solve", "--direction", "20", "--plane", "sagittal", "--out", "{tmp}/o.npz"], "o.npz"),
     (["analytic", "--direction", "60", "--out", "{tmp}/o.npz"], "o.npz"),
-    (["analytic", "--design", "improved", "--direction", "-90", "--out", "{tmp}/o.npz"], "o.npz"),
+    (["analytic", "--design", "improved", "--direction", "-60", "--out", "{tmp}/o.npz"], "o.npz"),
     (["report", "--direction", "-46", "--out", "{tmp}/rep"], "rep"),
     (["report", "--spec", "{tmp}/aimed.toml", "--direction", "inf", "--out", "{tmp}/rep"], "rep"),
     (["check", "--direction", "50", "--junit", "{tmp}/j.xml"], "j.xml"),
