@@ -588,7 +588,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="improved design: what the impact placement maximises (default balanced: exit speed "
                           "along the kick times its closed-form distance)")
     ana.add_argument("--direction", type=float, default=None, metavar="DEG",
-                     help="kick direction, deg from straight ahead, positive to the left, -45 to 45 (spec "
+                     help="kick direction, deg from straight ahead, positive to the left, -45 to 45 or +-90 (the lateral kick; spec "
                           "kick_direction_deg): the paper's circle turned about the vertical, or the improved "
                           "design's leg turned by its hip yaw and roll")
     ana.add_argument("--leg", default="auto", choices=["auto", "robot", "other"],
@@ -619,7 +619,7 @@ def build_parser() -> argparse.ArgumentParser:
                           "the upper bound; e.g. 0.7 leaves head-room for a tracking controller; standing: the robot "
                           "file's [standing] envelope_margin when it sets one)")
     sol.add_argument("--direction", type=float, default=None, metavar="DEG",
-                     help="kick direction, deg from straight ahead, positive to the left, -45 to 45 "
+                     help="kick direction, deg from straight ahead, positive to the left, -45 to 45 or +-90 (the lateral kick) "
                           "(spec kick_direction_deg; not 0: the 3-D kick)")
     sol.add_argument("--plane", default="auto", choices=["auto", "sagittal", "3d"],
                      help="joints the fixed-trunk kick moves: auto (sagittal unless the ball lies beyond the toe's "
@@ -643,7 +643,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="least analytic/optimal figure (default 0.9): impact foot speed (paper), ball exit "
                           "speed and distance (improved)")
     chk.add_argument("--direction", type=float, default=None, metavar="DEG",
-                     help="kick direction, deg, -45 to 45 (spec kick_direction_deg): the design aimed, against "
+                     help="kick direction, deg, -45 to 45 or +-90 (spec kick_direction_deg): the design aimed, against "
                           "the 3-D optimum (minutes of solving per objective); the leg as solve --leg auto")
     chk.add_argument("--junit", default=None, help="write a JUnit XML file, one test case per check")
     chk.add_argument("--json", action="store_true", help="machine-readable output")
@@ -662,7 +662,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--no-reuse", action="store_true",
                      help="solve every optimum again instead of using one an identical earlier solve stored")
     rep.add_argument("--direction", type=float, default=None, metavar="DEG",
-                     help="kick direction, deg, -45 to 45 (spec kick_direction_deg): both designs aimed and the 3-D "
+                     help="kick direction, deg, -45 to 45 or +-90 (spec kick_direction_deg): both designs aimed and the 3-D "
                           "foot-speed optimum (minutes to solve), no in-walk section; the leg as solve --leg auto")
     rep.set_defaults(func=cmd_report)
 
