@@ -217,6 +217,37 @@ def test_lateral_improved_design_by_replay(robot):
     assert left.trajectory.q[:, 1] == pytest.approx(-k.trajectory.q[:, 1], abs=1e-12)  # the hip roll mirrored
 
 
+def test_lateral_designs_over_random_specs(robot):
+    """Property: over random balls beside the edge (0.12-0.32 m out, +-8 cm along it) and continue
+    angles, the improved design of the lateral kick is within every limit whenever it is built,
+    keeps the feet rule, and otherwise names a joint limit or the reach in one line; the paper's
+    lateral design is built or refused in one line (it may break limits, as straight ahead)."""
+    from kickverify.analytic import generate, generate_improved
+    from kickverify.evaluate.audit import audit
+
+    rng = np.random.default_rng(5)
+    lat = robot.lateral_kick()
+    built = 0
+    for _ in range(8):
+        spec = KickSpec(kick_direction_deg=-90.0, ball_distance=float(rng.uniform(0.12, 0.32)),
+                        ball_lateral=float(rng.uniform(-0.08, 0.08)), theta_ext=float(rng.uniform(0.0, 0.2)))
+        try:
+            k = generate_improved(lat, spec)
+        except SpecError as exc:
+            assert str(exc).startswith(("joint limit:", "reach:")) and "\n" not in str(exc), str(exc)
+            assert "outward" in str(exc) or str(exc).startswith("reach:")
+        else:
+            built += 1
+            a = audit(lat, k.trajectory)
+            assert a.feasible, [c.detail for c in a.failed()]
+            assert _worst_feet_side(lat, spec, k.trajectory) > 0.0
+        try:
+            generate(lat, spec)
+        except SpecError as exc:
+            assert "\n" not in str(exc)
+    assert built >= 5  # 6 of these 8 measured (2026-12-24)
+
+
 def test_report_plots_the_lateral_kicks_swing_joint(robot):
     from kickverify.reports.figures import swing_joint
 

@@ -1418,8 +1418,9 @@ def _plan(legx: _Leg, spec, best: _Candidate, scenario=None) -> ImprovedPlan:
         raise KickverifyError("the improved design's braking range did not settle: a bug in kickverify")
     theta_post = st["theta_post"]
     if theta_post > legx.theta_hi:
-        raise SpecError(f"joint limit: the kick would swing to theta_post = {theta_post:.4f} rad, beyond the hip's "
-                        f"forward range {legx.theta_hi + HIP_RANGE_MARGIN:.4f} rad: lower theta_ext or move the ball closer")
+        what = "hip roll's outward" if legx.lateral else "hip's forward"
+        raise SpecError(f"joint limit: the kick would swing to theta_post = {theta_post:.4f} rad, beyond the {what} "
+                        f"range {legx.theta_hi + HIP_RANGE_MARGIN:.4f} rad: lower theta_ext or move the ball closer")
     why = _check_line(legx, k_c, kappa, best.theta_pre, theta_post, scenario)
     if why:
         raise SpecError(f"the improved kick's swing line fails past the impact ({why}): lower theta_ext")
