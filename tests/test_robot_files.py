@@ -46,6 +46,7 @@ CASES = {
     "contact not on foot": (lambda tmp: write_robot(tmp, toml_with('contact = "right_toe"', 'contact = "left_toe"')), "not on the foot"),
     "side contact not a frame": (lambda tmp: write_robot(tmp, toml_with('side_contact = "right_side"', 'side_contact = "right_flank"')), "right_flank"),
     "side contact not on foot": (lambda tmp: write_robot(tmp, toml_with('side_contact = "right_side"', 'side_contact = "left_side"')), "not on the kicking foot"),
+    "side contact is the toe": (lambda tmp: write_robot(tmp, toml_with('side_contact = "right_side"', 'side_contact = "right_toe"')), "toe's contact frame"),
     "negative side width": (lambda tmp: write_robot(tmp, toml_with("side_contact_width = 0.24", "side_contact_width = -0.1")), "side_contact_width"),
     "non-numeric stall": (lambda tmp: write_robot(tmp, toml_with("stall_torque = 12.9", 'stall_torque = "lots"')), "not a number"),
     "zero no-load speed": (lambda tmp: write_robot(tmp, toml_with("no_load_speed = 3.87", "no_load_speed = 0")), "must be positive"),

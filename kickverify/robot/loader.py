@@ -525,6 +525,9 @@ def _build(path: Path, spec: dict) -> RobotModel:
         side = str(side)
         if not pm.existFrame(side):
             raise RobotFileError(f"{path}: [kick] side_contact = {side} is not a frame (body or site) of {desc.name}")
+        if side == frames["contact"]:
+            raise RobotFileError(f"{path}: [kick] side_contact = {side} is the toe's contact frame; name a frame on "
+                                 "the foot's outer side edge (x outward, y along the edge, z up)")
         if pm.frames[pm.getFrameId(side)].parentJoint != pm.frames[pm.getFrameId(frames["contact"])].parentJoint:
             raise RobotFileError(f"{path}: [kick] side_contact = {side} is not on the kicking foot (the link of "
                                  f"{frames['contact']}); name a frame on the foot's outer side")
