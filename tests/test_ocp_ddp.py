@@ -128,8 +128,15 @@ def test_optimum_is_ipopts_on_the_same_problem(g1):
     assert r.cost == pytest.approx(e_d["cost"], rel=1e-12)
 
 
-def test_problem_refusals():
+def test_problem_refusals(g1):
     import pinocchio as pin
+
+    _, prob, rp = g1
+    for python in (True, False):
+        with pytest.raises(ValueError, match="the guess must be"):
+            ddp.solve(rp, np.zeros((3, 12)), None, python=python)
+        with pytest.raises(ValueError, match="non-finite"):
+            ddp.solve(rp, np.full((rp.N + 1, 12), np.nan), None, python=python)
 
     free = pin.buildSampleModelHumanoidRandom()  # a free-flyer: nq != nv
     with pytest.raises(ValueError, match="nq = nv"):

@@ -214,6 +214,14 @@ def solve(prob: ReachProblem, xs=None, us=None, max_iter=100, th_stop=1e-9, pyth
             python = True
     xs = np.tile(prob.x0, (prob.N + 1, 1)) if xs is None else np.array(xs, float)
     us = np.zeros((prob.N, prob.model.nv)) if us is None else np.array(us, float)
+    nx = prob.model.nq + prob.model.nv
+    if xs.shape != (prob.N + 1, nx) or us.shape != (prob.N, prob.model.nv):
+        raise ValueError(f"the guess must be xs ({prob.N + 1}, {nx}) and us ({prob.N}, {prob.model.nv}); "
+                         f"got {xs.shape} and {us.shape}")
+    if not (np.all(np.isfinite(xs)) and np.all(np.isfinite(us))):
+        raise ValueError("the guess has non-finite values")
+    if not (max_iter >= 1 and th_stop > 0):
+        raise ValueError(f"max_iter = {max_iter} must be >= 1 and th_stop = {th_stop} > 0")
     if python:
         return _solve_numpy(prob, xs, us, max_iter, th_stop)
     return _solve_compiled(prob, xs, us, max_iter, th_stop)
