@@ -220,10 +220,7 @@ def solve_ddp(prob: Problem, th_stop=TH_STOP, maxiter=MAXITER, python=False) -> 
     xs = np.tile(prob.x0, (prob.N + 1, 1))
     us = np.tile(prob.u_guess, (prob.N, 1))
     if not python:
-        from kickverify.ocp import _ddp
-
-        solver = _ddp.BoxFDDP(rp.model.saveToString(), rp.frame_id, rp.dt, rp.N, rp.x0, rp.x_ref, rp.u_lb,
-                              rp.u_ub, rp.w_x, rp.w_u, rp.w_p, rp.w_v, rp.p_target, rp.v_target)
+        solver = ddp.compiled_solver(rp)
         build = time.perf_counter() - t0
         t1 = time.perf_counter()
         out = solver.solve(xs, us, maxiter, th_stop)

@@ -45,10 +45,10 @@ def main() -> None:
     from kickverify.sim.replay import replay
     from kickverify.spec import KickSpec
 
-    from kickverify.task.scenario import needs_other_leg, striking_robot
+    from kickverify.task.scenario import auto_kicking_robot
 
     def kicking(spec):  # as `solve --leg auto`: the other foot where needed, the side edge for +-90 deg
-        return striking_robot(right.mirrored_kick() if needs_other_leg(right, spec) else right, spec)
+        return auto_kicking_robot(right, spec)
 
     right = load_robot("op2x")
     starts = tuple(s for s in args.starts.split(",") if s)

@@ -21,6 +21,13 @@ DIRECTION_MAX_DEG = 45.0
 LATERAL_DEG = 90.0
 """deg; the lateral (side-foot) kick: the ball sent at ±90° with the outer edge of the foot on that
 side (``[kick] side_contact``, :meth:`kickverify.robot.model.RobotModel.lateral_kick`)."""
+
+
+def is_lateral(direction_deg: float) -> bool:
+    """True for the lateral kick's direction, ±LATERAL_DEG."""
+    return abs(abs(float(direction_deg)) - LATERAL_DEG) < 1e-9
+
+
 RATE_MIN_HZ = 100.0
 """Hz; below this the 1 kHz replay would interpolate a kick from too few samples."""
 RATE_MAX_HZ = 10000.0
@@ -86,7 +93,7 @@ class KickSpec:
     def lateral(self) -> bool:
         """True for the lateral side-foot kick (kick_direction_deg = ±LATERAL_DEG): the ball lies
         ``ball_distance`` beside the foot's outer edge and is struck by it (Scenario)."""
-        return abs(abs(self.kick_direction_deg) - LATERAL_DEG) < 1e-9
+        return is_lateral(self.kick_direction_deg)
 
     def with_overrides(self, **values) -> "KickSpec":
         return replace(self, **{k: v for k, v in values.items() if v is not None})

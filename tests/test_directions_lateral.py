@@ -102,6 +102,10 @@ def test_lateral_kick_needs_the_side_edge_and_the_foot_on_its_side(robot):
     # the right foot kicks to its outside (-90) laterally, to its inside (+20) with the toe
     rule = {d: needs_other_leg(robot, KickSpec(kick_direction_deg=d)) for d in (-90, -20, 0, 20, 90)}
     assert rule == {-90: False, -20: True, 0: False, 20: False, 90: True}
+    from kickverify.task.scenario import auto_kicking_robot
+
+    picked = {d: auto_kicking_robot(robot, KickSpec(kick_direction_deg=d)).kick.contact for d in (-90, -20, 20, 90)}
+    assert picked == {-90: "right_side", -20: "left_toe", 20: "right_toe", 90: "left_side"}
     m = robot.mirrored_kick()
     assert m.kick.side_contact == "left_side" and m.lateral_kick().kick.contact == "left_side"
     assert robot.lateral_kick().mirrored_kick().kick == m.lateral_kick().kick

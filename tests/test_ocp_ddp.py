@@ -87,11 +87,8 @@ def test_compiled_pieces_and_iterates_are_the_numpy_ones(g1):
     """The C++ solver (kickverify.ocp._ddp) and the NumPy one: the same step, derivatives and
     terminal cost at a random state, and the same iterates (cost after every step, step lengths,
     the solution) on the 30-interval G1 problem."""
-    from kickverify.ocp import _ddp
-
     _, prob, rp = g1
-    cpp = _ddp.BoxFDDP(rp.model.saveToString(), rp.frame_id, rp.dt, rp.N, rp.x0, rp.x_ref, rp.u_lb, rp.u_ub,
-                       rp.w_x, rp.w_u, rp.w_p, rp.w_v, rp.p_target, rp.v_target)
+    cpp = ddp.compiled_solver(rp)
     m = ddp._Model(rp)
     rng = np.random.default_rng(2)
     n = rp.model.nq

@@ -633,14 +633,15 @@ class _Leg:
         pin, leg = self.pin, self.leg
         if self.i_knee is None:
             raise SpecError(f"{self.robot.name}'s kicking leg has no knee: the lateral kick's design cannot lift the foot")
-        iy, ir, ia = self.turn_coordinates()
+        from kickverify.analytic.joint import lateral_leg
+
+        _, _, ia = self.turn_coordinates()
+        roll = lateral_leg(self.robot, leg)  # the hip roll and the sign that swings the foot outward
+        ir, sigma = leg.index(roll.hip_pitch), float(roll.hip_forward_sign)
         qt = self.C @ leg.q_stance
         pin.computeJointJacobians(self.model, self.data, qt)
         pin.framesForwardKinematics(self.model, self.data, qt)
-        out = np.array(self.data.oMf[leg.contact_id].rotation[:, 0])  # the side edge's outward normal
-        Jc = (pin.getFrameJacobian(self.model, self.data, leg.contact_id, pin.LOCAL_WORLD_ALIGNED) @ self.C)[:3]
         Js = (pin.getFrameJacobian(self.model, self.data, leg.sole_id, pin.LOCAL_WORLD_ALIGNED) @ self.C)[:3]
-        sigma = 1.0 if float(out @ Jc[:, ir]) > 0 else -1.0   # the hip roll's outward sign
         self.e_swing = np.zeros(leg.nq)
         self.e_swing[ir], self.e_swing[ia] = sigma, -sigma
         self.e_knee = np.zeros(leg.nq)

@@ -227,12 +227,19 @@ def solve(prob: ReachProblem, xs=None, us=None, max_iter=100, th_stop=1e-9, pyth
     return _solve_compiled(prob, xs, us, max_iter, th_stop)
 
 
-def _solve_compiled(prob, xs, us, max_iter, th_stop) -> DDPResult:
+def compiled_solver(prob: ReachProblem):
+    """The C++ solver (``kickverify.ocp._ddp.BoxFDDP``) of ``prob``: ``.solve(xs, us, max_iter,
+    th_stop)`` and its pieces ``.step``, ``.step_derivatives``, ``.terminal``. ImportError if the
+    module is not built."""
     from kickverify.ocp import _ddp
 
-    solver = _ddp.BoxFDDP(prob.model.saveToString(), int(prob.frame_id), float(prob.dt), int(prob.N),
-                          prob.x0, prob.x_ref, prob.u_lb, prob.u_ub, float(prob.w_x), float(prob.w_u),
-                          float(prob.w_p), float(prob.w_v), prob.p_target, prob.v_target)
+    return _ddp.BoxFDDP(prob.model.saveToString(), int(prob.frame_id), float(prob.dt), int(prob.N),
+                        prob.x0, prob.x_ref, prob.u_lb, prob.u_ub, float(prob.w_x), float(prob.w_u),
+                        float(prob.w_p), float(prob.w_v), prob.p_target, prob.v_target)
+
+
+def _solve_compiled(prob, xs, us, max_iter, th_stop) -> DDPResult:
+    solver = compiled_solver(prob)
     t0 = time.perf_counter()
     out = solver.solve(xs, us, int(max_iter), float(th_stop))
     dt = time.perf_counter() - t0

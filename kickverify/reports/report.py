@@ -405,11 +405,9 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
     spec_obj = load_spec(spec).with_overrides(kick_direction_deg=direction)
     directed = abs(spec_obj.kick_direction_deg) > 1e-9
     if directed:  # the three kicks aimed (docstring above): no in-walk section, no standing optimum
-        from kickverify.task.scenario import needs_other_leg, striking_robot
+        from kickverify.task.scenario import auto_kicking_robot
 
-        if needs_other_leg(model, spec_obj):
-            model = model.mirrored_kick()  # the leg `solve --leg auto` picks
-        model = striking_robot(model, spec_obj)  # the side edge for a lateral kick
+        model = auto_kicking_robot(model, spec_obj)  # the leg and edge `solve --leg auto` picks
         in_walk_trials, standing_optimum = 0, False
     say(f"robot {model.name} loaded" + (f", kicking with {model.kick.foot} at {spec_obj.kick_direction_deg:+g} deg"
                                         if directed else ""))

@@ -299,7 +299,9 @@ class Shots:
             self.scene, self.data, self.renderer = studio.scene(robot, result)
             self.framing = studio.framing(robot)
         self.t_hit = impact_time(result)
-        self.lateral = abs(abs(float(getattr(result, "kick_direction_deg", 0.0) or 0.0)) - 90.0) < 1e-6
+        from kickverify.spec import is_lateral
+
+        self.lateral = is_lateral(getattr(result, "kick_direction_deg", 0.0) or 0.0)
         n = min(len(result.t), len(result.ball_xy), len(result.ball_z))
         self.ball_t = np.asarray(result.t[:n])
         self.ball_path = np.column_stack([result.ball_xy[:n], result.ball_z[:n]]) if n else np.zeros((0, 3))

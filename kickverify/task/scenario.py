@@ -253,6 +253,13 @@ def needs_other_leg(robot, spec) -> bool:
     return (not outward) if getattr(spec, "lateral", False) else outward
 
 
+def auto_kicking_robot(robot, spec):
+    """The robot as ``--leg auto`` kicks ``spec``: the other leg where :func:`needs_other_leg` says
+    so (``robot.mirrored_kick()``, ValueError if the robot cannot be mirrored), striking with the
+    edge the kick uses (:func:`striking_robot`)."""
+    return striking_robot(robot.mirrored_kick() if needs_other_leg(robot, spec) else robot, spec)
+
+
 def striking_robot(robot, spec):
     """``robot`` striking with the edge ``spec``'s kick uses: the side edge for the lateral kick
     (``spec.lateral``: :meth:`~kickverify.robot.model.RobotModel.lateral_kick`), else the robot as
