@@ -12,14 +12,24 @@ replays per minute of wall time. Targets: 100x fixed-trunk, 50x standing, 150 re
 cores. ``--json`` prints one JSON object (``rtf_fixed_trunk``, ``rtf_standing``,
 ``batch_replays_per_min`` and the details, with the load average before and after: the machine
 may be shared).
+
+Physics share: one more replay per mode with ``mujoco.mj_step`` timed call by call (the replay
+looks it up at every call, so a wrapper sees every step of the robot scene and the ball scene).
+``physics_ms`` is the wall time inside MuJoCo's step (the wrapper's own ~0.1 µs per call
+included), ``rtf_physics_ceiling`` = simulated time / ``physics_ms``: the real-time factor with no
+time spent outside MuJoCo at all, which no change to kickverify's own loop can exceed; ``steps``
+counts the steps per scene and timestep.
 """
 
 from __future__ import annotations
 
 import argparse
+import collections
 import json
 import os
 import time
+
+import mujoco
 
 from kickverify.analytic import generate
 from kickverify.robot import load_robot
@@ -28,6 +38,33 @@ from kickverify.sim.replay import replay
 from kickverify.spec import KickSpec
 
 TARGETS = {"fixed-trunk": 100.0, "standing": 50.0}
+
+
+def physics_share(robot, trajectory, mode: str) -> dict:
+    """One replay with every ``mujoco.mj_step`` call timed (module docstring, "Physics share")."""
+    step = mujoco.mj_step
+    per = collections.defaultdict(lambda: [0, 0.0])
+    clock = time.perf_counter
+
+    def timed(m, d, *args):
+        t0 = clock()
+        step(m, d, *args)
+        entry = per[("robot" if m.nbody > 2 else "ball", round(m.opt.timestep * 1e6))]
+        entry[1] += clock() - t0
+        entry[0] += 1
+
+    mujoco.mj_step = timed
+    try:
+        t0 = clock()
+        result = replay(robot, trajectory, mode)
+        wall = clock() - t0
+    finally:
+        mujoco.mj_step = step
+    physics = sum(v[1] for v in per.values())
+    return dict(physics_ms=physics * 1e3, wall_ms_timed=wall * 1e3,
+                rtf_physics_ceiling=result.simulated_time / physics,
+                steps={f"{scene} {us} us": dict(steps=n, us_per_step=1e6 * t / n)
+                       for (scene, us), (n, t) in sorted(per.items())})
 BATCH_TARGET = 150.0  # replays per minute on 2 cores
 
 
@@ -54,12 +91,17 @@ def main(argv=None) -> int:
         rtf = result.simulated_time / best
         key = mode.replace("-", "_")
         out[f"rtf_{key}"] = rtf
+        share = physics_share(robot, trajectory, mode)
         out[key] = dict(simulated_s=result.simulated_time, robot_s=result.robot_time, wall_ms=best * 1e3,
-                        cpu_ms=cpu * 1e3, target_rtf=target, kick_distance_m=result.kick_distance_m)
+                        cpu_ms=cpu * 1e3, target_rtf=target, kick_distance_m=result.kick_distance_m, **share)
+        out[f"rtf_physics_ceiling_{key}"] = share["rtf_physics_ceiling"]
         lines.append(f"{mode:12s} simulated {result.simulated_time:6.3f} s (robot {result.robot_time:5.3f} s, "
                      f"ball alone {result.simulated_time - result.robot_time:5.3f} s), wall {best * 1e3:7.1f} ms, "
                      f"RTF {rtf:6.1f}x (target {target:g}x: {'met' if rtf >= target else 'missed'}); "
                      f"distance {result.kick_distance_m:.3f} m")
+        lines.append(f"{'':12s} inside mj_step {share['physics_ms']:6.1f} ms: ceiling with no time outside MuJoCo "
+                     f"RTF {share['rtf_physics_ceiling']:6.1f}x ("
+                     + ", ".join(f"{k}: {v['steps']} x {v['us_per_step']:.1f} us" for k, v in share["steps"].items()) + ")")
     if args.batch > 0:
         kicks = [generate(robot, KickSpec(envelope_fraction=f)).trajectory
                  for f in (0.60, 0.63, 0.66, 0.69, 0.72, 0.75, 0.78, 0.81, 0.83, 0.85)]

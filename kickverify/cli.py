@@ -109,7 +109,35 @@ def print_analytic(f: dict) -> None:
         print(f"  default {k}: {why}")
 
 
+def print_group(f: dict) -> None:
+    print("improved analytic kick, group law: every actuator group on its own envelope law (README 'The improved "
+          "design', kickverify.analytic.group)")
+    print(f"  {'phase':10s} {'duration (s)':>13s}")
+    print(f"  {'prepare':10s} {f['t_pre']:13.4f}   (rest to rest, {f['prepare_via_line']})")
+    print(f"  {'swing':10s} {f['t_swing']:13.4f}   (W = {', '.join(format(w, '+.3f') for w in f['group_W'])} rad/s, "
+          f"T = {', '.join(format(t, '.4f') for t in f['group_T'])} s)")
+    print(f"  {'continue':10s} {f['t_ext']:13.4f}   (theta_ext = {f['theta_ext']:.3f} rad along the impact velocity, "
+          f"alpha_c = {f['alpha_continue']:.3f} rad/s^2)")
+    print(f"  {'return':10s} {f['t_ret']:13.4f}   (brake {f['alpha_brake']:.1f} rad/s^2, then back to the stance, "
+          f"{f['prepare_via_line'] if f['return_via_line'] == 'start' else f['return_via_line']})")
+    print(f"  t_k = {f['t_kick']:.4f} s, impact at {f['t_impact']:.4f} s; group speeds at impact "
+          f"{', '.join(format(w, '+.3f') for w in f['group_speeds_kick'])} rad/s"
+          + (f" (W scaled by {f['speed_scale']:.5f} to keep every envelope between the NLP's samples)"
+             if f["speed_scale"] < 1.0 else ""))
+    print(f"  started from the line law's swing (omega_k = {f['line_omega_kick']:.4f} rad/s, impact placed by "
+          f"'{f['impact']}', {f['lines_evaluated']} lines evaluated); NLP {f['nlp_iterations']} iterations")
+    print(f"  foot speed at impact {f['impact_foot_speed']:.4f} m/s along the kick; ball exit speed "
+          f"{f['ball_exit_speed']:.4f} m/s along the kick, distance {f['distance']:.3f} m (impact model, closed form)")
+    if f.get("turn"):
+        print(f"  aimed at {f['kick_direction_deg']:+.1f} deg with {f['kicking_foot']}; the ball leaves at "
+              f"{f['launch_direction_deg']:+.2f} deg (impact model)")
+    if f["ignored"]:
+        print(f"  not used by this design: {', '.join(f['ignored'])}")
+
+
 def print_improved(f: dict) -> None:
+    if f.get("swing_law") == "group":
+        return print_group(f)
     print("improved analytic kick (envelope swing law, the leg's own geometry; README 'The improved design')")
     print(f"  {'phase':10s} {'angle (rad)':>22s} {'duration (s)':>13s}")
     print(f"  {'prepare':10s} {'theta_pre = ' + format(f['theta_pre'], '+.4f'):>22s} {f['t_pre']:13.4f}   "
@@ -151,6 +179,11 @@ def cmd_analytic(args) -> int:
 
             raise SpecError(f"{', '.join(paper_only)} {'applies' if len(paper_only) == 1 else 'apply'} to the paper's design only: the improved design takes "
                             "its swing from the actuators' envelope and its path from the leg; drop them or use --design paper")
+    elif args.swing_law is not None:
+        from kickverify.errors import SpecError
+
+        raise SpecError("--swing-law applies to --design improved only (the paper's swing is its constant torque); "
+                        "drop it or add --design improved")
     elif args.impact is not None:
         from kickverify.errors import SpecError
 
@@ -163,7 +196,7 @@ def cmd_analytic(args) -> int:
         from kickverify.analytic.improved import DEFAULT_IMPACT
         from kickverify.analytic.improved import generate as generate_improved
 
-        kick = generate_improved(robot, spec, impact=args.impact or DEFAULT_IMPACT)
+        kick = generate_improved(robot, spec, impact=args.impact or DEFAULT_IMPACT, swing_law=args.swing_law or "auto")
         figures = kick.figures()
     else:
         from kickverify.analytic import generate
@@ -587,6 +620,10 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument("--impact", choices=["balanced", "ball-speed", "distance"], default=None,
                      help="improved design: what the impact placement maximises (default balanced: exit speed "
                           "along the kick times its closed-form distance)")
+    ana.add_argument("--swing-law", choices=["auto", "line"], default=None,
+                     help="improved design: auto (default) swings a directed or lateral kick by the group law (every "
+                          "actuator group on its own envelope law) where it is built and beats the line law; line: "
+                          "one joint-space line always")
     ana.add_argument("--direction", type=float, default=None, metavar="DEG",
                      help="kick direction, deg from straight ahead, positive to the left, -45 to 45 or +-90 (the lateral kick; spec "
                           "kick_direction_deg): the paper's circle turned about the vertical, or the improved "

@@ -236,6 +236,7 @@ LATERAL_KNEE_RATES = tuple(np.round(np.arange(-0.6, 0.61, 0.2), 3))   #: its κ 
 REFINE_STEPS = 4              #: halvings of the local pattern search around the best grid line
 LOCAL_REFINE_STEPS = 1        #: the last of them, from the best line of the turn before (§5)
 IMPACT_CRITERIA = ("balanced", "ball-speed", "distance")  #: what the impact placement maximises (§3)
+SWING_LAWS = ("auto", "line")  #: auto: the group law (§7) where it is built and scores higher (directed and lateral kicks); line: (S1) always
 DEFAULT_IMPACT = "balanced"
 NO_CONTACT = "the striking edge does not reach the ball on this line"
 CONTACT_STEP = 0.01           #: rad: scan step of the first-contact search
@@ -1238,11 +1239,24 @@ class ImprovedKick:
     slip_speed: float = 0.0            #: m/s: the striking point's velocity across the kick at impact
     kick_direction_deg: float = 0.0    #: ψ, where the ball is to go
     launch_direction_deg: float = 0.0  #: where the impact model sends it (the contact normal)
+    swing_law: str = "line"            #: "line" ((S1), ``plan`` an ImprovedPlan) or "group" (§7, ``plan`` a group.GroupPlan)
+    line_plan: ImprovedPlan = None     #: the line design the group law started from (swing_law "group")
+    swing_law_note: str = ""           #: why the group law was not used ("" if it was, or not tried)
 
     def figures(self) -> dict:
         p = self.plan
+        if self.swing_law == "group":
+            line = self.line_plan
+            return dict(
+                design="improved", **p.figures(), line_theta_kick=line.theta_kick, line_omega_kick=line.omega_kick,
+                line_omega_inf=line.omega_inf, line_time_constant=line.time_constant,
+                impact_foot_speed=self.trajectory.impact_foot_speed, ball_exit_speed=self.exit_speed,
+                distance=self.distance, effective_mass=self.effective_mass, lines_evaluated=self.lines_evaluated,
+                impact=self.impact, ignored=list(self.ignored), kick_direction_deg=self.kick_direction_deg,
+                launch_direction_deg=self.launch_direction_deg, turn=dict(self.turn), twist={},
+                slip_speed=self.slip_speed, kicking_foot=self.trajectory.parameters.get("kicking_foot"))
         b = p.phase_boundaries
-        return dict(
+        return dict(swing_law="line", swing_law_note=self.swing_law_note,
             design="improved", theta_kick=p.theta_kick, theta_pre=p.theta_pre, theta_swing=p.theta_swing,
             theta_ret=p.theta_ret, theta_post=p.theta_post, theta_ext=p.theta_ext,
             knee_kick=p.knee_kick, knee_pre=p.knee_pre, knee_post=p.knee_post, knee_offset=p.knee_offset,
@@ -1262,15 +1276,20 @@ class ImprovedKick:
 _PAPER_ONLY = ("hip_height", "omega_kick", "torque_hip", "inertia_leg", "knee_flex")
 
 
-def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) -> ImprovedKick:
+def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT, swing_law: str = "auto") -> ImprovedKick:
     """The improved analytic kick of ``spec`` on ``robot`` (module docstring) as a KickTrajectory.
 
+    ``swing_law`` (:data:`SWING_LAWS`): ``"auto"`` swings a directed or lateral kick by the group
+    law of §7 (:mod:`kickverify.analytic.group`) where it is built and scores higher than the line
+    law, ``"line"`` by the line law (S1) always (a kick straight ahead always is).
     SpecError (one line) if no swing line meets the ball within the leg's limits."""
     from kickverify.task.impact import impact_figures
 
     spec = spec or KickSpec()
     if impact not in IMPACT_CRITERIA:
         raise SpecError(f"impact criterion {impact!r}: use one of {', '.join(IMPACT_CRITERIA)}")
+    if swing_law not in SWING_LAWS:
+        raise SpecError(f"swing law {swing_law!r}: use one of {', '.join(SWING_LAWS)}")
     ignored = tuple(n for n in _PAPER_ONLY if getattr(spec, n) not in (None, 0.0))
     if spec.on_the_way != KickSpec().on_the_way:
         ignored += ("on_the_way",)
@@ -1316,9 +1335,19 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) 
     else:
         candidates, n_lines = _search(legx, scenario, spec, impact)
         plan = _first_plan(legx, spec, candidates, scenario)
-    traj = _trajectory(legx, plan, spec)
-    imp = impact_figures(robot, traj, spec, q=legx.pose(plan.theta_kick, plan.knee_kick),
-                         v=legx.direction(1.0, -plan.knee_rate) * plan.omega_kick, scenario=scenario)
+    gplan, note = None, ""
+    if legx.boxed and swing_law == "auto":  # §7: the group law from this line design
+        from kickverify.analytic import group
+
+        gplan, note = group.improve(legx, scenario, spec, impact, plan)
+    if gplan is not None:
+        traj = _group_trajectory(legx, gplan, spec)
+        q_kick, v_kick = gplan.q_kick, gplan.v_kick
+    else:
+        traj = _trajectory(legx, plan, spec)
+        q_kick = legx.pose(plan.theta_kick, plan.knee_kick)
+        v_kick = legx.direction(1.0, -plan.knee_rate) * plan.omega_kick
+    imp = impact_figures(robot, traj, spec, q=q_kick, v=v_kick, scenario=scenario)
     traj.impact_foot_speed = float(imp.foot_speed_kick)
     traj.parameters["impact_foot_velocity"] = [float(x) for x in imp.foot_velocity]
     turn, twist, slip = {}, {}, 0.0
@@ -1328,24 +1357,27 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT) 
         if legx.turned:
             turn = {names[i]: float(legx.turn[i]) for i in (iy, ir, ia)}
             twist = {names[i]: float(legx.twist[i]) for i in (iy, ir, ia)}
-        slip = float(scenario.lateral_direction @ legx.point_jacobian(legx.pose(plan.theta_kick, plan.knee_kick), scenario)
-                     @ legx.direction(1.0, -plan.knee_rate)) * plan.omega_kick
-        lateral = scenario.edge_offset(*_toe(legx, legx.pose(plan.theta_kick, plan.knee_kick)))
+        slip = float(scenario.lateral_direction @ legx.point_jacobian(q_kick, scenario) @ v_kick)
+        lateral = scenario.edge_offset(*_toe(legx, q_kick))
         if abs(lateral) > scenario.half_width - EDGE_MARGIN + 1e-9:
             raise SpecError(f"the {'lateral' if legx.lateral else 'turned'} kick meets the ball {lateral * 1e3:+.1f} mm from the middle of the striking "
                             f"edge, within {EDGE_MARGIN * 1e3:g} mm of its end: "
                             + ("move the ball along the edge (ball_lateral)" if legx.lateral else "aim closer to straight ahead"))
         if legx.turned:
             traj.parameters["turn"] = turn
-            traj.parameters["twist"] = twist
-            traj.parameters["theta_ref"] = float(legx.theta_ref)
+            if gplan is None:
+                traj.parameters["twist"] = twist
+                traj.parameters["theta_ref"] = float(legx.theta_ref)
         traj.parameters["edge_offset"] = float(lateral)
-    return ImprovedKick(plan=plan, trajectory=traj, spec=spec, exit_speed=float(imp.ball_exit_speed),
+    return ImprovedKick(plan=plan if gplan is None else gplan, trajectory=traj, spec=spec,
+                        exit_speed=float(imp.ball_exit_speed),
                         distance=float(imp.distance), effective_mass=float(imp.effective_mass),
                         lines_evaluated=n_lines, impact=impact, ignored=ignored, turn=turn,
-                        twist=twist if legx.turned else {}, slip_speed=slip if legx.boxed else 0.0,
+                        twist=twist if legx.turned and gplan is None else {}, slip_speed=slip if legx.boxed else 0.0,
                         kick_direction_deg=float(spec.kick_direction_deg),
-                        launch_direction_deg=float(np.degrees(np.arctan2(imp.normal[1], imp.normal[0]))))
+                        launch_direction_deg=float(np.degrees(np.arctan2(imp.normal[1], imp.normal[0]))),
+                        swing_law="line" if gplan is None else "group", line_plan=None if gplan is None else plan,
+                        swing_law_note=note)
 
 
 def _first_plan(legx: _Leg, spec, candidates, scenario) -> ImprovedPlan:
@@ -1524,3 +1556,21 @@ def _trajectory(legx: _Leg, plan: ImprovedPlan, spec) -> KickTrajectory:
                           impact_time=float(plan.t_impact), impact_foot_speed=float("nan"),
                           source="analytic-improved", robot=legx.robot.name, parameters=params)
 
+
+
+def _group_trajectory(legx: _Leg, plan, spec) -> KickTrajectory:
+    """The group law's plan (§7) at ``spec.rate_hz``, checked as :func:`_trajectory` checks its own."""
+    from kickverify.analytic import group
+
+    t, Q, V, A, T = group.trajectory_arrays(legx, plan, spec.rate_hz)
+    params = dict(spec.to_dict())
+    params.update(design="improved", swing_law="group", group_W=[float(w) for w in plan.W],
+                  group_T=[float(x) for x in plan.T], swing_time=float(plan.swing_time),
+                  speed_scale=float(plan.speed_scale), kicking_foot=legx.robot.kick.foot, phase_labels_meaning=(
+                      "prepare: rest to rest from the stance to the swing's start; swing: every actuator group on "
+                      "its own envelope law (G1) to the impact; continue: theta_ext past it along the impact "
+                      "velocity; return: brake to rest, then rest to rest to the stance"))
+    return KickTrajectory(t=t, joint_names=list(legx.leg.joint_names), q=Q, v=V, a=A, tau=T, phase=plan.phase_index(t),
+                          phase_labels=list(PHASE_LABELS), phase_boundaries=[float(b) for b in plan.phase_boundaries],
+                          impact_time=float(plan.t_impact), impact_foot_speed=float("nan"),
+                          source="analytic-improved", robot=legx.robot.name, parameters=params)

@@ -123,8 +123,8 @@ def solve(robot, spec=None, objective="foot-speed", knots=100, warm_start=True, 
                         # straight paper kick, whose hip yaw the problem turns
                         from kickverify.analytic.improved import generate as generate_improved
 
-                        try:
-                            return generate_improved(robot, spec).trajectory
+                        try:  # the line law: fast, and the start the goldens were solved from
+                            return generate_improved(robot, spec, swing_law="line").trajectory
                         except SpecError:
                             if getattr(spec, "lateral", False):
                                 raise  # the straight kick strikes with the toe: no guess for the side edge
