@@ -1,7 +1,8 @@
 """The improved closed-form design aimed away from straight ahead (issue 14 part 2, §5 of
-kickverify.analytic.improved): the turn by hand and in MuJoCo, the feet kept apart (MuJoCo's own
-geom distances, not the design's boxes), the mirror image, the limits over random directions, the
-replayed launch direction and the command line."""
+kickverify.analytic.improved), with its line law (``swing_law="line"``; the default swings a
+directed kick by the group law of §7, tests/test_analytic_group.py): the turn by hand and in
+MuJoCo, the feet kept apart (MuJoCo's own geom distances, not the design's boxes), the mirror
+image, the limits over random directions, the replayed launch direction and the command line."""
 
 import json
 import math
@@ -35,10 +36,10 @@ _KICKS = {}
 
 
 def aimed(robot, psi):
-    """(spec, improved kick) aimed at ψ with the leg --leg auto picks, made once per module."""
+    """(spec, improved kick, line law) aimed at ψ with the leg --leg auto picks, made once per module."""
     if psi not in _KICKS:
         spec = KickSpec(kick_direction_deg=psi)
-        _KICKS[psi] = spec, generate(kicker(robot, spec), spec)
+        _KICKS[psi] = spec, generate(kicker(robot, spec), spec, swing_law="line")
     return _KICKS[psi]
 
 
@@ -292,7 +293,7 @@ def test_limits_and_aim_by_construction_over_random_directions(robot, psi, dista
     spec = KickSpec(kick_direction_deg=psi, ball_distance=distance)
     leg = kicker(robot, spec)
     try:
-        kick = generate(leg, spec)
+        kick = generate(leg, spec, swing_law="line")
     except SpecError as exc:
         assert "\n" not in str(exc)
         return

@@ -194,7 +194,7 @@ def test_lateral_lines_swing_out_level_and_lift_straight_up(robot):
 
 
 def test_lateral_improved_design_by_replay(robot):
-    """The improved design of the lateral kick (OP2X, default spec, -90 deg): within every limit
+    """The improved design of the lateral kick, line law (OP2X, default spec, -90 deg): within every limit
     by construction (the audit), the feet rule at every sample, the ball off the edge's middle,
     and, replayed with the trunk fixed, the ball within 5 deg of the kick; the left foot's +90 deg
     kick is its mirror image. Golden figures (2026-12-24): 1.41 m, launch -0.5 deg off."""
@@ -204,7 +204,7 @@ def test_lateral_improved_design_by_replay(robot):
 
     spec = KickSpec(kick_direction_deg=-90.0)
     lat = striking_robot(robot, spec)
-    k = generate_improved(lat, spec)
+    k = generate_improved(lat, spec, swing_law="line")  # the group law's: tests/test_analytic_group.py
     f = k.figures()
     assert f["theta_pre"] == 0.0 and f["launch_direction_deg"] == pytest.approx(-90.0, abs=1e-6)
     assert abs(k.trajectory.parameters["edge_offset"]) < 0.12 - 0.02
@@ -216,7 +216,7 @@ def test_lateral_improved_design_by_replay(robot):
     assert res.kick_distance_m == pytest.approx(1.413, abs=0.02)
     assert res.launch_direction_error_deg == pytest.approx(-0.51, abs=0.1)
     left = generate_improved(striking_robot(robot.mirrored_kick(), KickSpec(kick_direction_deg=90.0)),
-                             KickSpec(kick_direction_deg=90.0))
+                             KickSpec(kick_direction_deg=90.0), swing_law="line")
     assert left.exit_speed == pytest.approx(k.exit_speed, rel=1e-9)
     assert left.trajectory.q[:, 1] == pytest.approx(-k.trajectory.q[:, 1], abs=1e-12)  # the hip roll mirrored
 
