@@ -188,6 +188,18 @@ motors swing the whole leg), θ_k = 0.165 rad, ω_k = 2.20 of ω_∞ = 3.51 rad/
 instead winds the leg up forward and out and whips the heel outward with the hip yaw, which no
 line from the stance can do (README, "The lateral kick").
 
+7. The group law (directed and lateral kicks, ``swing_law="auto"``, the default)
+------------------------------------------------------------------------------
+The line's one ω_∞ and T hold every group below the speed of the one that binds first (for a
+directed kick the one-motor hip yaw). :mod:`kickverify.analytic.group` swings each actuator group
+on its own law from rest, ω_a(t) = W_a (1 − e^{−t/T_a}), to an impact pose it chooses; the line's
+swing is one point of that law (every T_a = T, W = ω_∞ A e) and the start of the small NLP that
+finds (W, T, t_s, q_k) under every rule above (envelope at samples, ranges, floor, feet, ball, the
+edge, the aim, no slide), and the continue and braking run on one straight line along the impact
+velocity by (C1) and the braking bound; prepare and return by (R1) moves. It replaces the line
+design when it is built and scores higher by ``impact`` (OP2X: +20° 4.46 m against 3.37 m by the
+impact model). ``swing_law="line"`` keeps (S1) always; a kick straight ahead always uses it.
+
 Every bound is taken over samples of the line every ``RANGE_STEP`` rad of θ (or 1/``LINE_SAMPLES`` of
 u) plus ε τ_a; the trajectory (inverse dynamics at ``spec.rate_hz``) is checked against the envelope
 before it is returned, so a violation is a bug and raises :class:`~kickverify.errors.KickverifyError`.
