@@ -38,7 +38,8 @@ from a small NLP over x = (W, ln T, t_s, q_k) (SciPy's SLSQP, from the line desi
   contact normal has no component across d (the ball leaves along the kick) and the edge point
   does not slide across the ball (its velocity has none either).
 
-Every inequality is kept ``ROW_SLACK`` inside. The swing found is then checked every ``CHECK_STEP``
+Every inequality is kept ``ROW_SLACK`` inside; where SLSQP stops without converging (its
+``MAX_ITER``) the best feasible iterate it passed is the answer. The swing found is then checked every ``CHECK_STEP``
 s; where the envelope is exceeded between the NLP's samples (after the denser solve), W is scaled down (bisection; the impact pose, the aim and the no-slide rule are
 unchanged by a scale) until it holds.
 
@@ -69,7 +70,7 @@ from kickverify.task.scenario import FEET_MARGIN
 
 CHECK_STEP = 0.0005    #: s: the swing's check after the NLP (and W's scale, if it fails)
 BALL_FREE_S = 0.006    #: s before the impact from which the foot's box may touch the ball (the edge may not)
-MAX_ITER = 300         #: SLSQP iterations
+MAX_ITER = 200         #: SLSQP iterations per solve (the designs measured converge in 40-100)
 T_RANGE = (0.005, 1.0)  #: s: the time constants' bounds
 SWING_TIME_RANGE = (0.05, 0.8)  #: s: the swing's duration bounds
 POST_SAMPLES = 20      #: poses of the continue and braking line the NLP checks
@@ -325,10 +326,25 @@ class _Law:
                   + [SWING_TIME_RANGE] + list(zip(self.lo, self.hi)))
         f0 = self.score(self.kick(x0)[0])
         scale = abs(f0) if math.isfinite(f0) and f0 != 0.0 else 1.0
+        best = [None, -math.inf]  # the best feasible iterate: the answer where SLSQP stops without converging
+
+        def keep(xk):
+            if self.feasible(xk):
+                value = self.score(self.kick(xk)[0])
+                if value > best[1]:
+                    best[:] = [np.array(xk), value]
+
         res = minimize(lambda x: -self.score(self.kick(x)[0]) / scale, x0, method="SLSQP", bounds=bounds,
                        constraints=[dict(type="ineq", fun=self.inequalities), dict(type="eq", fun=self.equalities)],
-                       options=dict(maxiter=MAX_ITER, ftol=1e-9))
+                       options=dict(maxiter=MAX_ITER, ftol=1e-9), callback=keep)
+        if not (res.success and self.feasible(res.x)) and best[0] is not None:
+            res.x = best[0]
+            res.message = f"{res.message}; the best feasible iterate kept"
         return res
+
+    def feasible(self, x) -> bool:
+        """Every inequality of the NLP kept (less ROW_SLACK's tenth) and every equality to 1e-7."""
+        return bool(self.inequalities(x).min() >= -1e-7 and np.abs(self.equalities(x)).max() <= 1e-7)
 
 
 def _start(legx, line_plan):
@@ -405,7 +421,7 @@ def improve(legx, scenario, spec, impact: str, line_plan):
     for law.samples in SAMPLE_STEPS:  # denser where the check after the NLP finds an excess between its samples
         res = law.solve(x)
         x, iterations = res.x, iterations + int(res.nit)
-        if not (law.inequalities(x).min() >= -1e-7 and np.abs(law.equalities(x)).max() <= 1e-7):
+        if not law.feasible(x):
             return None, f"the NLP ended infeasible ({res.message})"
         if _check_swing(law, x, 1.0):
             break
