@@ -196,10 +196,11 @@ def test_cli_swing_law(tmp_path):
     assert run.returncode == 2 and "--design improved" in run.stderr and len(run.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.slow   # five directed designs with the group law (~1 min)
-@pytest.mark.parametrize("psi,distance", [(-35.0, 0.18), (-10.0, 0.24), (5.0, 0.20), (30.0, 0.22), (45.0, 0.20)])
+@pytest.mark.slow   # seven designs with the group law (~2 min)
+@pytest.mark.parametrize("psi,distance", [(-35.0, 0.18), (-10.0, 0.24), (5.0, 0.20), (30.0, 0.22), (45.0, 0.20),
+                                          (-90.0, 0.15), (90.0, 0.28)])
 def test_group_designs_over_directions_and_balls(robot, psi, distance):
-    """Property over directions and balls: a design is built or refused in one line; a built one
+    """Property over directions and balls (lateral ones too): a design is built or refused in one line; a built one
     is within every limit (audit), keeps the feet rule, aims the impact model's ball at ψ and, when
     the group law is used, scores at least the line law's figure (balanced: exit speed × distance)."""
     from kickverify.evaluate.audit import FEET_RULE_TOL, audit, feet_rule

@@ -323,7 +323,7 @@ def test_replayed_launch_direction(robot, psi):
 def test_cli_direction(tmp_path):
     out = tmp_path / "k.npz"
     run = subprocess.run([sys.executable, "-m", "kickverify.cli", "analytic", "--design", "improved", "--direction", "-20",
-                          "--json", "--out", str(out)], capture_output=True, text=True)
+                          "--swing-law", "line", "--json", "--out", str(out)], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     f = json.loads(run.stdout)
     assert f["kicking_foot"] == "left_foot" and f["kick_direction_deg"] == -20.0

@@ -223,7 +223,7 @@ def test_lateral_improved_design_by_replay(robot):
 
 def test_lateral_designs_over_random_specs(robot):
     """Property: over random balls beside the edge (0.12-0.32 m out, +-8 cm along it) and continue
-    angles, the improved design of the lateral kick is within every limit whenever it is built,
+    angles, the improved design of the lateral kick (its line law) is within every limit whenever it is built,
     keeps the feet rule, and otherwise names a joint limit or the reach in one line; the paper's
     lateral design is built or refused in one line (it may break limits, as straight ahead)."""
     from kickverify.analytic import generate, generate_improved
@@ -236,7 +236,7 @@ def test_lateral_designs_over_random_specs(robot):
         spec = KickSpec(kick_direction_deg=-90.0, ball_distance=float(rng.uniform(0.12, 0.32)),
                         ball_lateral=float(rng.uniform(-0.08, 0.08)), theta_ext=float(rng.uniform(0.0, 0.2)))
         try:
-            k = generate_improved(lat, spec)
+            k = generate_improved(lat, spec, swing_law="line")  # §6's lines; the group law's: test_analytic_group
         except SpecError as exc:
             assert str(exc).startswith(("joint limit:", "reach:")) and "\n" not in str(exc), str(exc)
             assert "outward" in str(exc) or str(exc).startswith("reach:")
