@@ -13,20 +13,19 @@ the same model:
     along its least-squares fit over the optimum's forward swing, and along the optimum's impact
     velocity; the better of the two. (The README's "0.63 of the optimum's distance at +20°".)
 ``group, optimum's pose``
-    A law per actuator group a: its speed  ω_a(t) = W_a (1 − e^{−t/T_a})  from rest (t = 0) to the
-    impact at t_s, each group with its own W_a and T_a; the joints follow q(t) = q_k − A⁻¹ ∫_t^{t_s} ω,
-    arriving at the optimum's impact pose q_k. (W, T, t_s) maximise the objective subject to every
-    group's envelope (``task.actuator``, less the design's ``ENVELOPE_MARGIN``), checked by
-    Pinocchio's RNEA at ``--samples`` times of the swing, and the joint ranges. No floor, feet or
-    ball rule: an upper figure of this law at this pose.
+    The improved design's group law (``analytic.group`` (G1)-(G2)): each actuator group a on its
+    own speed  ω_a(t) = W_a (1 − e^{−t/T_a})  from rest (t = 0) to the impact at t_s; the joints
+    follow q(t) = q_k − A⁻¹ ∫_t^{t_s} ω, arriving here at the optimum's impact pose q_k. (W, T, t_s)
+    maximise the objective subject to every group's envelope (less the design's
+    ``ENVELOPE_MARGIN``, by Pinocchio's RNEA at ``--samples`` times of the swing) and the joint
+    ranges. No floor, feet or ball rule: an upper figure of this law at this pose.
 ``group, design rules``
-    The same law with the impact pose free too, and every rule the improved design keeps (§5): the
-    edge touches the ball (gap 0) between ``EDGE_MARGIN`` of its ends, the contact normal along d
-    (n·d⊥ = 0: the impact model's launch along the aim), no slide of the edge point across the ball
-    (v·d⊥ = 0), the foot's box ``SOLE_CLEARANCE`` above the floor and ``FEET_MARGIN`` on its side of
-    the plane between the feet along the swing, and off the ball until 10 ms before the impact;
-    joint ranges less ``TURN_RANGE_MARGIN``. Started from the optimum's pose and from the group
-    solution above; SLSQP, a local optimum.
+    The same law with the impact pose free too, and every rule the design's NLP keeps
+    (``analytic.group._Law``: the edge touching the ball away from its ends, the aim, no slide, the
+    floor, the feet rule, the ball, and a continue and braking inside the rules; ``--swing-rules-only``
+    drops the last). Started from the
+    optimum's pose and from the group solution above; SLSQP, a local optimum. The design itself
+    starts from its line design instead and must also build a prepare and a return.
 
 A group law is still closed form in t (three exponentials' worth of arithmetic per group): what it
 gives up against the optimum is the wind-up (the optimum's swing does not start from rest) and the
@@ -35,7 +34,7 @@ of the leg). What a design would give up on top: the prepare, continue and retur
 bench does not build, and the replay's difference from the impact model.
 
     .venv/bin/python bench/bench_law_ceiling.py [--directions 20,45] [--objective distance]
-        [--samples 60] [--json]
+        [--samples 60] [--swing-rules-only] [--json]
 """
 
 from __future__ import annotations
@@ -87,92 +86,38 @@ def line_ceiling(legx, robot, spec, scenario, tr) -> dict:
     return best
 
 
-class GroupLaw:
-    """ω_a(t) = W_a (1 − e^{−t/T_a}) per actuator group, from rest to the impact pose at t_s."""
+def _at_pose_law(legx, spec, scenario, objective, pose):
+    """``analytic.group``'s law with the impact pose held at ``pose`` and no rule but the envelope
+    and the ranges: x = (W, ln T, t_s)."""
+    from kickverify.analytic import group
 
-    def __init__(self, legx, robot, spec, scenario, samples: int):
-        import pinocchio as pin
+    class AtPose(group._Law):
+        def unpack(self, x):
+            n = self.n
+            return x[:n], np.exp(x[n:2 * n]), float(x[2 * n]), pose
 
-        from kickverify.analytic import improved as imp
+        def bounds(self):
+            return super().bounds()[:2 * self.n + 1]
 
-        self.pin, self.imp = pin, imp
-        self.legx, self.robot, self.spec, self.sc = legx, robot, spec, scenario
-        leg = legx.leg
-        self.n = leg.nq
-        self.A = leg.actuation
-        self.Ainv = np.linalg.inv(self.A)
-        self.to_act = legx.to_act @ legx.C.T
-        self.samples = samples
-        self.lo = leg.lower + imp.TURN_RANGE_MARGIN
-        self.hi = leg.upper - imp.TURN_RANGE_MARGIN
+        def inequalities(self, x):
+            t, q, v, a, omega = self.swing(x)
+            return np.concatenate([self.envelope_rows(q, v, a, omega), (q - self.lo).ravel(),
+                                   (self.hi - q).ravel()]) - group.ROW_SLACK
 
-    def unpack(self, x, pose):
-        n = self.n
-        return x[:n], np.exp(x[n:2 * n]), float(x[2 * n]), (x[2 * n + 1:3 * n + 1] if pose is None else pose)
+        def equalities(self, x):
+            return np.zeros(0)
 
-    def path(self, W, T, ts, qk):
-        t = np.linspace(0.0, ts, self.samples)
-        E = np.exp(-t[:, None] / T[None, :])
-        omega = W * (1.0 - E)
-        alpha = W / T * E
-        behind = W * ((ts - t)[:, None] - T * (E - np.exp(-ts / T)))   # ∫_t^{t_s} ω
-        return t, qk - behind @ self.Ainv.T, omega @ self.Ainv.T, alpha @ self.Ainv.T, omega
+    return AtPose(legx, scenario, spec, objective)
 
-    def impact(self, x, pose):
-        W, T, ts, qk = self.unpack(x, pose)
-        v = self.Ainv @ (W * (1.0 - np.exp(-ts / T)))
-        return _impact(self.robot, self.spec, self.sc, qk, v), qk, v
 
-    def inequalities(self, x, pose, rules: bool):
-        legx, pin, C = self.legx, self.pin, self.legx.C
-        W, T, ts, qk = self.unpack(x, pose)
-        t, q, qd, qdd, omega = self.path(W, T, ts, qk)
-        tau = np.array([self.to_act @ pin.rnea(legx.model, legx.data, C @ q[k], C @ qd[k], C @ qdd[k])
-                        for k in range(len(t))])
-        stall, slope = legx.stall, legx.stall / legx.no_load
-        eps = self.imp.ENVELOPE_MARGIN * stall
-        upper = np.minimum(stall, stall - slope * omega) - eps
-        lower = np.maximum(-stall, -stall - slope * omega) + eps
-        parts = [((upper - tau) / stall).ravel(), ((tau - lower) / stall).ravel(),
-                 (q - self.lo).ravel(), (self.hi - q).ravel()]
-        if rules:
-            from kickverify.task.scenario import FEET_MARGIN
-
-            P, R = zip(*(legx.sole_pose(qq) for qq in q))
-            floor, feet, ball = legx.clearances_along(np.array(P), np.array(R), self.sc)
-            early = t < ts - 0.01
-            f, _, _ = self.impact(x, pose)
-            p_toe, e_y = self.imp._toe(legx, qk)
-            edge = abs(float((self.sc.ball_centre - p_toe) @ e_y))
-            parts += [10.0 * (floor - self.imp.SOLE_CLEARANCE), 10.0 * (feet - FEET_MARGIN), 10.0 * np.where(early, ball, 1.0),
-                      [10.0 * (self.sc.half_width - self.imp.EDGE_MARGIN - edge)]]
-        return np.concatenate(parts)
-
-    def equalities(self, x, pose):
-        f, qk, v = self.impact(x, pose)
-        return np.array([10.0 * f.gap, float(f.normal @ self.sc.lateral_direction),
-                         float(f.foot_velocity @ self.sc.lateral_direction) / 3.0])
-
-    def solve(self, x0, pose, rules: bool, objective: str):
-        from scipy.optimize import minimize
-
-        legx = self.legx
-        key = "distance" if objective == "distance" else "ball_exit_speed"
-        bounds = ([(-w, w) for w in legx.no_load] + [(math.log(0.005), math.log(1.0))] * self.n + [(0.05, 0.8)]
-                  + ([] if pose is not None else list(zip(self.lo, self.hi))))
-        cons = [dict(type="ineq", fun=lambda x: self.inequalities(x, pose, rules))]
-        if pose is None:
-            cons.append(dict(type="eq", fun=lambda x: self.equalities(x, pose)))
-        res = minimize(lambda x: -float(getattr(self.impact(x, pose)[0], key)), x0, method="SLSQP",
-                       bounds=bounds, constraints=cons, options=dict(maxiter=400, ftol=1e-8))
-        viol = max(0.0, -float(self.inequalities(res.x, pose, rules).min()))
-        if pose is None:
-            viol = max(viol, float(np.abs(self.equalities(res.x, pose)).max()))
-        f, qk, v = self.impact(res.x, pose)
-        W, T, ts, _ = self.unpack(res.x, pose)
-        return dict(x=res.x, ok=bool(viol < 1e-6), violation=viol, iterations=int(res.nit),
-                    ball_speed=float(f.ball_exit_speed), distance=float(f.distance), swing_time=ts,
-                    W=W.tolist(), T=T.tolist(), impact_group_speeds=(self.A @ v).tolist(), message=str(res.message))
+def group_solve(law, x0) -> dict:
+    """``law.solve`` from ``x0``: the figures of the answer (None where it is not feasible)."""
+    res = law.solve(x0)
+    f, qk, v = law.kick(res.x)
+    W, T, ts, _ = law.unpack(res.x)
+    return dict(x=res.x, ok=law.feasible(res.x), iterations=int(res.nit), ball_speed=float(f.ball_exit_speed),
+                distance=float(f.distance), swing_time=ts, W=W.tolist(), T=T.tolist(),
+                impact_group_speeds=(law.A @ v).tolist(), message=str(res.message))
 
 
 def main(argv=None) -> int:
@@ -180,10 +125,13 @@ def main(argv=None) -> int:
     p.add_argument("--directions", default="20,45")
     p.add_argument("--objective", default="distance", choices=("distance", "ball-speed"))
     p.add_argument("--samples", type=int, default=60, help="times of the swing the envelope is checked at")
+    p.add_argument("--swing-rules-only", action="store_true",
+                   help="group law, design rules: drop the rule that a continue and braking inside the rules follows the impact")
     p.add_argument("--json", action="store_true")
     args = p.parse_args(argv)
 
     from kickverify import ocp
+    from kickverify.analytic import group
     from kickverify.analytic import improved as imp
     from kickverify.robot import load_robot
     from kickverify.spec import KickSpec
@@ -191,7 +139,8 @@ def main(argv=None) -> int:
     from kickverify.task.scenario import Scenario, auto_kicking_robot
 
     base = load_robot("op2x")
-    out = dict(load_before=list(os.getloadavg()), objective=args.objective, directions=[])
+    out = dict(load_before=list(os.getloadavg()), objective=args.objective, swing_rules_only=args.swing_rules_only,
+               directions=[])
     lines = []
     for psi in (float(x) for x in args.directions.split(",") if x):
         spec = KickSpec(kick_direction_deg=psi)
@@ -207,17 +156,23 @@ def main(argv=None) -> int:
                    optimum=dict(ball_speed=float(opt.ball_exit_speed), distance=float(opt.distance)))
         t0 = time.perf_counter()
         row["line"] = line_ceiling(legx, robot, spec, sc, tr)
-        law = GroupLaw(legx, robot, spec, sc, args.samples)
         idx = [tr.joint_names.index(n) for n in legx.leg.joint_names]
         i = int(np.searchsorted(tr.t, tr.impact_time))
         qk, vk = tr.q[i, idx], tr.v[i, idx]
-        w_opt = np.clip(law.A @ vk, -0.95 * legx.no_load, 0.95 * legx.no_load)
-        x0 = np.concatenate([0.6 * w_opt, np.log(np.full(law.n, 0.08)), [0.3]])
-        fixed = law.solve(x0, qk, rules=False, objective=args.objective)
+        A = np.asarray(legx.leg.actuation, float)
+        w_opt = np.clip(A @ vk, -0.95 * legx.no_load, 0.95 * legx.no_load)
+        x0 = np.concatenate([0.6 * w_opt, np.log(np.full(len(w_opt), 0.08)), [0.3]])
+        at_pose = _at_pose_law(legx, spec, sc, args.objective, qk)
+        at_pose.samples = args.samples
+        fixed = group_solve(at_pose, x0)
         row["group_optimum_pose"] = {k: v for k, v in fixed.items() if k != "x"}
+        law = group._Law(legx, sc, spec, args.objective)
+        law.samples = args.samples
+        if args.swing_rules_only:  # the swing's rules alone: no continue and braking line after the impact
+            law.post_rows = lambda x, scale=1.0: np.zeros(0)
         best = None
         for start in (np.concatenate([x0, qk]), np.concatenate([fixed["x"], qk])):
-            res = law.solve(start, None, rules=True, objective=args.objective)
+            res = group_solve(law, start)
             if res["ok"] and (best is None or res["distance"] > best["distance"]):
                 best = res
         row["group_design_rules"] = None if best is None else {k: v for k, v in best.items() if k != "x"}

@@ -7,7 +7,7 @@ The line law (S1) moves the leg on one straight joint-space line with one speed 
 constant T, so the group that binds first (for a directed kick the one-motor hip yaw) holds every
 other group below its own speed. Measured on the 3-D optima's own impacts
 (``bench/bench_law_ceiling.py``), that law reaches 0.57-0.64 of the optimum's closed-form distance
-at 0°-45°; a law per group reaches 0.78-0.88 under the same rules.
+at 0°-45°; a law per group 0.78-0.88 under the swing's rules (SLSQP's local optima).
 
 The law
 -------
@@ -65,6 +65,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kickverify.analytic.improved import PhaseTimes
 from kickverify.errors import KickverifyError, SpecError
 from kickverify.task.scenario import FEET_MARGIN
 
@@ -117,7 +118,7 @@ class Move:
 
 
 @dataclass(frozen=True)
-class GroupPlan:
+class GroupPlan(PhaseTimes):
     """The group law's plan (module docstring); angles rad, times s."""
 
     W: np.ndarray                #: (groups,) W_a of (G1), rad/s
@@ -139,18 +140,6 @@ class GroupPlan:
     nlp_message: str
     phase_labels: tuple = ("prepare", "swing", "continue", "return")
 
-    @property
-    def t_kick(self) -> float:
-        return self.phase_boundaries[-1]
-
-    @property
-    def t_impact(self) -> float:
-        return self.phase_boundaries[2]
-
-    @property
-    def t_swing(self) -> float:
-        return self.phase_boundaries[2] - self.phase_boundaries[1]
-
     def sample_array(self, t, q_rest):
         """(Q, V, A) at the times ``t``: (len(t), nq) each; ``q_rest`` outside [0, t_k)."""
         t = np.asarray(t, float)
@@ -163,10 +152,6 @@ class GroupPlan:
                 Q[sel], V[sel], A[sel] = m.sample(t[sel] - m.t0)
         return Q, V, A
 
-    def phase_index(self, t):
-        b = np.asarray(self.phase_boundaries)
-        return np.clip(np.searchsorted(b, np.asarray(t, float), side="right") - 1, 0, len(self.phase_labels) - 1)
-
     def figures(self) -> dict:
         b = self.phase_boundaries
         return dict(swing_law="group", group_W=self.W.tolist(), group_T=self.T.tolist(), t_swing=self.t_swing,
@@ -174,7 +159,7 @@ class GroupPlan:
                     theta_ext=self.theta_ext, alpha_continue=self.alpha_continue, alpha_brake=self.alpha_brake,
                     prepare_via_line=self.prepare_way, return_via_line=self.return_way,
                     t_pre=b[1] - b[0], t_ext=b[3] - b[2], t_ret=b[4] - b[3], t_kick=self.t_kick,
-                    f_gait=1.0 / self.t_kick, t_impact=self.t_impact, nlp_iterations=self.nlp_iterations)
+                    f_gait=self.f_gait, t_impact=self.t_impact, nlp_iterations=self.nlp_iterations)
 
 
 class _Law:
@@ -321,9 +306,6 @@ class _Law:
     def solve(self, x0):
         from scipy.optimize import minimize
 
-        legx = self.legx
-        bounds = ([(-w, w) for w in legx.no_load] + [tuple(math.log(b) for b in T_RANGE)] * self.n
-                  + [SWING_TIME_RANGE] + list(zip(self.lo, self.hi)))
         f0 = self.score(self.kick(x0)[0])
         scale = abs(f0) if math.isfinite(f0) and f0 != 0.0 else 1.0
         best = [None, -math.inf]  # the best feasible iterate: the answer where SLSQP stops without converging
@@ -334,17 +316,24 @@ class _Law:
                 if value > best[1]:
                     best[:] = [np.array(xk), value]
 
-        res = minimize(lambda x: -self.score(self.kick(x)[0]) / scale, x0, method="SLSQP", bounds=bounds,
-                       constraints=[dict(type="ineq", fun=self.inequalities), dict(type="eq", fun=self.equalities)],
-                       options=dict(maxiter=MAX_ITER, ftol=1e-9), callback=keep)
+        constraints = [dict(type="ineq", fun=self.inequalities)]
+        if len(self.equalities(x0)):
+            constraints.append(dict(type="eq", fun=self.equalities))
+        res = minimize(lambda x: -self.score(self.kick(x)[0]) / scale, x0, method="SLSQP", bounds=self.bounds(),
+                       constraints=constraints, options=dict(maxiter=MAX_ITER, ftol=1e-9), callback=keep)
         if not (res.success and self.feasible(res.x)) and best[0] is not None:
             res.x = best[0]
             res.message = f"{res.message}; the best feasible iterate kept"
         return res
 
+    def bounds(self) -> list:
+        """SLSQP's bounds of x = (W, ln T, t_s, q_k)."""
+        return ([(-w, w) for w in self.legx.no_load] + [tuple(math.log(b) for b in T_RANGE)] * self.n
+                + [SWING_TIME_RANGE] + list(zip(self.lo, self.hi)))
+
     def feasible(self, x) -> bool:
         """Every inequality of the NLP kept (less ROW_SLACK's tenth) and every equality to 1e-7."""
-        return bool(self.inequalities(x).min() >= -1e-7 and np.abs(self.equalities(x)).max() <= 1e-7)
+        return bool(self.inequalities(x).min() >= -1e-7 and np.all(np.abs(self.equalities(x)) <= 1e-7))
 
 
 def _start(legx, line_plan):

@@ -364,8 +364,34 @@ class Segment:
         return tau * (self.xi_dot0 + 0.5 * self.alpha * tau), self.xi_dot0 + self.alpha * tau, self.alpha
 
 
+class PhaseTimes:
+    """The times of a four-phase plan with ``phase_boundaries`` (0, end of prepare, impact, end of
+    continue, end) and ``phase_labels``: shared by the line plan and the group law's (§7)."""
+
+    @property
+    def t_kick(self) -> float:
+        return self.phase_boundaries[-1]
+
+    @property
+    def f_gait(self) -> float:
+        return 1.0 / self.t_kick
+
+    @property
+    def t_impact(self) -> float:
+        return self.phase_boundaries[2]
+
+    @property
+    def t_swing(self) -> float:
+        return self.phase_boundaries[2] - self.phase_boundaries[1]
+
+    def phase_index(self, t):
+        """Index into ``phase_labels`` at each time of ``t`` (the last phase includes t_k)."""
+        b = np.asarray(self.phase_boundaries)
+        return np.clip(np.searchsorted(b, np.asarray(t, float), side="right") - 1, 0, len(self.phase_labels) - 1)
+
+
 @dataclass(frozen=True)
-class ImprovedPlan:
+class ImprovedPlan(PhaseTimes):
     """The improved design's plan (module docstring); angles rad, times s."""
 
     theta_kick: float          #: θ_k, swing angle at impact
@@ -399,22 +425,6 @@ class ImprovedPlan:
 
     def __post_init__(self):
         object.__setattr__(self, "_starts", tuple(s.t0 for s in self.segments))
-
-    @property
-    def t_kick(self) -> float:
-        return self.phase_boundaries[-1]
-
-    @property
-    def f_gait(self) -> float:
-        return 1.0 / self.t_kick
-
-    @property
-    def t_impact(self) -> float:
-        return self.phase_boundaries[2]
-
-    @property
-    def t_swing(self) -> float:
-        return self.phase_boundaries[2] - self.phase_boundaries[1]
 
     def sample(self, t: float):
         """(θ, θ̇, θ̈, k, k̇, k̈) at time t (float; rest at the stance outside [0, t_k))."""
@@ -461,11 +471,6 @@ class ImprovedPlan:
             out[4][sel] = seg.dtwist * v
             out[5][sel] = seg.dtwist * a
         return tuple(out)
-
-    def phase_index(self, t):
-        """Index into ``phase_labels`` at each time of ``t`` (the last phase includes t_k)."""
-        b = np.asarray(self.phase_boundaries)
-        return np.clip(np.searchsorted(b, np.asarray(t, float), side="right") - 1, 0, len(self.phase_labels) - 1)
 
 
 def _rest_to_rest(phase, t0, alpha, theta0, theta1, knee0, knee1, turn0=0.0, turn1=0.0, twist0=0.0, twist1=0.0):
