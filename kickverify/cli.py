@@ -128,7 +128,7 @@ def print_group(f: dict) -> None:
           f"'{f['impact']}', {f['lines_evaluated']} lines evaluated); NLP {f['nlp_iterations']} iterations")
     print(f"  foot speed at impact {f['impact_foot_speed']:.4f} m/s along the kick; ball exit speed "
           f"{f['ball_exit_speed']:.4f} m/s along the kick, distance {f['distance']:.3f} m (impact model, closed form)")
-    if f.get("turn"):
+    if f.get("kick_direction_deg"):
         print(f"  aimed at {f['kick_direction_deg']:+.1f} deg with {f['kicking_foot']}; the ball leaves at "
               f"{f['launch_direction_deg']:+.2f} deg (impact model)")
     if f["ignored"]:

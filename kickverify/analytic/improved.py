@@ -1251,7 +1251,7 @@ class ImprovedKick:
     lines_evaluated: int         #: swing lines (k_c, κ) the search evaluated
     impact: str = DEFAULT_IMPACT  #: the criterion the impact placement maximised (§3)
     ignored: tuple = ()          #: spec fields of the paper's design this design does not use
-    turn: dict = field(default_factory=dict)  #: a directed kick's turn (§5): joint name -> rad
+    turn: dict = field(default_factory=dict)  #: a directed kick's turn (§5): joint name -> rad (none by the group law)
     twist: dict = field(default_factory=dict)  #: its swing line's twist (§5): joint name -> rad per rad of swing
     slip_speed: float = 0.0            #: m/s: the striking point's velocity across the kick at impact
     kick_direction_deg: float = 0.0    #: ψ, where the ball is to go
@@ -1380,16 +1380,15 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT, 
             raise SpecError(f"the {'lateral' if legx.lateral else 'turned'} kick meets the ball {lateral * 1e3:+.1f} mm from the middle of the striking "
                             f"edge, within {EDGE_MARGIN * 1e3:g} mm of its end: "
                             + ("move the ball along the edge (ball_lateral)" if legx.lateral else "aim closer to straight ahead"))
-        if legx.turned:
+        if legx.turned and gplan is None:  # the group law (§7) has no turn of its own: its pose is the NLP's
             traj.parameters["turn"] = turn
-            if gplan is None:
-                traj.parameters["twist"] = twist
-                traj.parameters["theta_ref"] = float(legx.theta_ref)
+            traj.parameters["twist"] = twist
+            traj.parameters["theta_ref"] = float(legx.theta_ref)
         traj.parameters["edge_offset"] = float(lateral)
     return ImprovedKick(plan=plan if gplan is None else gplan, trajectory=traj, spec=spec,
                         exit_speed=float(imp.ball_exit_speed),
                         distance=float(imp.distance), effective_mass=float(imp.effective_mass),
-                        lines_evaluated=n_lines, impact=impact, ignored=ignored, turn=turn,
+                        lines_evaluated=n_lines, impact=impact, ignored=ignored, turn=turn if gplan is None else {},
                         twist=twist if legx.turned and gplan is None else {}, slip_speed=slip if legx.boxed else 0.0,
                         kick_direction_deg=float(spec.kick_direction_deg),
                         launch_direction_deg=float(np.degrees(np.arctan2(imp.normal[1], imp.normal[0]))),
