@@ -46,7 +46,8 @@ unchanged by a scale) until it holds.
 Phases
 ------
 prepare: rest to rest on straight joint-space lines from the stance to q_pre, directly, by the line
-design's own swing start, or by its lifted stance (the first that keeps the rules), each by (R1).
+design's own prepare waypoints, or by its lifted stance (the first that keeps the rules), each by
+(R1); the NLP keeps the last straight move of the second way inside the rules.
 swing: (G1)-(G2). continue: θ_ext of joint-space arc past the impact along û = q̇(t_s)/|q̇(t_s)| with
 (C1)'s least deceleration, then the braking of §4 to rest on the same line (so the continue and the
 braking are one straight line, as the line design's). return: rest to rest back to the stance
