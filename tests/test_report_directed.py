@@ -72,4 +72,6 @@ def test_directed_report_with_the_three_3d_optima(tmp_path):
     assert replays["distance/fixed-trunk"]["kick_distance_m"] == pytest.approx(6.07, rel=0.02)
     row = next(r for r in data["summary"] if r["key"] == "kick_distance_fixed-trunk")
     assert row["values"]["improved"] / row["values"]["distance"] == pytest.approx(0.760, abs=0.015)
+    assert any(f.startswith("**The improved design** (every actuator group on its own envelope law (the group law)")
+               for f in data["findings"])
     assert "3-D optima of that direction" in (out / "report.md").read_text()

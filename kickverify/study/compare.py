@@ -396,7 +396,10 @@ def findings(chain: Chain) -> list[str]:
                 parts.append(f"{label} {fi[objective]:.3f} {unit} ({fi[objective] / best:.3f} of the {objective} optimum's "
                              f"{best:.3f})")
         ok = chain.audits[IMPROVED].feasible
-        out.append(f"**The improved design** (envelope swing law, the leg's own path, impact placed by the impact "
+        tr = chain.trajectories.get(IMPROVED)
+        law = ("every actuator group on its own envelope law (the group law)" if tr is not None
+               and tr.parameters.get("swing_law") == "group" else "envelope swing law")
+        out.append(f"**The improved design** ({law}, the leg's own path, impact placed by the impact "
                    f"model: README \"The improved design\") is {'within every limit' if ok else 'NOT within every limit'}"
                    + (f"; replayed with the trunk fixed it reaches " + "; ".join(parts) if parts else "") + ".")
     ball = chain.solutions.get("ball-speed")
