@@ -39,7 +39,8 @@ from a small NLP over x = (W, ln T, t_s, q_k) (SciPy's SLSQP, from the line desi
   does not slide across the ball (its velocity has none either).
 
 Every inequality is kept ``ROW_SLACK`` inside; where SLSQP stops without converging (its
-``MAX_ITER``) the best feasible iterate it passed is the answer. The swing found is then checked every ``CHECK_STEP``
+``MAX_ITER``) the best feasible iterate it passed is the answer, and where it passed none, the
+NLP is solved with the swing's rules alone first and then with every rule from there. The swing found is then checked every ``CHECK_STEP``
 s; where the envelope is exceeded between the NLP's samples (after the denser solve), W is scaled down (bisection; the impact pose, the aim and the no-slide rule are
 unchanged by a scale) until it holds.
 
@@ -410,7 +411,16 @@ def improve(legx, scenario, spec, impact: str, line_plan):
     x, iterations = x0, 0
     for law.samples in SAMPLE_STEPS:  # denser where the check after the NLP finds an excess between its samples
         res = law.solve(x)
-        x, iterations = res.x, iterations + int(res.nit)
+        iterations += int(res.nit)
+        if not law.feasible(res.x) and law.samples == SAMPLE_STEPS[0]:
+            # no feasible iterate: the swing's rules alone first (no continue, braking or prepare
+            # rows), then every rule from there (OP2X +35 deg)
+            swing_only = _Law(legx, scenario, spec, impact)
+            swing_only.post_rows = lambda x, scale=1.0: np.zeros(0)
+            first = swing_only.solve(x)
+            res = law.solve(first.x)
+            iterations += int(first.nit) + int(res.nit)
+        x = res.x
         if not law.feasible(x):
             return None, f"the NLP ended infeasible ({res.message})"
         if _check_swing(law, x, 1.0):
