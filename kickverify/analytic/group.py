@@ -67,8 +67,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kickverify.analytic import improved as imp
 from kickverify.analytic.improved import PhaseTimes
-from kickverify.errors import KickverifyError, SpecError
+from kickverify.errors import SpecError
 from kickverify.task.scenario import FEET_MARGIN
 
 CHECK_STEP = 0.0005    #: s: the swing's check after the NLP (and W's scale, if it fails)
@@ -168,9 +169,7 @@ class _Law:
     """(G1)-(G2) on a leg, with the NLP's functions (module docstring)."""
 
     def __init__(self, legx, scenario, spec, impact: str, via=None):
-        from kickverify.analytic import improved as imp
-
-        self.imp, self.legx, self.sc, self.spec = imp, legx, scenario, spec
+        self.legx, self.sc, self.spec = legx, scenario, spec
         leg = legx.leg
         self.n = leg.nq
         self.A = np.asarray(leg.actuation, float)
@@ -201,7 +200,7 @@ class _Law:
         v = self.A_inv @ (scale * W * (1.0 - np.exp(-ts / T)))
         from kickverify.task.impact import impact_figures
 
-        return impact_figures(self.legx.robot, self.imp._ImpactAt(0.0), self.spec, q=qk, v=v, scenario=self.sc), qk, v
+        return impact_figures(self.legx.robot, imp._ImpactAt(0.0), self.spec, q=qk, v=v, scenario=self.sc), qk, v
 
     def score(self, f) -> float:
         vd, D = float(f.ball_exit_speed), float(f.distance)
@@ -212,14 +211,14 @@ class _Law:
         tau = np.array([self.to_act @ pin.rnea(legx.model, legx.data, C @ q[k], C @ v[k], C @ a[k])
                         for k in range(len(q))])
         stall, slope = legx.stall, legx.stall / legx.no_load
-        eps = self.imp.ENVELOPE_MARGIN * stall
+        eps = imp.ENVELOPE_MARGIN * stall
         upper = np.minimum(stall, stall - slope * omega) - eps
         lower = np.maximum(-stall, -stall - slope * omega) + eps
         return np.concatenate([((upper - tau) / stall).ravel(), ((tau - lower) / stall).ravel()])
 
     def rule_rows(self, t, q, ts, qk):
         """The rules of §5 along the swing (module docstring), scaled to ~1 per 0.1 m."""
-        imp, legx, sc = self.imp, self.legx, self.sc
+        legx, sc = self.legx, self.sc
         P, R, gaps = np.empty((len(q), 3)), np.empty((len(q), 3, 3)), np.empty(len(q))
         c, r = sc.ball_centre, sc.ball.radius
         pin, model, data, C = legx.pin, legx.model, legx.data, legx.C
@@ -241,7 +240,7 @@ class _Law:
     def post(self, x, scale=1.0):
         """The continue and the braking along û (module docstring): (û, speed at the impact, θ_ext,
         α_c, speed at θ_ext, α_b, arc to rest). SpecError where the envelope allows none."""
-        imp, legx, spec = self.imp, self.legx, self.spec
+        legx, spec = self.legx, self.spec
         _, qk, vk = self.kick(x, scale)
         speed = float(np.linalg.norm(vk))
         if not speed > 0.0:
@@ -270,7 +269,7 @@ class _Law:
 
     def post_rows(self, x, scale=1.0):
         """The ranges, the floor and the feet rule along the continue and the braking."""
-        imp, legx = self.imp, self.legx
+        legx = self.legx
         try:
             u, *_, s_post = self.post(x, scale)
         except SpecError:
@@ -294,7 +293,7 @@ class _Law:
         if self.via is None:
             return np.zeros(0)
         legx, leg = self.legx, self.legx.leg
-        q = self.via + np.outer(np.linspace(0.0, 1.0, self.imp.LINE_SAMPLES + 1)[1:], q_pre - self.via)  # _line_ok's poses
+        q = self.via + np.outer(np.linspace(0.0, 1.0, imp.LINE_SAMPLES + 1)[1:], q_pre - self.via)  # straight_move_acceleration's poses
         P, R = zip(*(legx.sole_pose(qq) for qq in q))
         floor, feet, ball = legx.clearances_along(np.array(P), np.array(R), self.sc)
         return np.concatenate([(q - leg.lower).ravel(), (leg.upper - q).ravel(), 10.0 * floor,
@@ -347,37 +346,19 @@ def _start(legx, line_plan):
     return np.concatenate([W, np.log(T), [line_plan.t_swing], qk])
 
 
-def _line_ok(legx, scenario, q0, q1, ball: bool) -> bool:
-    """A straight rest-to-rest move keeps the rules (as ``improved._move_acceleration`` checks them)."""
-    from kickverify.analytic import improved as imp
-
-    leg = legx.leg
-    for u in np.linspace(0.0, 1.0, imp.LINE_SAMPLES + 1)[1:-1]:
-        q = q0 + u * (q1 - q0)
-        if ((q < leg.lower) | (q > leg.upper)).any():
-            return False
-        sole = legx.sole_pose(q)
-        if float(sole[0][2] - legx.floor) < -1e-6:
-            return False
-        floor, feet, gap = legx.clearances(q, scenario, sole)
-        if floor < -1e-6 or feet < FEET_MARGIN or (ball and gap < 0.0):
-            return False
-    return True
-
-
 def _rest_moves(legx, scenario, points, ball: bool):
-    """α of (R1) for each straight move between ``points``; None if one breaks a rule."""
-    from kickverify.analytic import improved as imp
-
+    """α of (R1) for each straight move between ``points`` (None for a move of no length); None if
+    one breaks a rule (``improved.straight_move_acceleration``)."""
     alphas = []
     for q0, q1 in zip(points[:-1], points[1:]):
         if np.allclose(q0, q1, atol=1e-12):
             alphas.append(None)
             continue
-        if not _line_ok(legx, scenario, q0, q1, ball):
-            return None
         poses = [q0 + u * (q1 - q0) for u in np.linspace(0.0, 1.0, imp.LINE_SAMPLES + 1)]
-        alphas.append(imp.rest_to_rest_acceleration(legx.terms(poses, q1 - q0), legx.stall, legx.no_load))
+        try:
+            alphas.append(imp.straight_move_acceleration(legx, poses, q1 - q0, scenario, ball))
+        except imp._BelowFloor:
+            return None
     return alphas
 
 
@@ -392,8 +373,6 @@ def _check_swing(law: _Law, x, scale):
 def improve(legx, scenario, spec, impact: str, line_plan):
     """(the group plan (module docstring) from ``line_plan``, an ``improved.ImprovedPlan`` built on
     ``legx`` in its current state, or None; "" or why not, one line)."""
-    from kickverify.analytic import improved as imp
-
     leg = legx.leg
     A = np.asarray(leg.actuation, float)
     if A.shape[0] != A.shape[1] or abs(np.linalg.det(A)) < 1e-9:
@@ -507,26 +486,12 @@ def improve(legx, scenario, spec, impact: str, line_plan):
 
 def trajectory_arrays(legx, plan: GroupPlan, rate: float):
     """(t, Q, V, A, T) of the group plan at ``rate`` Hz, torques by inverse dynamics, checked against
-    every envelope and range (a failure is a bug: KickverifyError)."""
-    from kickverify.task.actuator import envelope_excess
-
-    leg, kin = legx.leg, legx.kin
+    every envelope and range (``improved.check_limits``: a failure is a bug, KickverifyError)."""
     n = int(math.floor(plan.t_kick * rate + 1e-9)) + 1
     t = np.arange(n) / rate
     if t[-1] < plan.t_kick - 1e-12:
         t = np.append(t, plan.t_kick)
-    Q, V, Acc = plan.sample_array(t, leg.q_stance)
-    T = np.array([kin.torques(Q[i], V[i], Acc[i]) for i in range(len(t))])
-    tau_act = T @ legx.to_act.T
-    speed = V @ np.asarray(leg.actuation, float).T
-    for a, act in enumerate(leg.actuators):
-        excess = envelope_excess(tau_act[:, a], act.stall_torque, act.no_load_speed, speed[:, a])
-        if excess > 1e-6:
-            raise KickverifyError(f"the improved kick's group law leaves {act.name}'s envelope by {excess:.2%} of stall: "
-                                  "a bug in kickverify")
-    bad = (Q < leg.lower - 1e-9) | (Q > leg.upper + 1e-9)
-    if bad.any():
-        i, j = np.argwhere(bad)[0]
-        raise KickverifyError(f"the improved kick's group law takes {leg.joint_names[j]} to {Q[i, j]:.4f} rad, "
-                              "outside its range: a bug in kickverify")
+    Q, V, Acc = plan.sample_array(t, legx.leg.q_stance)
+    T = np.array([legx.kin.torques(Q[i], V[i], Acc[i]) for i in range(len(t))])
+    imp.check_limits(legx, t, Q, V, T, "the improved kick's group law")
     return t, Q, V, Acc, T

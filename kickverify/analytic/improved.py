@@ -1509,19 +1509,49 @@ def _move_acceleration(legx: _Leg, start, end, scenario=None, ball=True) -> floa
     (th0, k0, s0, w0), (th1, k1, s1, w1) = start, end
     us = np.linspace(0.0, 1.0, LINE_SAMPLES + 1)
     poses = [legx.pose(th0 + u * (th1 - th0), k0 + u * (k1 - k0), s0 + u * (s1 - s0), w0 + u * (w1 - w0)) for u in us]
-    for u, q in zip(us[1:-1], poses[1:-1]):
-        k = k0 + u * (k1 - k0)
+    return straight_move_acceleration(legx, poses, legx.direction(th1 - th0, k1 - k0, s1 - s0, w1 - w0), scenario, ball)
+
+
+def straight_move_acceleration(legx: _Leg, poses, e, scenario=None, ball=True) -> float:
+    """α of (R1) for a rest-to-rest move through ``poses`` (the LINE_SAMPLES + 1 poses of a straight
+    joint-space line, d pose / du = ``e``); _BelowFloor where a pose takes the sole below the floor or
+    the knee out of its range, or (a turned or lateral kick) any corner of the foot's box below the
+    floor or past the plane between the feet, or (``ball``: before the impact) the box into the ball,
+    or any joint out of its range. Used by the line plan and the group law's (§7)."""
+    i_knee = legx.i_knee
+    for q in poses[1:-1]:
         sole = legx.sole_pose(q)
-        if float(sole[0][2] - legx.floor) < -1e-6 or not legx.knee_lo - KNEE_RANGE_MARGIN <= k <= legx.knee_hi + KNEE_RANGE_MARGIN:
+        if float(sole[0][2] - legx.floor) < -1e-6:
             raise _BelowFloor
+        if i_knee is not None and not legx.leg.lower[i_knee] <= q[i_knee] <= legx.leg.upper[i_knee]:
+            raise _BelowFloor  # the knee offset within knee_lo/hi less their margins: its whole range
         if legx.boxed:
             floor, feet, gap = legx.clearances(q, scenario, sole)
             if floor < -1e-6 or feet < FEET_MARGIN or (ball and gap < 0.0):
                 raise _BelowFloor
     if legx.boxed and any(((q < legx.leg.lower) | (q > legx.leg.upper)).any() for q in poses):
         raise _BelowFloor
-    return rest_to_rest_acceleration(legx.terms(poses, legx.direction(th1 - th0, k1 - k0, s1 - s0, w1 - w0)),
-                                     legx.stall, legx.no_load)
+    return rest_to_rest_acceleration(legx.terms(poses, e), legx.stall, legx.no_load)
+
+
+def check_limits(legx: _Leg, t, Q, V, T, what: str) -> None:
+    """The envelope of every group and every range at every sample of a design's trajectory (a
+    failure is a bug: the bounds are by construction): KickverifyError naming ``what``."""
+    leg = legx.leg
+    tau_act = T @ legx.to_act.T
+    speed = V @ leg.actuation.T
+    for a, act in enumerate(leg.actuators):
+        excess = envelope_excess(tau_act[:, a], act.stall_torque, act.no_load_speed, speed[:, a])
+        if excess > 1e-6:
+            i = int(np.argmax(np.maximum(tau_act[:, a] - act.stall_torque * np.minimum(1, 1 - speed[:, a] / act.no_load_speed),
+                                         -act.stall_torque * np.minimum(1, 1 + speed[:, a] / act.no_load_speed) - tau_act[:, a])))
+            raise KickverifyError(f"{what} leaves {act.name}'s envelope by {excess:.2%} of stall at "
+                                  f"t = {t[i]:.3f} s: a bug in kickverify")
+    bad = (Q < leg.lower - 1e-9) | (Q > leg.upper + 1e-9)
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise KickverifyError(f"{what} takes {leg.joint_names[j]} to {Q[i, j]:.4f} rad, outside its range: "
+                              "a bug in kickverify")
 
 
 def _trajectory(legx: _Leg, plan: ImprovedPlan, spec) -> KickTrajectory:
@@ -1545,21 +1575,7 @@ def _trajectory(legx: _Leg, plan: ImprovedPlan, spec) -> KickTrajectory:
         A += np.outer(sdd, legx.turn) + np.outer(wdd, legx.twist)
     for i in range(len(t)):
         T[i] = kin.torques(Q[i], V[i], A[i])
-    # the envelope and the ranges, checked (a failure here is a bug: the bounds are by construction)
-    tau_act = T @ legx.to_act.T
-    speed = V @ leg.actuation.T
-    for a, act in enumerate(leg.actuators):
-        excess = envelope_excess(tau_act[:, a], act.stall_torque, act.no_load_speed, speed[:, a])
-        if excess > 1e-6:
-            i = int(np.argmax(np.maximum(tau_act[:, a] - act.stall_torque * np.minimum(1, 1 - speed[:, a] / act.no_load_speed),
-                                         -act.stall_torque * np.minimum(1, 1 + speed[:, a] / act.no_load_speed) - tau_act[:, a])))
-            raise KickverifyError(f"the improved kick leaves {act.name}'s envelope by {excess:.2%} of stall at "
-                                  f"t = {t[i]:.3f} s: a bug in kickverify")
-    bad = (Q < leg.lower - 1e-9) | (Q > leg.upper + 1e-9)
-    if bad.any():
-        i, j = np.argwhere(bad)[0]
-        raise KickverifyError(f"the improved kick takes {leg.joint_names[j]} to {Q[i, j]:.4f} rad, outside its range: "
-                              "a bug in kickverify")
+    check_limits(legx, t, Q, V, T, "the improved kick")
     params = dict(spec.to_dict())
     params.update(design="improved", theta_kick=plan.theta_kick, knee_kick=plan.knee_kick,
                   knee_offset=plan.knee_offset, knee_rate=plan.knee_rate, omega_inf=plan.omega_inf,
