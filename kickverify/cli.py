@@ -118,8 +118,10 @@ def print_group(f: dict) -> None:
           f"T = {', '.join(format(t, '.4f') for t in f['group_T'])} s)")
     print(f"  {'continue':10s} {f['t_ext']:13.4f}   (theta_ext = {f['theta_ext']:.3f} rad along the impact velocity, "
           f"alpha_c = {f['alpha_continue']:.3f} rad/s^2)")
-    print(f"  {'return':10s} {f['t_ret']:13.4f}   (brake {f['alpha_brake']:.1f} rad/s^2, then rest to rest back to "
-          f"the stance, {f['return_via_line']})")
+    brake = (f"every group brakes on its own to rest in {', '.join(format(t, '.4f') for t in f['brake_times'])} s"
+             if f["brake_law"] == "group" else
+             f"brake along the impact velocity to rest in {f['brake_times'][0]:.4f} s")
+    print(f"  {'return':10s} {f['t_ret']:13.4f}   ({brake}, then rest to rest back to the stance, {f['return_via_line']})")
     print(f"  t_k = {f['t_kick']:.4f} s, impact at {f['t_impact']:.4f} s; group speeds at impact "
           f"{', '.join(format(w, '+.3f') for w in f['group_speeds_kick'])} rad/s"
           + (f" (W scaled by {f['speed_scale']:.5f} to keep every envelope between the NLP's samples)"

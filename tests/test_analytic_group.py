@@ -78,6 +78,45 @@ def test_rest_and_line_moves():
     assert np.allclose(a, -2.0 * u)
 
 
+def test_group_brake_closed_form():
+    """(B1): each group's speed A q̇ falls linearly from ω_c to 0 at its own τ_a and stays there; q̇
+    is the central-difference derivative of q and q̈ of q̇ away from the stops; q − q_c the
+    trapezoidal integral of q̇; the end pose q_c + A⁻¹ (ω_c τ/2) by hand."""
+    rng = np.random.default_rng(5)
+    n = 4
+    A = np.eye(n) + np.tril(rng.uniform(-0.5, 0.5, (n, n)), -1)
+    w, tau = rng.uniform(-4, 4, n), np.array([0.05, 0.12, 0.08, 0.2])
+    qc = rng.uniform(-1, 1, n)
+    m = group.Move("brake", 0.0, tau.max(), qc, None, W=w, T=tau, A_inv=np.linalg.inv(A))
+    t = np.linspace(0.0, 0.2, 20001)
+    q, v, a = m.sample(t)
+    speeds = v @ A.T
+    for g in range(n):
+        assert np.allclose(speeds[:, g], w[g] * np.clip(1.0 - t / tau[g], 0.0, None), atol=1e-12)
+    h = t[1] - t[0]
+    away = np.all(np.abs(t[1:-1, None] - tau[None, :]) > 2 * h, axis=1)
+    assert np.allclose(((q[2:] - q[:-2]) / (2 * h))[away], v[1:-1][away], atol=1e-9)
+    assert np.allclose(((v[2:] - v[:-2]) / (2 * h))[away], a[1:-1][away], atol=1e-7)
+    integral = np.concatenate([np.zeros((1, n)), np.cumsum(0.5 * (v[1:] + v[:-1]) * h, axis=0)])
+    assert np.allclose(q - qc, integral, atol=1e-8)
+    assert np.allclose(q[-1], qc + np.linalg.solve(A, 0.5 * w * tau), atol=1e-13)
+    assert np.allclose(v[-1], 0.0, atol=1e-15) and np.allclose(a[-1], 0.0, atol=1e-15)
+
+
+def test_the_line_brake_is_a_point_of_the_group_brake():
+    """With every τ_a equal, (B1) from group speeds A (s u) is the constant deceleration s/τ along u
+    (the line Move): the same poses, speeds and accelerations to rounding."""
+    rng = np.random.default_rng(6)
+    A = np.eye(3) + np.tril(rng.uniform(-0.5, 0.5, (3, 3)), -1)
+    u = np.array([0.6, 0.0, -0.8])
+    q0, speed, tau = np.array([0.2, 0.1, -0.3]), 4.0, 0.16
+    brake = group.Move("brake", 0.0, tau, q0, None, W=A @ (speed * u), T=np.full(3, tau), A_inv=np.linalg.inv(A))
+    line = group.Move("line", 0.0, tau, q0, u, alpha=speed / tau, speed0=speed)
+    t = np.linspace(0.0, tau * (1 - 1e-12), 97)
+    for x, y in zip(brake.sample(t), line.sample(t)):
+        assert np.allclose(x, y, atol=1e-12)
+
+
 def test_the_line_law_is_a_point_of_the_group_law(robot):
     """The NLP's start, every T_a = T and W = ω_∞ A e, is the line design's swing: the same poses
     and speeds at every time of the swing (to 1e-9), the same impact."""
@@ -141,7 +180,8 @@ def test_group_design_within_every_limit_and_replayed(robot, psi):
     apart and the kicking foot off the floor; the impact model's ball leaves along ψ with no slide
     across it; replayed with the trunk fixed, the foot meets the ball at the planned speed (1 %)
     and the ball leaves within 1 deg of ψ. Golden figures (2026-12-24, README "The improved design"):
-    +20 deg 4.46 m planned, 4.61 m replayed (line law 3.37 / 3.44 m); -90 deg 2.05 / 2.14 m (1.36 / 1.41 m)."""
+    +20 deg 4.55 m planned, 4.69 m replayed (line law 3.37 / 3.44 m), every group braking on its own
+    (B1); -90 deg 2.05 / 2.14 m (1.36 / 1.41 m), where the line brake stays."""
     from kickverify.evaluate.audit import FEET_RULE_TOL, audit, feet_rule
     from kickverify.sim.replay import replay
 
@@ -161,7 +201,16 @@ def test_group_design_within_every_limit_and_replayed(robot, psi):
     res = replay(robot, k.trajectory, "fixed-trunk", spec=spec)
     assert res.valid_kick and abs(res.launch_direction_error_deg) < 1.0
     assert res.impact_foot_speed == pytest.approx(k.trajectory.impact_foot_speed, rel=0.01)
-    golden = {20.0: (4.459, 4.611), -90.0: (2.051, 2.137)}[psi]
+    golden = {20.0: (4.547, 4.694), -90.0: (2.051, 2.137)}[psi]
+    tau = k.plan.brake_times
+    assert k.plan.brake_law == {20.0: "group", -90.0: "line"}[psi] or (psi == -90.0 and np.ptp(tau) < 1e-9)
+    if psi == 20.0:  # the groups stop at their own times; each at rest after its τ_a
+        assert np.ptp(tau) > 0.05
+        brake = next(m for m in k.plan.moves if m.kind == "brake")
+        A = np.linalg.inv(brake.A_inv)
+        first = int(np.argmin(tau))
+        speeds = brake.sample(np.array([0.0, tau[first] + 1e-6, brake.t1 - brake.t0 + 1e-9]))[1] @ A.T
+        assert abs(speeds[0, first]) > 0.1 and abs(speeds[1, first]) < 1e-12 and np.allclose(speeds[2], 0.0, atol=1e-12)
     assert k.distance == pytest.approx(golden[0], rel=0.01)
     assert res.kick_distance_m == pytest.approx(golden[1], rel=0.01)
     line = improved.generate(leg, spec, swing_law="line")

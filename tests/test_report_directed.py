@@ -36,8 +36,8 @@ def test_directed_chain_without_the_optimum(tmp_path, monkeypatch):
         assert abs(fixed["launch_direction_error_deg"]) < 5.0 and fixed["kick_direction_deg"] == -20.0, kick
         assert f"{kick}/standing" in data["replays"]
     # the golden figures of tests/test_analytic_group.py and tests/test_directions_improved.py, mirrored
-    # (+20 deg there: the improved design by the group law 4.611 m, the paper design 2.377 m)
-    assert data["replays"]["improved/fixed-trunk"]["kick_distance_m"] == pytest.approx(4.611, rel=0.02)
+    # (+20 deg there: the improved design by the group law 4.694 m, the paper design 2.377 m)
+    assert data["replays"]["improved/fixed-trunk"]["kick_distance_m"] == pytest.approx(4.694, rel=0.02)
     assert data["replays"]["analytic/fixed-trunk"]["kick_distance_m"] == pytest.approx(2.377, rel=0.02)
     # the summary's figures are along the kick direction d, not along +x (cos 20 deg = 0.94 of it)
     row = next(r for r in data["summary"] if r["key"] == "kick_distance_fixed-trunk")
@@ -54,7 +54,7 @@ def test_directed_chain_without_the_optimum(tmp_path, monkeypatch):
 def test_directed_report_with_the_three_3d_optima(tmp_path):
     """The whole directed chain at +20 deg (the right foot; no figures): both designs and the 3-D
     optima of every objective, each optimum's replay launched along the aim, no design beating an
-    optimum, and the README's figures ("Kick directions": paper 2.377 m, improved 4.611 m (the
+    optimum, and the README's figures ("Kick directions": paper 2.377 m, improved 4.694 m (the
     group law; 3.441 m by the line law), the distance optimum 6.07 m replayed with the trunk fixed)."""
     out = tmp_path / "rep"
     data = report_mod.run_report(out=out, progress=False, render=False, direction=20.0, reuse=False)
@@ -68,10 +68,10 @@ def test_directed_report_with_the_three_3d_optima(tmp_path):
         assert m["margin_over_plan"] < 0.01 and m["margin_over_replayed_optimum"] < 0.01, (objective, m)
     replays = data["replays"]
     assert replays["analytic/fixed-trunk"]["kick_distance_m"] == pytest.approx(2.377, rel=0.02)
-    assert replays["improved/fixed-trunk"]["kick_distance_m"] == pytest.approx(4.611, rel=0.02)
+    assert replays["improved/fixed-trunk"]["kick_distance_m"] == pytest.approx(4.694, rel=0.02)
     assert replays["distance/fixed-trunk"]["kick_distance_m"] == pytest.approx(6.07, rel=0.02)
     row = next(r for r in data["summary"] if r["key"] == "kick_distance_fixed-trunk")
-    assert row["values"]["improved"] / row["values"]["distance"] == pytest.approx(0.760, abs=0.015)
+    assert row["values"]["improved"] / row["values"]["distance"] == pytest.approx(0.773, abs=0.015)
     assert any(f.startswith("**The improved design** (every actuator group on its own envelope law (the group law)")
                for f in data["findings"])
     assert "3-D optima of that direction" in (out / "report.md").read_text()

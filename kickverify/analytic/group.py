@@ -36,7 +36,8 @@ from a small NLP over x = (W, ln T, t_s, q_k) (SciPy's SLSQP, from the line desi
   before the impact and the striking edge's point off it until the impact;
 - at the impact: the edge touches the ball (gap 0) at least ``EDGE_MARGIN`` from its ends, the
   contact normal has no component across d (the ball leaves along the kick) and the edge point
-  does not slide across the ball (its velocity has none either).
+  does not slide across the ball (its velocity has none either);
+- after it: the continue and the braking below keep the ranges, the floor and the feet rule.
 
 Every inequality is kept ``ROW_SLACK`` inside; where SLSQP stops without converging (its
 ``MAX_ITER``) the best feasible iterate it passed is the answer, and where it passed none, the
@@ -50,11 +51,25 @@ prepare: rest to rest on straight joint-space lines from the stance to q_pre, di
 design's own prepare waypoints, or by its lifted stance (the first that keeps the rules), each by
 (R1); the NLP keeps the last straight move of the second way inside the rules.
 swing: (G1)-(G2). continue: θ_ext of joint-space arc past the impact along û = q̇(t_s)/|q̇(t_s)| with
-(C1)'s least deceleration, then the braking of §4 to rest on the same line (so the continue and the
-braking are one straight line, as the line design's). return: rest to rest back to the stance
-(directly, by q_pre and the prepare's way, or by the lifted stance). Every move keeps the rules
-and the envelope by (R1), (C1) and the braking bound; the 1 kHz trajectory is checked against every
-envelope and range before it is returned.
+(C1)'s least deceleration. braking, from the continue's end q_c with group speeds ω_c = A q̇: every
+group decelerates uniformly to rest in its own time τ_a,
+
+    ω_a(τ) = ω_c,a (1 − τ/τ_a),   β_a(τ) = ω_c,a (τ − τ²/(2 τ_a))   for τ < τ_a, then at rest,
+    q(τ) = q_c + A⁻¹ β(τ)                                                                     (B1)
+
+With every τ_a equal (B1) is the line design's braking on the line along û at the largest constant
+deceleration the envelope allows (§4's bound): the NLP above is solved with that line brake first;
+then, from its answer, again with the τ_a as unknowns (``brake_law = "group"``): the envelope
+along (B1) by RNEA at the braking's samples and just before each group stops, the ranges, the
+floor and the feet rule at its poses (these two POST_MARGIN further, so that they hold between
+the samples). A group that would cross the plane between the feet or reach its range after the
+impact can stop sooner than the others, so the impact may come faster or closer to a range. The
+better answer that passes every check and has a prepare and a return is the plan; the group
+brake's check every CHECK_STEP makes the braking longer (BRAKE_STRETCH) where an envelope is
+exceeded between the samples. return: rest to rest back to the stance (directly, by q_pre and the
+prepare's way, or by the lifted stance). Every move keeps the rules and the envelope by (R1), (C1),
+the braking bound or the check of (B1); the 1 kHz trajectory is checked against every envelope and
+range before it is returned.
 
 :func:`improve` returns the group plan when it is built and scores above the line plan it starts
 from, else None (the line plan stays).
@@ -77,7 +92,11 @@ BALL_FREE_S = 0.006    #: s before the impact from which the foot's box may touc
 MAX_ITER = 200         #: SLSQP iterations per solve (the designs measured converge in 40-100)
 T_RANGE = (0.005, 1.0)  #: s: the time constants' bounds
 SWING_TIME_RANGE = (0.05, 0.8)  #: s: the swing's duration bounds
-POST_SAMPLES = 20      #: poses of the continue and braking line the NLP checks
+BRAKE_RANGE = (0.01, 1.0)  #: s: the bounds of each group's braking time τ_a
+BRAKE_STRETCH = (1.0, 1.01, 1.02, 1.05, 1.1, 1.2)  #: τ's factors tried where the braking's check fails
+BRAKE_START = 0.15     #: s: every τ_a of the group brake's start where the line brake gives none
+POST_MARGIN = 0.001    #: m: the NLP's extra clearance of the floor and the feet rule at the braking's samples
+POST_SAMPLES = 20      #: times of the braking (and poses of the continue, half as many) the NLP checks
 ROW_SLACK = 1e-6       #: every inequality of the NLP is kept this far inside (so the checks after it pass)
 SAMPLE_STEPS = (60, 120)  #: SAMPLES of the NLP's solves: the first, then (warm) the second if the check finds an excess
 SCORE_GAIN = 1e-6      #: the group plan replaces the line plan only if it scores this much higher (relative)
@@ -87,16 +106,16 @@ SCORE_GAIN = 1e-6      #: the group plan replaces the line plan only if it score
 class Move:
     """One piece of a group plan over [t0, t1) in joint space (leg coordinates)."""
 
-    kind: str            #: "rest" (rest to rest, ±α on u ∈ [0, 1]), "group" (G1-G2) or "line" (constant deceleration)
+    kind: str            #: "rest" (rest to rest, ±α on u ∈ [0, 1]), "group" (G1-G2), "line" (constant deceleration) or "brake" (B1)
     t0: float
     t1: float
-    q0: np.ndarray       #: rest: start pose; group: impact pose q_k; line: start pose
-    q1: np.ndarray       #: rest: end pose; group: unused (q_pre); line: unit direction û
+    q0: np.ndarray       #: rest: start pose; group: impact pose q_k; line, brake: start pose
+    q1: np.ndarray       #: rest: end pose; group: unused (q_pre); line: unit direction û; brake: unused
     alpha: float = 0.0   #: rest: α on u; line: the deceleration along û
     speed0: float = 0.0  #: line: the speed along û at t0
-    W: np.ndarray = None  #: group: W_a
-    T: np.ndarray = None  #: group: T_a
-    A_inv: np.ndarray = None  #: group: A⁻¹
+    W: np.ndarray = None  #: group: W_a; brake: the group speeds ω_a at t0
+    T: np.ndarray = None  #: group: T_a; brake: each group's time to rest τ_a
+    A_inv: np.ndarray = None  #: group, brake: A⁻¹
 
     def sample(self, tau):
         """(q, q̇, q̈) at the times ``tau`` after t0 (array), each (len(tau), nq)."""
@@ -113,6 +132,12 @@ class Move:
             s = self.speed0 * tau - 0.5 * self.alpha * tau ** 2
             v = self.speed0 - self.alpha * tau
             return self.q0 + np.outer(s, self.q1), np.outer(v, self.q1), np.outer(np.full_like(tau, -self.alpha), self.q1)
+        if self.kind == "brake":  # (B1)
+            tt = np.minimum(tau[:, None], self.T[None, :])
+            omega = self.W * (1.0 - tt / self.T)
+            beta = self.W * (tt - 0.5 * tt * tt / self.T)
+            dw = np.where(tau[:, None] < self.T[None, :], -self.W / self.T, 0.0)
+            return self.q0 + beta @ self.A_inv.T, omega @ self.A_inv.T, dw @ self.A_inv.T
         ts = self.t1 - self.t0
         E = np.exp(-tau[:, None] / self.T[None, :])
         omega = self.W * (1.0 - E)
@@ -134,7 +159,8 @@ class GroupPlan(PhaseTimes):
     speed_scale: float           #: W's scale after the check (1: none)
     theta_ext: float             #: joint-space arc of the continue
     alpha_continue: float
-    alpha_brake: float
+    brake_law: str               #: "line" (one deceleration along û) or "group" (B1)
+    brake_times: np.ndarray      #: (groups,) τ_a of (B1), s (all equal with the line brake)
     prepare_way: str             #: "direct", "line start" or "lift"
     return_way: str              #: "direct", "start" or "lift"
     moves: tuple                 #: Move, in time order
@@ -159,7 +185,7 @@ class GroupPlan(PhaseTimes):
         b = self.phase_boundaries
         return dict(swing_law="group", group_W=self.W.tolist(), group_T=self.T.tolist(), t_swing=self.t_swing,
                     group_speeds_kick=self.group_speeds_kick.tolist(), speed_scale=self.speed_scale,
-                    theta_ext=self.theta_ext, alpha_continue=self.alpha_continue, alpha_brake=self.alpha_brake,
+                    theta_ext=self.theta_ext, alpha_continue=self.alpha_continue, brake_law=self.brake_law, brake_times=self.brake_times.tolist(),
                     prepare_via_line=self.prepare_way, return_via_line=self.return_way,
                     t_pre=b[1] - b[0], t_ext=b[3] - b[2], t_ret=b[4] - b[3], t_kick=self.t_kick,
                     f_gait=self.f_gait, t_impact=self.t_impact, nlp_iterations=self.nlp_iterations)
@@ -186,6 +212,11 @@ class _Law:
         return x[:n], np.exp(x[n:2 * n]), float(x[2 * n]), x[2 * n + 1:3 * n + 1]
 
     samples = SAMPLE_STEPS[0]  #: times of the swing the NLP checks the envelope and the rules at
+
+    @property
+    def post_samples(self) -> int:
+        """Times of the braking the NLP checks (a third of the swing's, at least POST_SAMPLES)."""
+        return max(POST_SAMPLES, self.samples // 3)
 
     def swing(self, x, times=None, scale=1.0):
         W, T, ts, qk = self.unpack(x)
@@ -237,18 +268,41 @@ class _Law:
                                10.0 * np.where(early, ball, 1.0), 10.0 * gaps[:-1],
                                [10.0 * (self.edge_limit - edge)]])
 
-    def post(self, x, scale=1.0):
-        """The continue and the braking along û (module docstring): (û, speed at the impact, θ_ext,
-        α_c, speed at θ_ext, α_b, arc to rest). SpecError where the envelope allows none."""
+    brake_law = "line"  #: "line": one constant deceleration along û (the NLP's first stage); "group": (B1) with x's τ_a
+
+    def brake_times(self, x):
+        """τ_a of (B1) in x (its last n unknowns, with the group brake)."""
+        n = self.n
+        return np.exp(x[3 * n + 1:4 * n + 1])
+
+    def line_brake(self, qk, u, theta_ext, speed_ret) -> tuple:
+        """(time to rest, arc to rest from q_k) of the largest constant deceleration along û inside
+        every envelope (``improved.brake_deceleration``), from θ_ext on."""
+        legx = self.legx
+        span = 0.3
+        for _ in range(10):
+            poses = [qk + s * u for s in np.linspace(theta_ext, theta_ext + span, POST_SAMPLES)]
+            alpha = imp.brake_deceleration(legx.terms(poses, u), legx.stall, legx.no_load, speed_ret)
+            s_post = theta_ext + speed_ret ** 2 / (2.0 * alpha)
+            if s_post <= theta_ext + span:
+                return speed_ret / alpha, s_post
+            span = speed_ret ** 2 / (2.0 * alpha) + 0.02
+        raise SpecError("the braking range did not settle")
+
+    def post(self, x, scale=1.0, brake=None):
+        """The continue along û and the braking (module docstring): (û, speed at the impact, θ_ext,
+        α_c, speed at θ_ext, the braking's Move from t = 0, the line brake's arc to rest from q_k or
+        None). ``brake``: τ_a (default: by ``brake_law``). SpecError where the envelope allows no
+        continue or braking."""
         legx, spec = self.legx, self.spec
         _, qk, vk = self.kick(x, scale)
         speed = float(np.linalg.norm(vk))
         if not speed > 0.0:
             raise SpecError("the group law's swing does not move the leg")
         u = vk / speed
-        line = lambda s0, s1: [qk + s * u for s in np.linspace(s0, s1, POST_SAMPLES)]  # noqa: E731
         theta_ext = imp._theta_ext(spec, speed)
-        alpha_c = imp.continue_deceleration(legx.terms(line(0.0, theta_ext), u), legx.stall, legx.no_load, speed)
+        line = [qk + s * u for s in np.linspace(0.0, theta_ext, POST_SAMPLES)]
+        alpha_c = imp.continue_deceleration(legx.terms(line, u), legx.stall, legx.no_load, speed)
         if spec.t_ext is not None:
             if speed - alpha_c * spec.t_ext <= 0.0:
                 raise SpecError("the continue would stop the leg before t_ext")
@@ -257,29 +311,53 @@ class _Law:
         if speed_ret_sq <= 0.0:
             raise SpecError("the continue would stop the leg before theta_ext")
         speed_ret = math.sqrt(speed_ret_sq)
-        span = 0.3
-        for _ in range(10):
-            alpha_b = imp.brake_deceleration(legx.terms(line(theta_ext, theta_ext + span), u), legx.stall,
-                                             legx.no_load, speed_ret)
-            s_post = theta_ext + speed_ret ** 2 / (2.0 * alpha_b)
-            if s_post <= theta_ext + span:
-                return u, speed, theta_ext, alpha_c, speed_ret, alpha_b, s_post
-            span = s_post - theta_ext + 0.02
-        raise SpecError("the braking range did not settle")
+        s_post = None
+        if brake is not None:
+            tau = np.asarray(brake, float)
+        elif self.brake_law == "group":
+            tau = self.brake_times(x)
+        else:
+            t_brake, s_post = self.line_brake(qk, u, theta_ext, speed_ret)
+            tau = np.full(self.n, t_brake)
+        omega_c = self.A @ (speed_ret * u)
+        m = Move("brake", 0.0, float(tau.max()), qk + theta_ext * u, None, W=omega_c, T=tau, A_inv=self.A_inv)
+        return u, speed, theta_ext, alpha_c, speed_ret, m, s_post
 
-    def post_rows(self, x, scale=1.0):
-        """The ranges, the floor and the feet rule along the continue and the braking."""
-        legx = self.legx
+    def brake_samples(self, m, step=None):
+        """Times of the braking ``m`` to check: ``post_samples`` (or every ``step``), and just before each group stops."""
+        end = m.t1 - m.t0
+        t = np.linspace(0.0, end, self.post_samples) if step is None else np.append(np.arange(0.0, end, step), end)
+        return np.sort(np.concatenate([t, m.T * (1.0 - 1e-9)]))
+
+    def post_rows(self, x, scale=1.0, brake=None, step=None):
+        """The rows of the continue and the braking: with the line brake (and no ``brake``), the
+        ranges, the floor and the feet rule at POST_SAMPLES poses of the line (its envelope holds by
+        the bound); with the group brake, every envelope along it (RNEA) and the ranges, the floor
+        and the feet rule along the continue and the braking, at the NLP's samples (``step`` None:
+        the floor and the feet rule POST_MARGIN further, so that they hold between the samples
+        too) or every ``step``."""
+        legx, n = self.legx, self.n
+        line = self.brake_law == "line" and brake is None
         try:
-            u, *_, s_post = self.post(x, scale)
+            u, _, theta_ext, _, _, m, s_post = self.post(x, scale, brake)
         except SpecError:
-            return np.full(POST_SAMPLES * (2 * self.n + 2), -1.0)
-        _, qk, _ = self.kick(x, scale)
-        q = qk + np.outer(np.linspace(0.0, s_post, POST_SAMPLES), u)
+            if line:
+                return np.full(POST_SAMPLES * (2 * n + 2), -1.0)
+            ns = self.post_samples + n
+            poses = self.post_samples // 2 + ns
+            return np.full(2 * n * ns + (2 * n + 2) * poses, -1.0)
+        if line:
+            q = self.kick(x, scale)[1] + np.outer(np.linspace(0.0, s_post, POST_SAMPLES), u)
+            envelope, margin = np.zeros(0), 0.0
+        else:
+            q, v, a = m.sample(self.brake_samples(m, step))
+            envelope = self.envelope_rows(q, v, a, v @ self.A.T)
+            q = np.concatenate([m.q0 - np.outer(np.linspace(theta_ext, 0.0, self.post_samples // 2, endpoint=False), u), q])
+            margin = POST_MARGIN if step is None else 0.0
         P, R = zip(*(legx.sole_pose(qq) for qq in q))
         floor, feet, _ = legx.clearances_along(np.array(P), np.array(R), self.sc)
-        return np.concatenate([(q - self.lo).ravel(), (self.hi - q).ravel(), 10.0 * (floor - imp.SOLE_CLEARANCE),
-                               10.0 * (feet - FEET_MARGIN)])
+        return np.concatenate([envelope, (q - self.lo).ravel(), (self.hi - q).ravel(),
+                               10.0 * (floor - imp.SOLE_CLEARANCE - margin), 10.0 * (feet - FEET_MARGIN - margin)])
 
     def inequalities(self, x):
         t, q, v, a, omega = self.swing(x)
@@ -328,9 +406,10 @@ class _Law:
         return res
 
     def bounds(self) -> list:
-        """SLSQP's bounds of x = (W, ln T, t_s, q_k)."""
+        """SLSQP's bounds of x = (W, ln T, t_s, q_k, ln τ)."""
         return ([(-w, w) for w in self.legx.no_load] + [tuple(math.log(b) for b in T_RANGE)] * self.n
-                + [SWING_TIME_RANGE] + list(zip(self.lo, self.hi)))
+                + [SWING_TIME_RANGE] + list(zip(self.lo, self.hi))
+                + ([tuple(math.log(b) for b in BRAKE_RANGE)] * self.n if self.brake_law == "group" else []))
 
     def feasible(self, x) -> bool:
         """Every inequality of the NLP kept (less ROW_SLACK's tenth) and every equality to 1e-7."""
@@ -370,6 +449,60 @@ def _check_swing(law: _Law, x, scale):
     return bool(law.envelope_rows(q, v, a, omega).min() >= -1e-9)
 
 
+def _solve_stage(law: _Law, x, fallback: bool):
+    """(x, SLSQP's result, iterations) of the NLP from ``x`` at SAMPLE_STEPS[0] samples, again at
+    the denser SAMPLE_STEPS[1] where the check after it finds an excess between them; ``fallback``:
+    where SLSQP passes no feasible iterate, the swing's rules alone first, then every rule from
+    there (OP2X +35 deg). (None, why, iterations) where it ends infeasible."""
+    iterations = 0
+    for law.samples in SAMPLE_STEPS:
+        res = law.solve(x)
+        iterations += int(res.nit)
+        if fallback and not law.feasible(res.x) and law.samples == SAMPLE_STEPS[0]:
+            alone = _Law(law.legx, law.sc, law.spec, law.impact)
+            alone.post_rows = lambda x, scale=1.0: np.zeros(0)
+            first = alone.solve(x)
+            res = law.solve(first.x)
+            iterations += int(first.nit) + int(res.nit)
+        x = res.x
+        if not law.feasible(x):
+            return None, f"the NLP ended infeasible ({res.message})", iterations
+        if _check_swing(law, x, 1.0) and (law.brake_law == "line"
+                                          or law.post_rows(x, 1.0, None, CHECK_STEP).min() >= -1e-9):
+            break
+    return x, res, iterations
+
+
+def _checked(law: _Law, x):
+    """(W's scale, τ) of the swing and the braking of ``x`` checked every CHECK_STEP (module
+    docstring), or why they fail (one line)."""
+    scale = 1.0
+    if not _check_swing(law, x, 1.0):
+        lo, hi = 0.9, 1.0
+        if not _check_swing(law, x, lo):
+            return "the swing leaves an envelope between the NLP's samples"
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if _check_swing(law, x, mid) else (lo, mid)
+        scale = lo
+        t, q, *_ = law.swing(x, scale=scale)
+        if law.rule_rows(t, q, law.unpack(x)[2], law.unpack(x)[3]).min() < -1e-7:
+            return "the slowed swing breaks a rule"
+    try:
+        tau = law.post(x, scale)[5].T
+    except SpecError as exc:
+        return str(exc)
+    if law.brake_law == "line":
+        if law.post_rows(x, scale).min() < -1e-7:
+            return ("the continue or the braking takes a joint out of its range or the foot to the floor or the "
+                    "support foot")
+        return scale, tau
+    for stretch in BRAKE_STRETCH:  # where an envelope is exceeded between the NLP's samples, a longer braking
+        if law.post_rows(x, scale, tau * stretch, CHECK_STEP).min() >= -1e-9:
+            return scale, tau * stretch
+    return "the group brake leaves an envelope or a rule between the NLP's samples"
+
+
 def improve(legx, scenario, spec, impact: str, line_plan):
     """(the group plan (module docstring) from ``line_plan``, an ``improved.ImprovedPlan`` built on
     ``legx`` in its current state, or None; "" or why not, one line)."""
@@ -387,49 +520,50 @@ def improve(legx, scenario, spec, impact: str, line_plan):
     law = _Law(legx, scenario, spec, impact, via=line_way[-1])
     x0 = _start(legx, line_plan)
     base = law.score(law.kick(x0)[0])
-    x, iterations = x0, 0
-    for law.samples in SAMPLE_STEPS:  # denser where the check after the NLP finds an excess between its samples
-        res = law.solve(x)
-        iterations += int(res.nit)
-        if not law.feasible(res.x) and law.samples == SAMPLE_STEPS[0]:
-            # no feasible iterate: the swing's rules alone first (no continue, braking or prepare
-            # rows), then every rule from there (OP2X +35 deg)
-            swing_only = _Law(legx, scenario, spec, impact)
-            swing_only.post_rows = lambda x, scale=1.0: np.zeros(0)
-            first = swing_only.solve(x)
-            res = law.solve(first.x)
-            iterations += int(first.nit) + int(res.nit)
-        x = res.x
-        if not law.feasible(x):
-            return None, f"the NLP ended infeasible ({res.message})"
-        if _check_swing(law, x, 1.0):
+    # first the line brake, then every group braking on its own (B1) from there
+    found, why = [], ""
+    xa, res, iterations = _solve_stage(law, x0, fallback=True)
+    if xa is None:
+        return None, res
+    checked = _checked(law, xa)
+    if isinstance(checked, str):
+        why = checked
+    else:
+        found.append((law, xa, res, *checked))
+    law_b = _Law(legx, scenario, spec, impact, via=line_way[-1])
+    law_b.brake_law = "group"
+    try:
+        tau0 = checked[1] if found else law.post(xa)[5].T
+    except SpecError:
+        tau0 = np.full(law.n, BRAKE_START)
+    xb, res_b, it_b = _solve_stage(law_b, np.concatenate([xa, np.log(np.clip(tau0, *BRAKE_RANGE))]), fallback=False)
+    iterations += it_b
+    if xb is not None:
+        checked_b = _checked(law_b, xb)
+        if not isinstance(checked_b, str):
+            found.append((law_b, xb, res_b, *checked_b))
+    if not found:
+        return None, why or "the braking after the kick keeps no rule"
+    found.sort(key=lambda c: -c[0].score(c[0].kick(c[1], c[3])[0]))
+    for law, x, res, scale, tau in found:  # the best that also has a prepare and a return
+        plan, why = _plan(legx, scenario, line_plan, line_way, base, iterations, law, x, res, scale, tau)
+        if plan is not None:
             break
-    scale = 1.0
-    if not _check_swing(law, x, 1.0):
-        lo, hi = 0.9, 1.0
-        if not _check_swing(law, x, lo):
-            return None, "the swing leaves an envelope between the NLP's samples"
-        for _ in range(30):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if _check_swing(law, x, mid) else (lo, mid)
-        scale = lo
-        t, q, *_ = law.swing(x, scale=scale)
-        if law.rule_rows(t, q, law.unpack(x)[2], law.unpack(x)[3]).min() < -1e-7:
-            return None, "the slowed swing breaks a rule"
+    return plan, why
+
+
+def _plan(legx, scenario, line_plan, line_way, base, iterations, law, x, res, scale, tau):
+    """(the group plan of the NLP's ``x`` with W's ``scale`` and the braking's ``τ``, "") or (None, why)."""
+    leg = legx.leg
+    A = law.A
     f, qk, vk = law.kick(x, scale)
     if not law.score(f) > base * (1.0 + SCORE_GAIN):
         return None, "it scores no higher than the line"
     W, T, ts, _ = law.unpack(x)
     W = scale * W
     q_pre = qk - law.A_inv @ (W * (ts - T * (1.0 - np.exp(-ts / T))))
-    # continue and braking: one straight line along the impact velocity (module docstring)
-    try:
-        u, speed, theta_ext, alpha_c, speed_ret, alpha_b, s_post = law.post(x, scale)
-    except SpecError as exc:
-        return None, str(exc)
-    if law.post_rows(x, scale).min() < -1e-7:
-        return None, "the continue or the braking takes a joint out of its range or the foot to the floor or the support foot"
-    q_post = qk + s_post * u
+    u, speed, theta_ext, alpha_c, speed_ret, brake, _ = law.post(x, scale, tau)
+    q_post = brake.sample(np.array([brake.t1]))[0][0]
     # prepare and return: straight joint-space moves by the first way that keeps the rules
     stance = np.array(leg.q_stance, float)
     lift = legx.pose(0.0, line_plan.knee_lift, 0.0, 0.0) if line_plan.knee_lift else None
@@ -473,12 +607,11 @@ def improve(legx, scenario, spec, impact: str, line_plan):
         moves.append(Move("line", t, t + t_ext, qk, u, alpha=alpha_c, speed0=speed))
         t += t_ext
     b_continue = t
-    t_brake = speed_ret / alpha_b
-    moves.append(Move("line", t, t + t_brake, qk + theta_ext * u, u, alpha=alpha_b, speed0=speed_ret))
-    t += t_brake
+    moves.append(Move("brake", t, t + brake.t1, brake.q0, None, W=brake.W, T=brake.T, A_inv=law.A_inv))
+    t += brake.t1
     rest(ret_points, ret_alphas)
     return GroupPlan(W=W, T=T, swing_time=ts, q_pre=q_pre, q_kick=qk, v_kick=vk, group_speeds_kick=A @ vk,
-                     speed_scale=scale, theta_ext=theta_ext, alpha_continue=alpha_c, alpha_brake=alpha_b,
+                     speed_scale=scale, theta_ext=theta_ext, alpha_continue=alpha_c, brake_law=law.brake_law, brake_times=tau,
                      prepare_way=prepare_way, return_way=return_way, moves=tuple(moves),
                      phase_boundaries=(0.0, b_prepare, b_swing, b_continue, t), nlp_iterations=iterations,
                      nlp_message=str(res.message)), ""
