@@ -203,7 +203,7 @@ def test_group_design_within_every_limit_and_replayed(robot, psi):
     assert res.impact_foot_speed == pytest.approx(k.trajectory.impact_foot_speed, rel=0.01)
     golden = {20.0: (4.547, 4.694), -90.0: (2.051, 2.137)}[psi]
     tau = k.plan.brake_times
-    assert k.plan.brake_law == {20.0: "group", -90.0: "line"}[psi] or (psi == -90.0 and np.ptp(tau) < 1e-9)
+    assert k.plan.brake_law == {20.0: "group", -90.0: "line"}[psi]
     if psi == 20.0:  # the groups stop at their own times; each at rest after its τ_a
         assert np.ptp(tau) > 0.05
         brake = next(m for m in k.plan.moves if m.kind == "brake")

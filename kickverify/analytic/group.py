@@ -544,7 +544,10 @@ def improve(legx, scenario, spec, impact: str, line_plan):
             found.append((law_b, xb, res_b, *checked_b))
     if not found:
         return None, why or "the braking after the kick keeps no rule"
-    found.sort(key=lambda c: -c[0].score(c[0].kick(c[1], c[3])[0]))
+    if len(found) == 2:  # the line brake's answer first, the group brake's where it scores higher
+        line_score, group_score = (c[0].score(c[0].kick(c[1], c[3])[0]) for c in found)
+        if group_score > line_score * (1.0 + SCORE_GAIN):
+            found.reverse()
     for law, x, res, scale, tau in found:  # the best that also has a prepare and a return
         plan, why = _plan(legx, scenario, line_plan, line_way, base, iterations, law, x, res, scale, tau)
         if plan is not None:
