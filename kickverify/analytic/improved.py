@@ -195,10 +195,11 @@ directed kick the one-motor hip yaw). :mod:`kickverify.analytic.group` swings ea
 on its own law from rest, ω_a(t) = W_a (1 − e^{−t/T_a}), to an impact pose it chooses; the line's
 swing is one point of that law (every T_a = T, W = ω_∞ A e) and the start of the small NLP that
 finds (W, T, t_s, q_k) under every rule above (envelope at samples, ranges, floor, feet, ball, the
-edge, the aim, no slide), and the continue and braking run on one straight line along the impact
-velocity by (C1) and the braking bound; prepare and return by (R1) moves. It replaces the line
-design when it is built and scores higher by ``impact`` (OP2X: +20° 4.46 m against 3.37 m by the
-impact model). ``swing_law="line"`` keeps (S1) always; a kick straight ahead always uses it.
+edge, the aim, no slide). The continue runs along the impact velocity by (C1); the braking first
+on the same straight line by the braking bound, then (a second solve from that answer) with every
+group braking on its own to rest in its own time (B1), where that scores higher; prepare and return
+by (R1) moves. It replaces the line design when it is built and scores higher by ``impact`` (OP2X:
++20° 4.55 m against 3.37 m by the impact model). ``swing_law="line"`` keeps (S1) always; a kick straight ahead always uses it.
 
 Every bound is taken over samples of the line every ``RANGE_STEP`` rad of θ (or 1/``LINE_SAMPLES`` of
 u) plus ε τ_a; the trajectory (inverse dynamics at ``spec.rate_hz``) is checked against the envelope
