@@ -87,6 +87,7 @@ from kickverify.analytic.improved import PhaseTimes
 from kickverify.errors import SpecError
 from kickverify.task.scenario import FEET_MARGIN
 
+KICK_CACHE = 256       #: impact figures a _Law keeps (kick)
 CHECK_STEP = 0.0005    #: s: the swing's check after the NLP (and W's scale, if it fails)
 BALL_FREE_S = 0.006    #: s before the impact from which the foot's box may touch the ball (the edge may not)
 MAX_ITER = 200         #: SLSQP iterations per solve (the designs measured converge in 40-100)
@@ -226,12 +227,22 @@ class _Law:
         return t, q, v, a, (v @ self.A.T)
 
     def kick(self, x, scale=1.0):
-        """(impact figures, q_k, q̇ at the impact)."""
-        W, T, ts, qk = self.unpack(x)
-        v = self.A_inv @ (scale * W * (1.0 - np.exp(-ts / T)))
-        from kickverify.task.impact import impact_figures
+        """(impact figures, q_k, q̇ at the impact); the last KICK_CACHE answers kept (SLSQP asks for
+        the objective, the equalities and the continue at the same points)."""
+        n = self.n
+        key = (np.asarray(x[:3 * n + 1], float).tobytes(), float(scale))
+        cache = self.__dict__.setdefault("_kicks", {})
+        if key not in cache:
+            W, T, ts, qk = self.unpack(x)
+            v = self.A_inv @ (scale * W * (1.0 - np.exp(-ts / T)))
+            from kickverify.task.impact import impact_figures
 
-        return impact_figures(self.legx.robot, imp._ImpactAt(0.0), self.spec, q=qk, v=v, scenario=self.sc), qk, v
+            if len(cache) >= KICK_CACHE:
+                cache.clear()
+            qk = np.array(qk, float)
+            cache[key] = (impact_figures(self.legx.robot, imp._ImpactAt(0.0), self.spec, q=qk, v=v, scenario=self.sc),
+                          qk, v)
+        return cache[key]
 
     def score(self, f) -> float:
         vd, D = float(f.ball_exit_speed), float(f.distance)
