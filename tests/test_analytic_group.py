@@ -237,6 +237,7 @@ def test_cli_swing_law(tmp_path):
     assert run.returncode == 0, run.stderr
     f = json.loads(run.stdout)
     assert f["swing_law"] == "group" and len(f["group_W"]) == 5 and f["launch_direction_deg"] == pytest.approx(10.0, abs=1e-6)
+    assert f["brake_law"] in ("line", "group") and len(f["brake_times"]) == 5 and min(f["brake_times"]) > 0.0
     run = subprocess.run([sys.executable, "-m", "kickverify.cli", "analytic", "--design", "improved", "--direction", "10",
                           "--swing-law", "line", "--json"], capture_output=True, text=True)
     assert run.returncode == 0 and json.loads(run.stdout)["swing_law"] == "line"
