@@ -166,10 +166,9 @@ def main(argv=None) -> int:
         at_pose.samples = args.samples
         fixed = group_solve(at_pose, x0)
         row["group_optimum_pose"] = {k: v for k, v in fixed.items() if k != "x"}
-        law = group._Law(legx, sc, spec, args.objective)
+        # --swing-rules-only: the swing's rules alone, no continue and braking line after the impact
+        law = group._Law(legx, sc, spec, args.objective, after_impact=not args.swing_rules_only)
         law.samples = args.samples
-        if args.swing_rules_only:  # the swing's rules alone: no continue and braking line after the impact
-            law.post_rows = lambda x, scale=1.0: np.zeros(0)
         best = None
         for start in (np.concatenate([x0, qk]), np.concatenate([fixed["x"], qk])):
             res = group_solve(law, start)

@@ -195,8 +195,10 @@ class GroupPlan(PhaseTimes):
 class _Law:
     """(G1)-(G2) on a leg, with the NLP's functions (module docstring)."""
 
-    def __init__(self, legx, scenario, spec, impact: str, via=None):
+    def __init__(self, legx, scenario, spec, impact: str, via=None, after_impact: bool = True):
         self.legx, self.sc, self.spec = legx, scenario, spec
+        self.after_impact = after_impact  #: False: the swing's rules alone (no continue and braking rows)
+        self._kicks = {}  #: kick's answers by x
         leg = legx.leg
         self.n = leg.nq
         self.A = np.asarray(leg.actuation, float)
@@ -227,11 +229,11 @@ class _Law:
         return t, q, v, a, (v @ self.A.T)
 
     def kick(self, x, scale=1.0):
-        """(impact figures, q_k, q̇ at the impact); the last KICK_CACHE answers kept (SLSQP asks for
-        the objective, the equalities and the continue at the same points)."""
+        """(impact figures, q_k, q̇ at the impact); up to KICK_CACHE answers kept, all dropped when
+        full (SLSQP asks for the objective, the equalities and the continue at the same points)."""
         n = self.n
         key = (np.asarray(x[:3 * n + 1], float).tobytes(), float(scale))
-        cache = self.__dict__.setdefault("_kicks", {})
+        cache = self._kicks
         if key not in cache:
             W, T, ts, qk = self.unpack(x)
             v = self.A_inv @ (scale * W * (1.0 - np.exp(-ts / T)))
@@ -374,7 +376,8 @@ class _Law:
         t, q, v, a, omega = self.swing(x)
         _, _, ts, qk = self.unpack(x)
         rows = np.concatenate([self.envelope_rows(q, v, a, omega), (q - self.lo).ravel(), (self.hi - q).ravel(),
-                               self.rule_rows(t, q, ts, qk), self.post_rows(x), self.prepare_rows(q[0])])
+                               self.rule_rows(t, q, ts, qk),
+                               self.post_rows(x) if self.after_impact else np.zeros(0), self.prepare_rows(q[0])])
         return rows - ROW_SLACK
 
     def prepare_rows(self, q_pre):
@@ -470,9 +473,7 @@ def _solve_stage(law: _Law, x, fallback: bool):
         res = law.solve(x)
         iterations += int(res.nit)
         if fallback and not law.feasible(res.x) and law.samples == SAMPLE_STEPS[0]:
-            alone = _Law(law.legx, law.sc, law.spec, law.impact)
-            alone.post_rows = lambda x, scale=1.0: np.zeros(0)
-            first = alone.solve(x)
+            first = _Law(law.legx, law.sc, law.spec, law.impact, after_impact=False).solve(x)
             res = law.solve(first.x)
             iterations += int(first.nit) + int(res.nit)
         x = res.x
