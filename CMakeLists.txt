@@ -134,6 +134,10 @@ set(pybind11_DIR "${_kv_pybind11}" CACHE PATH "pybind11 CMake package of the bui
 find_package(pybind11 CONFIG REQUIRED)
 
 # ---------------------------------------------------------------------------------------------
+# No link-time optimisation (pybind11_add_module's default when this is unset): a casadi.Function
+# runs inside libcasadi and the FDDP's time is in libpinocchio_default, so it made nothing faster
+# and cost 75 s of the links (bench/bench_bridge_build.md).
+set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 pybind11_add_module(_bridge MODULE
   kickverify/ocp/bridge/module.cpp
   kickverify/ocp/bridge/dynamics.cpp
@@ -176,6 +180,9 @@ install(TARGETS _bridge LIBRARY DESTINATION kickverify/ocp)
 pybind11_add_module(_ddp MODULE kickverify/ocp/bridge/ddp.cpp)
 target_include_directories(_ddp SYSTEM PRIVATE "${KV_PINOCCHIO_INCLUDE}" "${KV_EIGEN_INCLUDE}")
 target_compile_definitions(_ddp PRIVATE
+  # Pinocchio's algorithms for double (context::Scalar) are declared extern: the calls link to the
+  # instantiations inside libpinocchio_default instead of being compiled here again.
+  PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION
   BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS
   BOOST_MPL_LIMIT_LIST_SIZE=30
   BOOST_MPL_LIMIT_VECTOR_SIZE=30

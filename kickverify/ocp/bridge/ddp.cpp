@@ -106,18 +106,6 @@ namespace
     return true;
   }
 
-  /// The solver for a model of NQ one-dimensional joints (Eigen::Dynamic: any number): fixed-size
-  /// matrices for the common leg of six joints, which Eigen multiplies unrolled.
-  class SolverBase
-  {
-  public:
-    virtual ~SolverBase() = default;
-    virtual py::dict solve(const MatrixXd & xs, const MatrixXd & us, int max_iter, double th_stop) = 0;
-    virtual VectorXd py_step(const VectorXd & x, const VectorXd & u) = 0;
-    virtual std::tuple<MatrixXd, MatrixXd> py_step_derivatives(const VectorXd & x, const VectorXd & u) = 0;
-    virtual std::tuple<double, VectorXd, MatrixXd> py_terminal(const VectorXd & x) = 0;
-  };
-
   struct Settings
   {
     long frame_id;
@@ -128,17 +116,19 @@ namespace
     VectorXd p_target, v_target;
   };
 
-  template <int NQ>
-  class Solver : public SolverBase
+  /// The solver for a model of n one-dimensional joints, on dynamic-size matrices. A fixed-size
+  /// copy for the six-joint leg (Eigen's unrolled products) solved the shared G1 problem no faster
+  /// (7.8 against 8.0 ms, the same iterates to the last bit) and took 200 s of the module's 330 s
+  /// compile, so there is none (bench/bench_bridge_build.md).
+  class Solver
   {
-    static constexpr int NX = NQ == Eigen::Dynamic ? Eigen::Dynamic : 2 * NQ;
-    using VecQ = Eigen::Matrix<double, NQ, 1>;
-    using VecX = Eigen::Matrix<double, NX, 1>;
-    using MatXX = Eigen::Matrix<double, NX, NX>;
-    using MatXU = Eigen::Matrix<double, NX, NQ>;
-    using MatUX = Eigen::Matrix<double, NQ, NX>;
-    using MatUU = Eigen::Matrix<double, NQ, NQ>;
-    using Mat3X = Eigen::Matrix<double, 3, NX>;
+    using VecQ = VectorXd;
+    using VecX = VectorXd;
+    using MatXX = MatrixXd;
+    using MatXU = MatrixXd;
+    using MatUX = MatrixXd;
+    using MatUU = MatrixXd;
+    using Mat3X = Eigen::Matrix<double, 3, Eigen::Dynamic>;
 
   public:
     Solver(pinocchio::Model && model, const Settings & st)
@@ -189,7 +179,7 @@ namespace
       llt_ = Eigen::LLT<MatUU>(n_);
     }
 
-    py::dict solve(const MatrixXd & xs_in, const MatrixXd & us_in, int max_iter, double th_stop) override
+    py::dict solve(const MatrixXd & xs_in, const MatrixXd & us_in, int max_iter, double th_stop)
     {
       if (xs_in.rows() != N_ + 1 || xs_in.cols() != nx_ || us_in.rows() != N_ || us_in.cols() != n_)
         throw std::invalid_argument("BoxFDDP.solve: xs must be (N + 1) x nx and us N x nu");
@@ -283,20 +273,20 @@ namespace
       return out;
     }
 
-    VectorXd py_step(const VectorXd & x, const VectorXd & u) override
+    VectorXd py_step(const VectorXd & x, const VectorXd & u)
     {
       VecX out = VecX::Zero(nx_);
       step(VecX(x), VecQ(u), out);
       return out;
     }
-    std::tuple<MatrixXd, MatrixXd> py_step_derivatives(const VectorXd & x, const VectorXd & u) override
+    std::tuple<MatrixXd, MatrixXd> py_step_derivatives(const VectorXd & x, const VectorXd & u)
     {
       MatXX Fx = MatXX::Zero(nx_, nx_);
       MatXU Fu = MatXU::Zero(nx_, n_);
       step_derivatives(VecX(x), VecQ(u), Fx, Fu);
       return {MatrixXd(Fx), MatrixXd(Fu)};
     }
-    std::tuple<double, VectorXd, MatrixXd> py_terminal(const VectorXd & x) override
+    std::tuple<double, VectorXd, MatrixXd> py_terminal(const VectorXd & x)
     {
       const double c = terminal(VecX(x), true);
       return {c, VectorXd(Lx_T_), MatrixXd(Lxx_T_)};
@@ -548,10 +538,7 @@ namespace
           || v_target.size() != 3 || N < 1 || !(dt > 0))
         throw std::invalid_argument("BoxFDDP: a vector has the wrong size, or N < 1, or dt <= 0");
       const Settings st{frame_id, dt, N, x0, x_ref, u_lb, u_ub, w_x, w_u, w_p, w_v, p_target, v_target};
-      if (n == 6)
-        impl_ = std::make_unique<Solver<6>>(std::move(model), st);
-      else
-        impl_ = std::make_unique<Solver<Eigen::Dynamic>>(std::move(model), st);
+      impl_ = std::make_unique<Solver>(std::move(model), st);
     }
 
     py::dict solve(const MatrixXd & xs, const MatrixXd & us, int max_iter, double th_stop)
@@ -572,7 +559,7 @@ namespace
     }
 
   private:
-    std::unique_ptr<SolverBase> impl_;
+    std::unique_ptr<Solver> impl_;
   };
 } // namespace
 
