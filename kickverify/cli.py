@@ -622,10 +622,11 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument("--impact", choices=["balanced", "ball-speed", "distance"], default=None,
                      help="improved design: what the impact placement maximises (default balanced: exit speed "
                           "along the kick times its closed-form distance)")
-    ana.add_argument("--swing-law", choices=["auto", "line"], default=None,
+    ana.add_argument("--swing-law", choices=["auto", "line", "group"], default=None,
                      help="improved design: auto (default) swings a directed or lateral kick by the group law (every "
-                          "actuator group on its own envelope law) where it is built and beats the line law; line: "
-                          "one joint-space line always")
+                          "actuator group on its own envelope law) where it is built and beats the line law, a kick "
+                          "straight ahead by the line in the sagittal plane; line: one joint-space line always; group: "
+                          "the group law straight ahead too (a 3-D kick, bounded by 'solve --plane 3d')")
     ana.add_argument("--direction", type=float, default=None, metavar="DEG",
                      help="kick direction, deg from straight ahead, positive to the left, -45 to 45 or +-90 (the lateral kick; spec "
                           "kick_direction_deg): the paper's circle turned about the vertical, or the improved "

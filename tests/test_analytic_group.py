@@ -27,13 +27,13 @@ def robot():
 _KICKS = {}
 
 
-def designed(robot, psi):
-    """(spec, kicking robot, improved kick with the default swing law), made once per module."""
-    if psi not in _KICKS:
+def designed(robot, psi, swing_law="auto"):
+    """(spec, kicking robot, improved kick with ``swing_law``), made once per module."""
+    if (psi, swing_law) not in _KICKS:
         spec = KickSpec(kick_direction_deg=psi)
         leg = auto_kicking_robot(robot, spec)
-        _KICKS[psi] = spec, leg, improved.generate(leg, spec)
-    return _KICKS[psi]
+        _KICKS[psi, swing_law] = spec, leg, improved.generate(leg, spec, swing_law=swing_law)
+    return _KICKS[psi, swing_law]
 
 
 def test_group_law_closed_form_against_integration():
@@ -172,21 +172,27 @@ def _feet_distance(robot, kicking, tr):
     return feet, low
 
 
-@pytest.mark.parametrize("psi", [20.0, -90.0])
-def test_group_design_within_every_limit_and_replayed(robot, psi):
-    """+20 deg (right foot, toe) and -90 deg (right foot, side edge): the group law is chosen; the
+@pytest.mark.parametrize("psi,swing_law", [(20.0, "auto"), (-90.0, "auto"), (0.0, "group")])
+def test_group_design_within_every_limit_and_replayed(robot, psi, swing_law):
+    """+20 deg (right foot, toe), -90 deg (right foot, side edge) and straight ahead with
+    swing_law="group" (the leg turned to 0 deg, its hip yaw and roll swinging): the group law is chosen; the
     audit passes (every envelope, every range, independently of the design's own check); the 3-D
     OCP's feet rule holds at every 1 kHz sample and MuJoCo's own geom distances keep the feet
     apart and the kicking foot off the floor; the impact model's ball leaves along ψ with no slide
     across it; replayed with the trunk fixed, the foot meets the ball at the planned speed (1 %)
     and the ball leaves within 1 deg of ψ. Golden figures (2026-12-24, README "The improved design"):
     +20 deg 4.55 m planned, 4.69 m replayed (line law 3.37 / 3.44 m), every group braking on its own
-    (B1); -90 deg 2.05 / 2.14 m (1.36 / 1.41 m), where the line brake stays."""
+    (B1); -90 deg 2.05 / 2.14 m (1.36 / 1.41 m), where the line brake stays; 0 deg 2.91 / 3.08 m
+    (the sagittal line design 2.55 / 2.66 m), the line brake (2026-12-25)."""
     from kickverify.evaluate.audit import FEET_RULE_TOL, audit, feet_rule
     from kickverify.sim.replay import replay
 
-    spec, leg, k = designed(robot, psi)
+    spec, leg, k = designed(robot, psi, swing_law)
     assert k.swing_law == "group" and isinstance(k.plan, group.GroupPlan) and k.swing_law_note == ""
+    if psi == 0.0:  # a 3-D kick straight ahead: the hip yaw swings, and the feet rule is evaluated
+        yaw = improved._Leg(leg).turn_coordinates()[0]  # (the NLP's foot reaches the rule's plane: a time)
+        assert np.ptp(k.trajectory.q[:, yaw]) > 0.1
+        assert not math.isnan(feet_rule(leg, spec, k.trajectory)[1])
     a = audit(leg, k.trajectory)
     assert a.feasible, [c.detail for c in a.failed()]
     assert a.max_usage <= 1.0
@@ -201,9 +207,9 @@ def test_group_design_within_every_limit_and_replayed(robot, psi):
     res = replay(robot, k.trajectory, "fixed-trunk", spec=spec)
     assert res.valid_kick and abs(res.launch_direction_error_deg) < 1.0
     assert res.impact_foot_speed == pytest.approx(k.trajectory.impact_foot_speed, rel=0.01)
-    golden = {20.0: (4.547, 4.694), -90.0: (2.051, 2.137)}[psi]
+    golden = {20.0: (4.547, 4.694), -90.0: (2.051, 2.137), 0.0: (2.915, 3.077)}[psi]
     tau = k.plan.brake_times
-    assert k.plan.brake_law == {20.0: "group", -90.0: "line"}[psi]
+    assert k.plan.brake_law == {20.0: "group", -90.0: "line", 0.0: "line"}[psi]
     if psi == 20.0:  # the groups stop at their own times; each at rest after its τ_a
         assert np.ptp(tau) > 0.05
         brake = next(m for m in k.plan.moves if m.kind == "brake")
@@ -218,12 +224,13 @@ def test_group_design_within_every_limit_and_replayed(robot, psi):
 
 
 def test_straight_kick_and_the_line_law_are_untouched(robot):
-    """Straight ahead the group law is not tried (the sagittal design and its goldens stay), and
+    """Straight ahead the default (auto) does not try the group law (the sagittal design and its
+    goldens stay; swing_law="group" does, above), and
     swing_law="line" gives the line design bit for bit; a bad swing law is a one-line error."""
     straight = improved.generate(robot, KickSpec())
     assert straight.swing_law == "line" and straight.figures()["swing_law"] == "line"
     assert straight.distance == pytest.approx(improved.generate(robot, KickSpec(), swing_law="line").distance, abs=0)
-    with pytest.raises(SpecError, match="swing law 'bogus': use one of auto, line"):
+    with pytest.raises(SpecError, match="swing law 'bogus': use one of auto, line, group"):
         improved.generate(robot, KickSpec(), swing_law="bogus")
 
 
@@ -241,6 +248,11 @@ def test_cli_swing_law(tmp_path):
     run = subprocess.run([sys.executable, "-m", "kickverify.cli", "analytic", "--design", "improved", "--direction", "10",
                           "--swing-law", "line", "--json"], capture_output=True, text=True)
     assert run.returncode == 0 and json.loads(run.stdout)["swing_law"] == "line"
+    run = subprocess.run([sys.executable, "-m", "kickverify.cli", "analytic", "--design", "improved", "--swing-law",
+                          "group", "--json"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    f = json.loads(run.stdout)
+    assert f["swing_law"] == "group" and f["kick_direction_deg"] == 0.0 and abs(f["launch_direction_deg"]) < 1e-6
     run = subprocess.run([sys.executable, "-m", "kickverify.cli", "analytic", "--swing-law", "line"],
                          capture_output=True, text=True)
     assert run.returncode == 2 and "--design improved" in run.stderr and len(run.stderr.strip().splitlines()) == 1

@@ -188,7 +188,7 @@ motors swing the whole leg), θ_k = 0.165 rad, ω_k = 2.20 of ω_∞ = 3.51 rad/
 instead winds the leg up forward and out and whips the heel outward with the hip yaw, which no
 line from the stance can do (README, "The lateral kick").
 
-7. The group law (directed and lateral kicks, ``swing_law="auto"``, the default)
+7. The group law (directed and lateral kicks by default, ``swing_law="auto"``; straight ahead too with ``"group"``)
 ------------------------------------------------------------------------------
 The line's one ω_∞ and T hold every group below the speed of the one that binds first (for a
 directed kick the one-motor hip yaw). :mod:`kickverify.analytic.group` swings each actuator group
@@ -199,7 +199,13 @@ edge, the aim, no slide). The continue runs along the impact velocity by (C1); t
 on the same straight line by the braking bound, then (a second solve from that answer) with every
 group braking on its own to rest in its own time (B1), where that scores higher; prepare and return
 by (R1) moves. It replaces the line design when it is built and scores higher by ``impact`` (OP2X:
-+20° 4.55 m against 3.37 m by the impact model). ``swing_law="line"`` keeps (S1) always; a kick straight ahead always uses it.
++20° 4.55 m against 3.37 m by the impact model). ``swing_law="line"`` keeps (S1) always; by default
+(``"auto"``) a kick straight ahead uses it too, in the sagittal plane, bounded by the sagittal
+optimum and made in about 0.4 s. ``swing_law="group"`` also swings a kick straight ahead by the
+group law, started from the line design of the leg turned to 0° (§5 with d straight ahead: the
+striking edge's inner half on the ball), where it scores higher than the sagittal line: a 3-D
+kick, bounded only by the 3-D optimum (OP2X: 2.91 m against 2.55 m by the impact model, 3.08
+against 2.66 m replayed with the trunk fixed, made in about 13 s).
 
 Every bound is taken over samples of the line every ``RANGE_STEP`` rad of θ (or 1/``LINE_SAMPLES`` of
 u) plus ε τ_a; the trajectory (inverse dynamics at ``spec.rate_hz``) is checked against the envelope
@@ -249,7 +255,7 @@ LATERAL_KNEE_RATES = tuple(np.round(np.arange(-0.6, 0.61, 0.2), 3))   #: its κ 
 REFINE_STEPS = 4              #: halvings of the local pattern search around the best grid line
 LOCAL_REFINE_STEPS = 1        #: the last of them, from the best line of the turn before (§5)
 IMPACT_CRITERIA = ("balanced", "ball-speed", "distance")  #: what the impact placement maximises (§3)
-SWING_LAWS = ("auto", "line")  #: auto: the group law (§7) where it is built and scores higher (directed and lateral kicks); line: (S1) always
+SWING_LAWS = ("auto", "line", "group")  #: auto: the group law (§7) where it is built and scores higher (directed and lateral kicks); line: (S1) always; group: as auto, and straight ahead too
 DEFAULT_IMPACT = "balanced"
 NO_CONTACT = "the striking edge does not reach the ball on this line"
 CONTACT_STEP = 0.01           #: rad: scan step of the first-contact search
@@ -1299,7 +1305,10 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT, 
 
     ``swing_law`` (:data:`SWING_LAWS`): ``"auto"`` swings a directed or lateral kick by the group
     law of §7 (:mod:`kickverify.analytic.group`) where it is built and scores higher than the line
-    law, ``"line"`` by the line law (S1) always (a kick straight ahead always is).
+    law, and a kick straight ahead by the line law in the sagittal plane; ``"line"`` by the line
+    law (S1) always; ``"group"`` as ``"auto"``, and a kick straight ahead too by the group law
+    from the leg turned to 0° where it scores higher (a 3-D kick: the hip yaw and roll swing, so
+    only the 3-D optimum, ``plane="3d"``, bounds it).
     SpecError (one line) if no swing line meets the ball within the leg's limits."""
     from kickverify.task.impact import impact_figures
 
@@ -1354,10 +1363,12 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT, 
         candidates, n_lines = _search(legx, scenario, spec, impact)
         plan = _first_plan(legx, spec, candidates, scenario)
     gplan, note = None, ""
-    if legx.boxed and swing_law == "auto":  # §7: the group law from this line design
+    if legx.boxed and swing_law != "line":  # §7: the group law from this line design
         from kickverify.analytic import group
 
         gplan, note = group.improve(legx, scenario, spec, impact, plan)
+    elif swing_law == "group":  # §7 straight ahead: from the leg turned to 0°
+        gplan, note = _straight_group(legx, scenario, spec, impact, plan)
     if gplan is not None:
         traj = _group_trajectory(legx, gplan, spec)
         q_kick, v_kick = gplan.q_kick, gplan.v_kick
@@ -1395,6 +1406,48 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT, 
                         launch_direction_deg=float(np.degrees(np.arctan2(imp.normal[1], imp.normal[0]))),
                         swing_law="line" if gplan is None else "group", line_plan=None if gplan is None else plan,
                         swing_law_note=note)
+
+
+def _straight_group(legx: _Leg, scenario, spec, impact: str, plan: ImprovedPlan):
+    """§7 for a kick straight ahead: (the group plan, "") where it scores higher by ``impact`` than
+    the sagittal line design ``plan``, else (None, why); ``legx`` is left turned for the group plan
+    and as it was otherwise. The group law starts from the line design of the leg turned to 0° (§5
+    with d straight ahead: the striking edge's inner half on the ball, the foot led by the hip yaw
+    and roll), as for a directed kick; the hip yaw, hip roll and ankle roll then swing too."""
+    from kickverify.analytic import group
+    from kickverify.task.impact import impact_figures
+
+    if legx.i_knee is None:
+        return None, "the leg has no knee"
+    score = {"ball-speed": lambda f: f.ball_exit_speed, "distance": lambda f: f.distance,
+             "balanced": lambda f: f.ball_exit_speed * f.distance if f.ball_exit_speed > 0 else -math.inf}[impact]
+    robot = legx.robot
+    line = impact_figures(robot, _trajectory(legx, plan, spec), spec, q=legx.pose(plan.theta_kick, plan.knee_kick),
+                          v=legx.direction(1.0, -plan.knee_rate) * plan.omega_kick, scenario=scenario)
+    saved = (legx.turn.copy(), legx.twist.copy(), legx.theta_ref, legx.turn_pose_angle)
+    gplan, note = None, "the leg cannot be turned to 0 deg with the ball on its striking edge"
+    try:
+        inner = 1.0 if float((scenario.support_foot.mean(axis=0) - scenario.contact_stance)
+                             @ scenario.lateral_axis_stance) > 0 else -1.0
+        reach = max(scenario.half_width - EDGE_MARGIN, 0.0)
+        for fraction in EDGE_FRACTIONS:
+            try:
+                candidates, _ = _turned_search(legx, scenario, spec, impact, inner * fraction * reach)
+                turned_plan = _first_plan(legx, spec, candidates[:PLAN_TRIES], scenario)
+            except SpecError:
+                continue
+            gplan, note = group.improve(legx, scenario, spec, impact, turned_plan)
+            break
+    except SpecError as exc:
+        gplan, note = None, str(exc)
+    if gplan is not None:
+        f = impact_figures(robot, _group_trajectory(legx, gplan, spec), spec, q=gplan.q_kick, v=gplan.v_kick,
+                           scenario=scenario)
+        if score(f) > score(line) * (1.0 + group.SCORE_GAIN):
+            return gplan, ""
+        gplan, note = None, "it scores no higher than the line straight ahead"
+    legx.turn, legx.twist, legx.theta_ref, legx.turn_pose_angle = saved
+    return None, note
 
 
 def _first_plan(legx: _Leg, spec, candidates, scenario) -> ImprovedPlan:

@@ -112,7 +112,8 @@ FEET_RULE_TOL = 1e-4  #: m: the OCP keeps its feet rule at knots and midpoints o
 
 def feet_rule(robot, spec, trajectory, step: int = 2) -> tuple[float, float]:
     """How far a directed kick's foot leaves the 3-D OCP's feet rule: (m past it at the worst sample,
-    the time of that sample), (0, nan) for a kick that keeps it or a straight spec. The rule is the
+    the time of that sample), (0, nan) for a kick that keeps it or a straight spec's sagittal kick
+    (every design but the group law's, ``swing_law="group"``, straight ahead). The rule is the
     kicking foot's box on its own side of the plane between the feet by ``FEET_MARGIN``
     (:meth:`~kickverify.task.scenario.Scenario.feet_side`); a kick that leaves it lies outside
     the feasible set the 3-D optimum is the best of, so that optimum does not bound it.
@@ -122,7 +123,7 @@ def feet_rule(robot, spec, trajectory, step: int = 2) -> tuple[float, float]:
     from kickverify.task.scenario import FEET_MARGIN, Scenario, foot_box
 
     sc = Scenario.of(robot, spec)
-    if not sc.directed:
+    if not sc.directed and (trajectory.parameters or {}).get("swing_law") != "group":  # a sagittal kick keeps it
         return 0.0, float("nan")
     leg = robot.leg_model()
     data = leg.pin_model.createData()
