@@ -15,7 +15,7 @@ the ratio of the fixed-trunk distance to the optimum's replayed distance when th
 
     .venv/bin/python bench/bench_directions.py [--directions -45,-20,0,20,45] [--objective foot-speed]
     (directions -90 and 90: the lateral kick, struck with the side edge)
-        [--starts analytic,rest] [--max-cpu S] [--designs paper,improved] [--no-ocp] [--json]
+        [--starts analytic,rest] [--max-cpu S] [--designs paper,improved[,improved-group]] [--no-ocp] [--json]
 """
 
 from __future__ import annotations
@@ -34,10 +34,15 @@ def main() -> None:
     p.add_argument("--starts", default="analytic,rest")
     p.add_argument("--knots", type=int, default=100)
     p.add_argument("--max-cpu", type=float, default=None, help="IPOPT's CPU-time limit per problem, s")
-    p.add_argument("--designs", default="paper,improved", help="closed-form designs to aim too ('' for none)")
+    p.add_argument("--designs", default="paper,improved",
+                   help="closed-form designs to aim too: paper, improved (its default swing law), improved-group "
+                        "(swing_law=\"group\": the group law straight ahead too); '' for none")
     p.add_argument("--no-ocp", action="store_true", help="the designs only")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     args = p.parse_args()
+    unknown = sorted(set(d for d in args.designs.split(",") if d) - {"paper", "improved", "improved-group"})
+    if unknown:
+        p.error(f"--designs: unknown design {', '.join(unknown)}; use paper, improved or improved-group")
 
     from kickverify import ocp
     from kickverify.errors import KickverifyError
@@ -103,9 +108,9 @@ def main() -> None:
                 if design == "paper":
                     from kickverify.analytic import generate
                     kick = generate(robot, spec)
-                else:
+                else:  # improved, or improved-group: swing_law="group" (straight ahead too)
                     from kickverify.analytic.improved import generate as generate_improved
-                    kick = generate_improved(robot, spec)
+                    kick = generate_improved(robot, spec, swing_law="group" if design == "improved-group" else "auto")
             except KickverifyError as exc:
                 row.update(error=str(exc), make_s=time.perf_counter() - t0)
                 rows.append(row)

@@ -189,7 +189,7 @@ instead winds the leg up forward and out and whips the heel outward with the hip
 line from the stance can do (README, "The lateral kick").
 
 7. The group law (directed and lateral kicks by default, ``swing_law="auto"``; straight ahead too with ``"group"``)
-------------------------------------------------------------------------------
+-------------------------------------------------------------------------------------------------------------------
 The line's one ω_∞ and T hold every group below the speed of the one that binds first (for a
 directed kick the one-motor hip yaw). :mod:`kickverify.analytic.group` swings each actuator group
 on its own law from rest, ω_a(t) = W_a (1 − e^{−t/T_a}), to an impact pose it chooses; the line's
