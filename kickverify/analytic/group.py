@@ -247,8 +247,7 @@ class _Law:
         return cache[key]
 
     def score(self, f) -> float:
-        vd, D = float(f.ball_exit_speed), float(f.distance)
-        return {"ball-speed": vd, "distance": D, "balanced": vd * D if vd > 0 else -math.inf}[self.impact]
+        return imp.impact_score(self.impact, float(f.ball_exit_speed), float(f.distance))
 
     def envelope_rows(self, q, v, a, omega):
         legx, pin, C = self.legx, self.legx.pin, self.legx.C

@@ -1182,6 +1182,23 @@ class _ImpactAt:
     impact_time: float
 
 
+def impact_score(impact: str, exit_speed: float, distance: float) -> float:
+    """What the impact placement maximises (§3, :data:`IMPACT_CRITERIA`): the exit speed along the
+    kick, the closed-form distance, or (``"balanced"``) their product (−inf for a ball sent back)."""
+    return {"ball-speed": exit_speed, "distance": distance,
+            "balanced": exit_speed * distance if exit_speed > 0 else -math.inf}[impact]
+
+
+def _edge_offsets(scenario):
+    """§5: where a turned kick meets the ball on its striking edge, in the order tried: the
+    ``EDGE_FRACTIONS`` of the way from its middle towards its inner end (the support foot's
+    side), m along e_y."""
+    inner = 1.0 if float((scenario.support_foot.mean(axis=0) - scenario.contact_stance)
+                         @ scenario.lateral_axis_stance) > 0 else -1.0
+    reach = max(scenario.half_width - EDGE_MARGIN, 0.0)
+    return [inner * fraction * reach for fraction in EDGE_FRACTIONS]
+
+
 def _theta_ext(spec, omega_k):
     if spec.t_ext is not None:
         return spec.t_ext * omega_k
@@ -1193,8 +1210,8 @@ def _search(legx: _Leg, scenario, spec, impact: str, around=None) -> tuple[list,
     (§3: grid, then pattern refinement around the best; ``around`` = (k_c, κ, κ_y): no grid, the
     last ``LOCAL_REFINE_STEPS`` refinements from that line), and the number of lines evaluated."""
     cache = {}
-    score = {"ball-speed": lambda c: c.exit_speed, "distance": lambda c: c.distance,
-             "balanced": lambda c: c.exit_speed * c.distance if c.exit_speed > 0 else -math.inf}[impact]
+    def score(c):
+        return impact_score(impact, c.exit_speed, c.distance)
 
     def ev(k, r, y=0.0):
         key = (round(k, 9), round(r, 9), round(y, 9))
@@ -1345,13 +1362,10 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT, 
                             "its turned foot would pass through the support foot; kick with the other leg "
                             "(robot.mirrored_kick(); on the command line --leg auto)")
         # §5: the ball met as far towards the edge's inner end (the support foot's side) as the leg allows
-        inner = 1.0 if float((scenario.support_foot.mean(axis=0) - scenario.contact_stance)
-                             @ scenario.lateral_axis_stance) > 0 else -1.0
-        reach = max(scenario.half_width - EDGE_MARGIN, 0.0)
         n_lines, errors = 0, []
-        for fraction in EDGE_FRACTIONS:
+        for offset in _edge_offsets(scenario):
             try:
-                candidates, n = _turned_search(legx, scenario, spec, impact, inner * fraction * reach)
+                candidates, n = _turned_search(legx, scenario, spec, impact, offset)
                 n_lines += n
                 plan = _first_plan(legx, spec, candidates[:PLAN_TRIES], scenario)
                 break
@@ -1419,20 +1433,18 @@ def _straight_group(legx: _Leg, scenario, spec, impact: str, plan: ImprovedPlan)
 
     if legx.i_knee is None:
         return None, "the leg has no knee"
-    score = {"ball-speed": lambda f: f.ball_exit_speed, "distance": lambda f: f.distance,
-             "balanced": lambda f: f.ball_exit_speed * f.distance if f.ball_exit_speed > 0 else -math.inf}[impact]
+    def score(f):
+        return impact_score(impact, f.ball_exit_speed, f.distance)
+
     robot = legx.robot
     line = impact_figures(robot, _trajectory(legx, plan, spec), spec, q=legx.pose(plan.theta_kick, plan.knee_kick),
                           v=legx.direction(1.0, -plan.knee_rate) * plan.omega_kick, scenario=scenario)
     saved = (legx.turn.copy(), legx.twist.copy(), legx.theta_ref, legx.turn_pose_angle)
     gplan, note = None, "the leg cannot be turned to 0 deg with the ball on its striking edge"
     try:
-        inner = 1.0 if float((scenario.support_foot.mean(axis=0) - scenario.contact_stance)
-                             @ scenario.lateral_axis_stance) > 0 else -1.0
-        reach = max(scenario.half_width - EDGE_MARGIN, 0.0)
-        for fraction in EDGE_FRACTIONS:
+        for offset in _edge_offsets(scenario):
             try:
-                candidates, _ = _turned_search(legx, scenario, spec, impact, inner * fraction * reach)
+                candidates, _ = _turned_search(legx, scenario, spec, impact, offset)
                 turned_plan = _first_plan(legx, spec, candidates[:PLAN_TRIES], scenario)
             except SpecError:
                 continue
