@@ -409,7 +409,12 @@ def cmd_check(args) -> int:
     robot = load_robot(args.robot)
     spec = load_spec(args.spec).with_overrides(kick_direction_deg=args.direction)
     robot = _kicking_leg(robot, spec, "auto", quiet=args.json)
-    checks, summary = run_check(robot, spec, args.min_ratio, design=args.design)
+    if args.swing_law is not None and args.design != "improved":
+        from kickverify.errors import SpecError
+
+        raise SpecError("--swing-law applies to --design improved only (the paper's swing is its constant torque); "
+                        "drop it or add --design improved")
+    checks, summary = run_check(robot, spec, args.min_ratio, design=args.design, swing_law=args.swing_law or "auto")
     if args.junit:
         write_atomic(args.junit, junit_xml(checks, robot.name))
     if args.json:
@@ -679,6 +684,9 @@ def build_parser() -> argparse.ArgumentParser:
     chk.add_argument("--design", choices=["paper", "improved"], default="paper",
                      help="the analytic design to gate (default paper: foot speed against the foot-speed optimum; "
                           "improved: ball speed and distance against their optima)")
+    chk.add_argument("--swing-law", choices=["auto", "line", "group"], default=None,
+                     help="improved design: as analytic --swing-law; group straight ahead is held against the 3-D "
+                          "optima (solve --plane 3d), which bound its 3-D kick")
     chk.add_argument("--min-ratio", type=float, default=0.9,
                      help="least analytic/optimal figure (default 0.9): impact foot speed (paper), ball exit "
                           "speed and distance (improved)")

@@ -280,3 +280,18 @@ def test_group_designs_over_directions_and_balls(robot, psi, distance):
     if k.swing_law == "group":
         line = improved.generate(leg, spec, swing_law="line")
         assert k.exit_speed * k.distance >= line.exit_speed * line.distance
+
+
+@pytest.mark.slow   # the straight group design and three 3-D optima (~1.5 min)
+def test_check_gate_of_the_straight_group_design(robot):
+    """`kickverify check --design improved --swing-law group` straight ahead: the 3-D kick is held
+    against the 3-D optima (which bound it), with the feet rule among the checks; the impact
+    model's ratios (2026-12-25: ball speed 0.91, distance 0.82 of the 3-D ball-speed and distance
+    optima) are below 1."""
+    from kickverify.reports.check import run_check
+
+    checks, summary = run_check(robot, KickSpec(), 0.5, design="improved", swing_law="group")
+    assert summary["swing_law"] == "group" and summary["optimum_plane"] == "3d"
+    assert "within the optimum's feet rule" in [c.name for c in checks]
+    assert summary["passed"], summary["failed"]
+    assert 0.5 < summary["ratios"]["distance"] < 1.0 and 0.5 < summary["ratios"]["ball-speed"] < 1.0

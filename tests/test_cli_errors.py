@@ -66,6 +66,8 @@ CASES = [
     (["report", "--spec", "{tmp}/aimed.toml", "--direction", "inf", "--out", "{tmp}/rep"], "rep"),
     (["check", "--direction", "50", "--junit", "{tmp}/j.xml"], "j.xml"),
     (["check", "--design", "improved", "--direction", "nan", "--junit", "{tmp}/j.xml"], "j.xml"),
+    (["check", "--swing-law", "group", "--junit", "{tmp}/j.xml"], "j.xml"),
+    (["check", "--design", "improved", "--swing-law", "bogus", "--junit", "{tmp}/j.xml"], "j.xml"),
     (["replay", "{tmp}/missing.npz"], None),
     (["replay", "{tmp}/garbage.npz"], None),
     (["replay", "{tmp}/garbage.npz", "--mode", "flying"], None),

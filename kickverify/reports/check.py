@@ -34,12 +34,18 @@ class GateCheck:
 DESIGNS = ("paper", "improved")
 
 
-def _kicks(robot, spec, kicks, knots):
+def _kicks(robot, spec, kicks, knots, swing_law="auto"):
     """The kicks through the study's chain (study.compare.run_chain): made, audited and their impact
-    figures computed, no replay; a kick that cannot be made raises (the gate cannot judge without it)."""
+    figures computed, no replay; a kick that cannot be made raises (the gate cannot judge without it).
+    The improved design with ``swing_law="group"`` straight ahead may leave the sagittal plane, so
+    its optima are then the 3-D ones (``plane="3d"``), which bound it."""
     from kickverify.study import compare
 
-    return compare.run_chain(robot, spec, kicks=kicks, modes=(), solve_options=dict(knots=knots), required=kicks)
+    options = dict(knots=knots)
+    if swing_law == "group" and not float(spec.kick_direction_deg):
+        options["plane"] = "3d"
+    return compare.run_chain(robot, spec, kicks=kicks, modes=(), solve_options=options, required=kicks,
+                             swing_law=swing_law)
 
 
 def _feet_check(robot, spec, kick, design: str) -> list[GateCheck]:
@@ -47,7 +53,7 @@ def _feet_check(robot, spec, kick, design: str) -> list[GateCheck]:
     outside it the optimum is not a bound on the design and the ratio compares different tasks."""
     from kickverify.evaluate.audit import FEET_RULE_TOL, feet_rule
 
-    if not float(spec.kick_direction_deg):
+    if not float(spec.kick_direction_deg) and kick.parameters.get("swing_law") != "group":  # a sagittal kick
         return []
     past, when = feet_rule(robot, spec, kick)
     return [GateCheck("within the optimum's feet rule", past <= FEET_RULE_TOL,
@@ -56,16 +62,25 @@ def _feet_check(robot, spec, kick, design: str) -> list[GateCheck]:
                        else f"{design} foot's box on its side of the plane between the feet, as the 3-D OCP keeps it"))]
 
 
-def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100, design: str = "paper") -> tuple[list[GateCheck], dict]:
+def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100, design: str = "paper",
+              swing_law: str = "auto") -> tuple[list[GateCheck], dict]:
     """The gate: ``design``'s audit, and its figures over the optimum's (a directed spec: the design
     aimed and the 3-D optimum, both kicked by ``robot``'s leg; choose the leg before, as
-    ``kickverify check`` does with the rule of ``solve --leg auto``)."""
-    if design == "improved":
-        return _run_check_improved(robot, spec, min_ratio, knots)
-    if design != "paper":
-        from kickverify.errors import SpecError
+    ``kickverify check`` does with the rule of ``solve --leg auto``). ``swing_law``: the improved
+    design's (analytic.improved.SWING_LAWS); ``"group"`` straight ahead is held against the 3-D optima."""
+    from kickverify.errors import SpecError
 
+    if design == "improved":
+        from kickverify.analytic.improved import SWING_LAWS
+
+        if swing_law not in SWING_LAWS:
+            raise SpecError(f"swing law {swing_law!r}: use one of {', '.join(SWING_LAWS)}")
+        return _run_check_improved(robot, spec, min_ratio, knots, swing_law)
+    if design != "paper":
         raise SpecError(f"design {design!r}: use one of {', '.join(DESIGNS)}")
+    if swing_law != "auto":
+        raise SpecError("a swing law applies to the improved design only (the paper's swing is its constant torque); "
+                        "drop it or use the improved design")
     chain = _kicks(robot, spec, ("analytic", "foot-speed"), knots)
     kick, a, sol = chain.trajectories["analytic"], chain.audits["analytic"], chain.solutions["foot-speed"]
     checks = [GateCheck(c.name, c.passed, c.detail) for c in a.checks] + _feet_check(robot, spec, kick, "paper")
@@ -80,8 +95,8 @@ def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100, design: str
     return checks, summary
 
 
-def _run_check_improved(robot, spec, min_ratio, knots):
-    chain = _kicks(robot, spec, ("improved", "foot-speed", "ball-speed", "distance"), knots)
+def _run_check_improved(robot, spec, min_ratio, knots, swing_law="auto"):
+    chain = _kicks(robot, spec, ("improved", "foot-speed", "ball-speed", "distance"), knots, swing_law)
     kick, a, imp = chain.trajectories["improved"], chain.audits["improved"], chain.impacts["improved"]
     foot = chain.solutions["foot-speed"]
     checks = [GateCheck(c.name, c.passed, c.detail) for c in a.checks] + _feet_check(robot, spec, kick, "improved")
@@ -97,6 +112,8 @@ def _run_check_improved(robot, spec, min_ratio, knots):
                                 f"(required >= {min_ratio:g}; impact model, no replay)"))
     ratio = min(ratios.values())
     summary = dict(passed=all(c.passed for c in checks), design="improved", ratio=ratio, ratios=ratios,
+                   swing_law=kick.parameters.get("swing_law", "line"),
+                   optimum_plane="sagittal" if foot.trajectory.parameters.get("sagittal", True) else "3d",
                    kick_direction_deg=float(spec.kick_direction_deg), kicking_foot=robot.kick.foot,
                    min_ratio=min_ratio, improved_ball_exit_speed=figures["ball-speed"][0],
                    optimal_ball_exit_speed=figures["ball-speed"][1], improved_distance=figures["distance"][0],

@@ -59,6 +59,7 @@ class Chain:
     bound: dict = field(default_factory=dict)       # evaluate.bound.margins of the analytic kick (fixed trunk)
     skipped: dict = field(default_factory=dict)     # stage -> reason
     timings: dict = field(default_factory=dict)     # stage -> s
+    swing_law: str = "auto"                          # the improved design's (analytic.improved.SWING_LAWS)
     ball: object = None                             # BallParams other than the spec's (a sweep's turf) for the optima
     solve_options: dict = field(default_factory=dict)  # more keyword arguments of ocp.solve for every optimum
 
@@ -92,10 +93,10 @@ def _make_analytic(chain: Chain, say):
 
 
 def _make_improved(chain: Chain, say):
-    """The improved closed-form design (analytic.improved)."""
+    """The improved closed-form design (analytic.improved) with the chain's swing law."""
     from kickverify.analytic.improved import generate
 
-    return generate(chain.robot, chain.spec).trajectory
+    return generate(chain.robot, chain.spec, swing_law=chain.swing_law).trajectory
 
 
 def _make_optimum(objective: str):
@@ -162,14 +163,16 @@ def check_kicks(kicks, modes) -> tuple[tuple[str, ...], tuple[str, ...]]:
     return kicks, modes
 
 
-def run_chain(robot, spec, kicks=KICKS, modes=MODES, progress=None, solve_options=None, required=()) -> Chain:
+def run_chain(robot, spec, kicks=KICKS, modes=MODES, progress=None, solve_options=None, required=(),
+              swing_law="auto") -> Chain:
     """Make every kick of ``kicks`` (in that order), audit it, compute its impact figures, replay it
     in every mode of ``modes``, and hold the analytic kick against the optima (upper bound).
 
     ``modes=()`` replays nothing (``kickverify check`` and ``solve``: the kicks, their audits and
     impact figures only). ``solve_options``: more keyword arguments of ``ocp.solve`` for every
     optimum (knots, starts, solver, compiled, mode, envelope_margin, progress). ``required``: kicks
-    whose error is raised (the chain stops there) instead of being recorded in ``skipped``."""
+    whose error is raised (the chain stops there) instead of being recorded in ``skipped``.
+    ``swing_law``: the improved design's (analytic.improved.generate)."""
     # imported here: reports imports this module before it picks MuJoCo's GL backend (MUJOCO_GL
     # must be set before mujoco is first imported), and ocp/analytic load compiled code
     from kickverify.evaluate.audit import audit
@@ -179,7 +182,7 @@ def run_chain(robot, spec, kicks=KICKS, modes=MODES, progress=None, solve_option
 
     kicks, modes = check_kicks(kicks, modes)
     say = progress or _quiet
-    chain = Chain(robot=robot, spec=spec, kicks=kicks, solve_options=dict(solve_options or {}))
+    chain = Chain(robot=robot, spec=spec, kicks=kicks, solve_options=dict(solve_options or {}), swing_law=swing_law)
     for kick in kicks:
         kind = KICK_KINDS[kick]
         tr = _stage(chain, kind.stage, say, lambda k=kind: k.make(chain, say), required=kick in required)
