@@ -443,7 +443,7 @@ def cmd_report(args) -> int:
             raise KickverifyError(f"--starts {args.starts!r}: give a comma-separated list of {', '.join(STARTS)}")
     run_report(robot=args.robot, spec=args.spec, out=args.out, progress=not args.quiet and sys.stderr.isatty(),
                in_walk_trials=args.in_walk_trials, standing_optimum=not args.no_standing_optimum,
-               reuse=not args.no_reuse, starts=starts, direction=args.direction)
+               reuse=not args.no_reuse, starts=starts, direction=args.direction, swing_law=args.swing_law)
     return 0
 
 
@@ -712,6 +712,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--direction", type=float, default=None, metavar="DEG",
                      help="kick direction, deg, -45 to 45 or +-90 (spec kick_direction_deg): both designs aimed and the 3-D "
                           "foot-speed optimum (minutes to solve), no in-walk section; the leg as solve --leg auto")
+    rep.add_argument("--swing-law", choices=["auto", "line", "group"], default="auto",
+                     help="the improved design's, as analytic --swing-law; group straight ahead: a 3-D kick against "
+                          "the 3-D optima, no standing optimum")
     rep.set_defaults(func=cmd_report)
 
     rpl = sub.add_parser("replay", help="replay a trajectory in MuJoCo with a ball and print the metrics")

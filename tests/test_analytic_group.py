@@ -295,3 +295,22 @@ def test_check_gate_of_the_straight_group_design(robot):
     assert "within the optimum's feet rule" in [c.name for c in checks]
     assert summary["passed"], summary["failed"]
     assert 0.5 < summary["ratios"]["distance"] < 1.0 and 0.5 < summary["ratios"]["ball-speed"] < 1.0
+
+
+@pytest.mark.slow   # a report without the in-walk section or renders: the straight group design, three 3-D optima (~1 min)
+def test_report_of_the_straight_group_design(tmp_path):
+    """`kickverify report --swing-law group` straight ahead: the improved design is the group law's
+    3-D kick, its optima are the 3-D ones (no standing optimum, planned in the sagittal plane), and
+    they bound it replayed: 3.08 m against the 3-D distance optimum's 3.63 m (2026-12-25), where the
+    sagittal distance optimum replays to 2.74 m."""
+    import json
+
+    from kickverify.reports.report import run_report
+
+    run_report(out=str(tmp_path / "rep"), progress=False, render=False, in_walk_trials=0, workers=0, swing_law="group")
+    j = json.loads((tmp_path / "rep" / "results.json").read_text())
+    assert "standing" not in j["trajectories"]
+    assert any("(the group law)" in f for f in j["findings"] if f.startswith("**The improved design**"))
+    mine = j["replays"]["improved/fixed-trunk"]["kick_distance_m"]
+    best = j["replays"]["distance/fixed-trunk"]["kick_distance_m"]
+    assert mine == pytest.approx(3.077, rel=0.01) and 3.3 < best and mine < best

@@ -67,6 +67,7 @@ CASES = [
     (["check", "--direction", "50", "--junit", "{tmp}/j.xml"], "j.xml"),
     (["check", "--design", "improved", "--direction", "nan", "--junit", "{tmp}/j.xml"], "j.xml"),
     (["check", "--swing-law", "group", "--junit", "{tmp}/j.xml"], "j.xml"),
+    (["report", "--swing-law", "bogus", "--out", "{tmp}/rep"], "rep"),
     (["check", "--design", "improved", "--swing-law", "bogus", "--junit", "{tmp}/j.xml"], "j.xml"),
     (["replay", "{tmp}/missing.npz"], None),
     (["replay", "{tmp}/garbage.npz"], None),

@@ -379,7 +379,7 @@ def _in_walk_section(pending, chain: Chain, directory: Path, robot, render: bool
 
 def run_report(robot="op2x", spec=None, out="report", progress=True, render=True, in_walk_trials=10,
                workers: int | None = None, standing_optimum: bool = True, reuse: bool = True,
-               starts: tuple | None = None, direction: float | None = None) -> dict:
+               starts: tuple | None = None, direction: float | None = None, swing_law: str = "auto") -> dict:
     """``workers``: worker processes beside this one (:class:`Workers`; default
     :func:`default_workers`; 0: none, everything here, one thing after another).
     ``standing_optimum``: add the whole-body optimum standing on one foot (a floating-base robot
@@ -389,7 +389,10 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
     ``direction``: the spec's ``kick_direction_deg`` overridden. A directed spec (not 0) gets the
     kicks of ``study.compare.DIRECTED_KICKS`` (both designs aimed and the three 3-D optima),
     kicked by the leg ``solve --leg auto`` picks, and neither the in-walk section (the gait kicks
-    straight ahead) nor the standing optimum (planned in the sagittal plane)."""
+    straight ahead) nor the standing optimum (planned in the sagittal plane). ``swing_law``: the
+    improved design's (analytic.improved.SWING_LAWS); ``"group"`` straight ahead makes it a 3-D kick,
+    so the fixed-trunk optima are then the 3-D ones (``plane="3d"``), which bound it, and there is
+    no standing optimum (planned in the sagittal plane, it would not bound it)."""
     from kickverify.robot import load_robot
     from kickverify.spec import load_spec
 
@@ -401,6 +404,11 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
 
         if render_mod.osmesa_available():
             render_mod.prepare_environment()  # before mujoco is imported
+    from kickverify.analytic.improved import SWING_LAWS
+    from kickverify.errors import SpecError
+
+    if swing_law not in SWING_LAWS:
+        raise SpecError(f"swing law {swing_law!r}: use one of {', '.join(SWING_LAWS)}")
     model = load_robot(robot)  # bad input fails here, before any progress is printed
     spec_obj = load_spec(spec).with_overrides(kick_direction_deg=direction)
     directed = abs(spec_obj.kick_direction_deg) > 1e-9
@@ -409,6 +417,8 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
 
         model = auto_kicking_robot(model, spec_obj)  # the leg and edge `solve --leg auto` picks
         in_walk_trials, standing_optimum = 0, False
+    if swing_law == "group" and not directed:
+        standing_optimum = False
     say(f"robot {model.name} loaded" + (f", kicking with {model.kick.foot} at {spec_obj.kick_direction_deg:+g} deg"
                                         if directed else ""))
     if n_workers and in_walk_trials:
@@ -417,7 +427,9 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
         pending = _start_in_walk(model, spec_obj, say, in_walk_trials, pool)
         kicks = DIRECTED_KICKS if directed else KICKS + ((STANDING,) if standing_optimum and model.floating else ())
         options = dict(reuse=bool(reuse), **({"starts": tuple(starts)} if starts else {}))
-        chain = run_chain(model, spec_obj, kicks, MODES, progress=say, solve_options=options)
+        if swing_law == "group" and not directed:  # the straight group design is 3-D: 3-D optima bound it
+            options["plane"] = "3d"
+        chain = run_chain(model, spec_obj, kicks, MODES, progress=say, solve_options=options, swing_law=swing_law)
         summary = model.summary()
         with staged_dir(out) as tmp:
             t0 = time.perf_counter()
