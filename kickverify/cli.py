@@ -409,11 +409,6 @@ def cmd_check(args) -> int:
     robot = load_robot(args.robot)
     spec = load_spec(args.spec).with_overrides(kick_direction_deg=args.direction)
     robot = _kicking_leg(robot, spec, "auto", quiet=args.json)
-    if args.swing_law is not None and args.design != "improved":
-        from kickverify.errors import SpecError
-
-        raise SpecError("--swing-law applies to --design improved only (the paper's swing is its constant torque); "
-                        "drop it or add --design improved")
     checks, summary = run_check(robot, spec, args.min_ratio, design=args.design, swing_law=args.swing_law or "auto")
     if args.junit:
         write_atomic(args.junit, junit_xml(checks, robot.name))

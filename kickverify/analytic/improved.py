@@ -1332,8 +1332,7 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT, 
     spec = spec or KickSpec()
     if impact not in IMPACT_CRITERIA:
         raise SpecError(f"impact criterion {impact!r}: use one of {', '.join(IMPACT_CRITERIA)}")
-    if swing_law not in SWING_LAWS:
-        raise SpecError(f"swing law {swing_law!r}: use one of {', '.join(SWING_LAWS)}")
+    check_swing_law(swing_law)
     ignored = tuple(n for n in _PAPER_ONLY if getattr(spec, n) not in (None, 0.0))
     if spec.on_the_way != KickSpec().on_the_way:
         ignored += ("on_the_way",)
@@ -1420,6 +1419,13 @@ def generate(robot, spec: KickSpec | None = None, impact: str = DEFAULT_IMPACT, 
                         launch_direction_deg=float(np.degrees(np.arctan2(imp.normal[1], imp.normal[0]))),
                         swing_law="line" if gplan is None else "group", line_plan=None if gplan is None else plan,
                         swing_law_note=note)
+
+
+def check_swing_law(swing_law: str) -> None:
+    """SpecError (one line) unless ``swing_law`` is one of :data:`SWING_LAWS`; the chain, the gate
+    and the report ask before any work."""
+    if swing_law not in SWING_LAWS:
+        raise SpecError(f"swing law {swing_law!r}: use one of {', '.join(SWING_LAWS)}")
 
 
 def _straight_group(legx: _Leg, scenario, spec, impact: str, plan: ImprovedPlan):

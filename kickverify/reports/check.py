@@ -35,16 +35,12 @@ DESIGNS = ("paper", "improved")
 
 
 def _kicks(robot, spec, kicks, knots, swing_law="auto"):
-    """The kicks through the study's chain (study.compare.run_chain): made, audited and their impact
-    figures computed, no replay; a kick that cannot be made raises (the gate cannot judge without it).
-    The improved design with ``swing_law="group"`` straight ahead may leave the sagittal plane, so
-    its optima are then the 3-D ones (``plane="3d"``), which bound it."""
+    """The kicks through the study's chain (study.compare.run_chain, which takes the 3-D optima for
+    the improved design's ``swing_law="group"`` straight ahead): made, audited and their impact
+    figures computed, no replay; a kick that cannot be made raises (the gate cannot judge without it)."""
     from kickverify.study import compare
 
-    options = dict(knots=knots)
-    if swing_law == "group" and not float(spec.kick_direction_deg):
-        options["plane"] = "3d"
-    return compare.run_chain(robot, spec, kicks=kicks, modes=(), solve_options=options, required=kicks,
+    return compare.run_chain(robot, spec, kicks=kicks, modes=(), solve_options=dict(knots=knots), required=kicks,
                              swing_law=swing_law)
 
 
@@ -71,16 +67,15 @@ def run_check(robot, spec, min_ratio: float = 0.9, knots: int = 100, design: str
     from kickverify.errors import SpecError
 
     if design == "improved":
-        from kickverify.analytic.improved import SWING_LAWS
+        from kickverify.analytic.improved import check_swing_law
 
-        if swing_law not in SWING_LAWS:
-            raise SpecError(f"swing law {swing_law!r}: use one of {', '.join(SWING_LAWS)}")
+        check_swing_law(swing_law)
         return _run_check_improved(robot, spec, min_ratio, knots, swing_law)
     if design != "paper":
         raise SpecError(f"design {design!r}: use one of {', '.join(DESIGNS)}")
     if swing_law != "auto":
-        raise SpecError("a swing law applies to the improved design only (the paper's swing is its constant torque); "
-                        "drop it or use the improved design")
+        raise SpecError(f"swing law {swing_law!r}: a swing law applies to the improved design only (the paper's swing "
+                        "is its constant torque); drop it or gate the improved design (--design improved)")
     chain = _kicks(robot, spec, ("analytic", "foot-speed"), knots)
     kick, a, sol = chain.trajectories["analytic"], chain.audits["analytic"], chain.solutions["foot-speed"]
     checks = [GateCheck(c.name, c.passed, c.detail) for c in a.checks] + _feet_check(robot, spec, kick, "paper")

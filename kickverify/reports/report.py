@@ -404,11 +404,9 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
 
         if render_mod.osmesa_available():
             render_mod.prepare_environment()  # before mujoco is imported
-    from kickverify.analytic.improved import SWING_LAWS
-    from kickverify.errors import SpecError
+    from kickverify.analytic.improved import check_swing_law
 
-    if swing_law not in SWING_LAWS:
-        raise SpecError(f"swing law {swing_law!r}: use one of {', '.join(SWING_LAWS)}")
+    check_swing_law(swing_law)
     model = load_robot(robot)  # bad input fails here, before any progress is printed
     spec_obj = load_spec(spec).with_overrides(kick_direction_deg=direction)
     directed = abs(spec_obj.kick_direction_deg) > 1e-9
@@ -417,7 +415,7 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
 
         model = auto_kicking_robot(model, spec_obj)  # the leg and edge `solve --leg auto` picks
         in_walk_trials, standing_optimum = 0, False
-    if swing_law == "group" and not directed:
+    if swing_law == "group" and not directed:  # a 3-D kick: the 3-D optima (run_chain), no sagittal standing one
         standing_optimum = False
     say(f"robot {model.name} loaded" + (f", kicking with {model.kick.foot} at {spec_obj.kick_direction_deg:+g} deg"
                                         if directed else ""))
@@ -427,8 +425,6 @@ def run_report(robot="op2x", spec=None, out="report", progress=True, render=True
         pending = _start_in_walk(model, spec_obj, say, in_walk_trials, pool)
         kicks = DIRECTED_KICKS if directed else KICKS + ((STANDING,) if standing_optimum and model.floating else ())
         options = dict(reuse=bool(reuse), **({"starts": tuple(starts)} if starts else {}))
-        if swing_law == "group" and not directed:  # the straight group design is 3-D: 3-D optima bound it
-            options["plane"] = "3d"
         chain = run_chain(model, spec_obj, kicks, MODES, progress=say, solve_options=options, swing_law=swing_law)
         summary = model.summary()
         with staged_dir(out) as tmp:

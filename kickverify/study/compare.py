@@ -172,7 +172,9 @@ def run_chain(robot, spec, kicks=KICKS, modes=MODES, progress=None, solve_option
     impact figures only). ``solve_options``: more keyword arguments of ``ocp.solve`` for every
     optimum (knots, starts, solver, compiled, mode, envelope_margin, progress). ``required``: kicks
     whose error is raised (the chain stops there) instead of being recorded in ``skipped``.
-    ``swing_law``: the improved design's (analytic.improved.generate)."""
+    ``swing_law``: the improved design's (analytic.improved.generate); ``"group"`` straight ahead
+    makes it a 3-D kick, so the fixed-trunk optima are then the 3-D ones (``plane="3d"``, unless
+    ``solve_options`` name a plane), which bound it."""
     # imported here: reports imports this module before it picks MuJoCo's GL backend (MUJOCO_GL
     # must be set before mujoco is first imported), and ocp/analytic load compiled code
     from kickverify.evaluate.audit import audit
@@ -180,9 +182,15 @@ def run_chain(robot, spec, kicks=KICKS, modes=MODES, progress=None, solve_option
     from kickverify.evaluate.impact import impact_figures
     from kickverify.sim.replay import replay
 
+    from kickverify.analytic.improved import check_swing_law
+
     kicks, modes = check_kicks(kicks, modes)
+    check_swing_law(swing_law)
     say = progress or _quiet
-    chain = Chain(robot=robot, spec=spec, kicks=kicks, solve_options=dict(solve_options or {}), swing_law=swing_law)
+    solve_options = dict(solve_options or {})
+    if swing_law == "group" and not float(getattr(spec, "kick_direction_deg", 0.0) or 0.0):
+        solve_options.setdefault("plane", "3d")
+    chain = Chain(robot=robot, spec=spec, kicks=kicks, solve_options=solve_options, swing_law=swing_law)
     for kick in kicks:
         kind = KICK_KINDS[kick]
         tr = _stage(chain, kind.stage, say, lambda k=kind: k.make(chain, say), required=kick in required)
